@@ -1,0 +1,72 @@
+//! Per-joint actuator parameters of the flexible-joint model, eqs (1)–(5).
+//!
+//! Joint `i` has a spring `τ = K(θ − q)` (eq 1) of stiffness `k` with damping `d` (the `D K⁻¹ τ̇`
+//! term of eqs 2–3), a motor of inertia `b_ρ` (reflected through the gear), and a low-level torque loop
+//! (eq 4b) `τ_act = u + K_T(u − τ_m) − K_S τ̇_m` with `K_S = K_T D K⁻¹`. With that loop the motor side
+//! behaves as `B_θ θ̈ + τ + D K⁻¹ τ̇ = u` (eq 5), `B_θ = B_ρ (I + K_T)⁻¹`, so the motor appears with the
+//! smaller inertia `b_θ = b_ρ / (1 + k_T)`.
+
+use nalgebra::DVector;
+
+/// Default torque-sensor low-pass cut-off [Hz] (the paper's Sec. III: 300 Hz).
+pub const DEFAULT_SENSOR_CUTOFF_HZ: f64 = 300.0;
+/// Default low-level torque-loop rate [Hz] (the paper's Sec. III: 4 kHz).
+pub const DEFAULT_TORQUE_LOOP_HZ: f64 = 4000.0;
+
+/// Parameters of one series-elastic, torque-controlled joint.
+#[derive(Clone, Debug, PartialEq)]
+pub struct JointActuator {
+    /// Joint name (as in the URDF).
+    pub joint: String,
+    /// Spring stiffness `k` [N·m/rad], eq (1).
+    pub stiffness: f64,
+    /// Spring damping `d` [N·m·s/rad], eqs (2)–(3).
+    pub damping: f64,
+    /// Motor inertia `b_ρ` reflected through the gear [kg·m²], eq (3).
+    pub motor_inertia: f64,
+    /// Torque-loop proportional gain `k_T` [-], eq (4b): `k_T = b_ρ / b_θ − 1`.
+    pub torque_gain: f64,
+    /// Apparent motor inertia `b_θ = b_ρ / (1 + k_T)` [kg·m²], eq (5).
+    pub apparent_inertia: f64,
+    /// First-order low-pass cut-off of the torque measurement [Hz]; default 300.
+    pub sensor_cutoff_hz: f64,
+    /// Rate of the low-level torque loop [Hz] (zero-order hold between updates); default 4000.
+    pub torque_loop_hz: f64,
+}
+
+impl JointActuator {
+    /// Derivative torque gain `k_S = k_T d / k` [s], eq (4).
+    pub fn derivative_gain(&self) -> f64 {
+        self.torque_gain * self.damping / self.stiffness
+    }
+}
+
+/// The actuators of all joints, in the model's joint order.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ActuatorParams {
+    /// One entry per joint.
+    pub joints: Vec<JointActuator>,
+}
+
+impl ActuatorParams {
+    /// Diagonal of `B_ρ` [kg·m²].
+    pub fn b_rho(&self) -> DVector<f64> {
+        DVector::from_iterator(self.joints.len(), self.joints.iter().map(|j| j.motor_inertia))
+    }
+    /// Diagonal of `B_θ` [kg·m²].
+    pub fn b_theta(&self) -> DVector<f64> {
+        DVector::from_iterator(self.joints.len(), self.joints.iter().map(|j| j.apparent_inertia))
+    }
+    /// Diagonal of `K` [N·m/rad].
+    pub fn stiffness(&self) -> DVector<f64> {
+        DVector::from_iterator(self.joints.len(), self.joints.iter().map(|j| j.stiffness))
+    }
+    /// Diagonal of `D` [N·m·s/rad].
+    pub fn damping(&self) -> DVector<f64> {
+        DVector::from_iterator(self.joints.len(), self.joints.iter().map(|j| j.damping))
+    }
+    /// Diagonal of `K_T` [-].
+    pub fn torque_gain(&self) -> DVector<f64> {
+        DVector::from_iterator(self.joints.len(), self.joints.iter().map(|j| j.torque_gain))
+    }
+}

@@ -1,0 +1,60 @@
+//! The default assets, embedded in the library so that the tools work from any directory.
+//!
+//! * [`panda()`]: `assets/panda.toml` + `assets/panda.urdf` (Franka Emika Panda, Gaz et al. 2019 inertias,
+//!   spherical aluminium end effector; actuator values consistent with the paper's Table I).
+//! * [`planar_rrr()`]: `assets/planar_rrr.toml` + `assets/planar_rrr.urdf` (the paper's Table I robot).
+
+use crate::model::{Robot, RobotFileError};
+use std::path::{Path, PathBuf};
+
+/// `assets/panda.urdf`.
+pub const PANDA_URDF: &str = include_str!("../assets/panda.urdf");
+/// `assets/panda.toml`.
+pub const PANDA_TOML: &str = include_str!("../assets/panda.toml");
+/// `assets/planar_rrr.urdf`.
+pub const PLANAR_RRR_URDF: &str = include_str!("../assets/planar_rrr.urdf");
+/// `assets/planar_rrr.toml`.
+pub const PLANAR_RRR_TOML: &str = include_str!("../assets/planar_rrr.toml");
+
+/// The embedded files, by their name in `assets/`.
+pub const FILES: &[(&str, &str)] = &[
+    ("panda.urdf", PANDA_URDF),
+    ("panda.toml", PANDA_TOML),
+    ("planar_rrr.urdf", PLANAR_RRR_URDF),
+    ("planar_rrr.toml", PLANAR_RRR_TOML),
+];
+
+/// Look up an embedded file by its name in `assets/` (e.g. `"panda.urdf"`).
+pub fn embedded(name: &str) -> Option<&'static str> {
+    FILES.iter().find(|(n, _)| *n == name).map(|(_, t)| *t)
+}
+
+/// Load an embedded robot file (`"panda.toml"` or `"planar_rrr.toml"`), resolving its URDF among the
+/// embedded files.
+pub fn embedded_robot(name: &str) -> Result<Robot, RobotFileError> {
+    let label = PathBuf::from(format!("<embedded assets/{name}>"));
+    let text = embedded(name).ok_or_else(|| RobotFileError::Io {
+        file: label.clone(),
+        source: std::io::Error::new(std::io::ErrorKind::NotFound, "no such embedded asset"),
+    })?;
+    Robot::from_toml_str(text, &label, |urdf| {
+        let urdf_label = PathBuf::from(format!("<embedded assets/{urdf}>"));
+        match embedded(Path::new(urdf).file_name().and_then(|s| s.to_str()).unwrap_or(urdf)) {
+            Some(t) => Ok((t.to_string(), urdf_label)),
+            None => Err(RobotFileError::Io {
+                file: urdf_label,
+                source: std::io::Error::new(std::io::ErrorKind::NotFound, "no such embedded asset"),
+            }),
+        }
+    })
+}
+
+/// The embedded Panda.
+pub fn panda() -> Result<Robot, RobotFileError> {
+    embedded_robot("panda.toml")
+}
+
+/// The embedded planar RRR robot of the paper's Table I.
+pub fn planar_rrr() -> Result<Robot, RobotFileError> {
+    embedded_robot("planar_rrr.toml")
+}

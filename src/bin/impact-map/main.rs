@@ -1,0 +1,38 @@
+//! `impact-map`: command-line front end of the impact-map library.
+//!
+//! Every command prints JSON (or a table) on stdout; on bad input it prints one line on stderr and
+//! exits with code 2.
+
+mod common;
+mod model_cmd;
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(name = "impact-map", version, about = "Post-impact velocity prediction for torque-controlled flexible-joint robots (Rey Arias et al., RA-L)")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Print the model quantities at a configuration as JSON: mass matrix, gravity torques, motor
+    /// inertias, contact-point position and Jacobian.
+    Model(model_cmd::Args),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Model(a) => model_cmd::run(&a),
+    };
+    match result {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("impact-map: error: {e}");
+            ExitCode::from(2)
+        }
+    }
+}

@@ -1,0 +1,37 @@
+//! Frame and point Jacobians with world-aligned axes at the point (Pinocchio's LOCAL_WORLD_ALIGNED).
+//!
+//! Column `j` of the 6 × n Jacobian of a point `p` on body `b` is, for each joint `j` supporting `b`,
+//! linear part `S_j,lin + S_j,ang × p` (the velocity of the point for unit `q̇_j`) and angular part
+//! `S_j,ang`; columns of joints not supporting `b` are zero. Rows: linear x, y, z, then angular x, y, z.
+//! Requires a prior [`forward_kinematics`](super::forward_kinematics).
+
+use super::{Data, kinematics::frame_pose};
+use crate::model::Model;
+use nalgebra::{DMatrix, Vector3};
+
+/// Write the 6 × n Jacobian of the world point `p` rigidly attached to body `body` into `out`
+/// (`body = None`: a point on the fixed base, all zeros).
+pub fn point_jacobian(model: &Model, data: &Data, body: Option<usize>, p: &Vector3<f64>, out: &mut DMatrix<f64>) {
+    debug_assert_eq!(out.shape(), (6, model.nv()));
+    out.fill(0.0);
+    let mut b = body;
+    while let Some(j) = b {
+        let s = &data.motion_subspace[j];
+        let v = s.point_velocity(p);
+        for r in 0..3 {
+            out[(r, j)] = v[r];
+            out[(r + 3, j)] = s.ang[r];
+        }
+        b = model.joints[j].parent;
+    }
+}
+
+/// Write the 6 × n Jacobian of the origin of frame `frame` into `data.jacobian` and return it.
+pub fn frame_jacobian<'a>(model: &Model, data: &'a mut Data, frame: usize) -> &'a DMatrix<f64> {
+    let p = frame_pose(model, data, frame).translation.vector;
+    let body = model.frames[frame].body;
+    let mut jac = std::mem::take(&mut data.jacobian);
+    point_jacobian(model, data, body, &p, &mut jac);
+    data.jacobian = jac;
+    &data.jacobian
+}

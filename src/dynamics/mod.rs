@@ -1,0 +1,72 @@
+//! Rigid-body dynamics of the link side (f64, nalgebra), as free functions on an immutable
+//! [`Model`](crate::model::Model) and a preallocated [`Data`] workspace; no allocation per call.
+//!
+//! All algorithms work in world ("absolute") coordinates at the world origin (Featherstone 2008,
+//! §2.9 and the base-coordinate forms of ch. 5–6): joint motion subspaces, velocities, accelerations,
+//! inertias and forces are world-frame spatial vectors, which makes the recursions short.
+//!
+//! | file | algorithm |
+//! |---|---|
+//! | [`kinematics`] | forward kinematics of all bodies and frames |
+//! | [`jacobian`] | frame and point Jacobians (world-aligned axes at the point) |
+//! | [`crba`](crba()) | composite-rigid-body mass matrix `M(q)` (Featherstone ch. 6) |
+//! | [`rnea`](rnea()) | recursive Newton–Euler inverse dynamics, bias `h(q, q̇)`, gravity `g(q)` (ch. 5) |
+//! | [`forward_dynamics`](forward_dynamics()) | `q̈ = M⁻¹(τ − h)` by Cholesky |
+//! | [`energy`] | kinetic and potential energy |
+
+mod crba;
+mod data;
+mod energy;
+mod forward_dynamics;
+pub mod jacobian;
+pub mod kinematics;
+mod rnea;
+pub mod spatial;
+
+pub use crba::crba;
+pub use data::Data;
+pub use energy::{kinetic_energy, potential_energy};
+pub use forward_dynamics::forward_dynamics;
+pub use jacobian::{frame_jacobian, point_jacobian};
+pub use kinematics::{forward_kinematics, frame_pose};
+pub use rnea::{bias_forces, gravity_torques, rnea};
+
+use crate::model::Model;
+use nalgebra::DVector;
+
+/// A vector argument of the wrong length, or with a non-finite entry.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum InputError {
+    /// Wrong length.
+    #[error("{what} has {got} entries, the model has {expected} joints")]
+    Length {
+        /// Which argument (`q`, `qdot`, …).
+        what: &'static str,
+        /// The model's joint count.
+        expected: usize,
+        /// The argument's length.
+        got: usize,
+    },
+    /// NaN or infinite entry.
+    #[error("{what}[{index}] is not finite ({value})")]
+    NonFinite {
+        /// Which argument.
+        what: &'static str,
+        /// 0-based index.
+        index: usize,
+        /// The value.
+        value: f64,
+    },
+}
+
+/// Check that `v` has one finite entry per joint of `model`.
+pub fn check_vector(model: &Model, what: &'static str, v: &DVector<f64>) -> Result<(), InputError> {
+    if v.len() != model.nv() {
+        return Err(InputError::Length { what, expected: model.nv(), got: v.len() });
+    }
+    match v.iter().position(|x| !x.is_finite()) {
+        Some(index) => Err(InputError::NonFinite { what, index, value: v[index] }),
+        None => Ok(()),
+    }
+}

@@ -1,0 +1,1 @@
+//! The refined impact map, eqs (9)–(16).

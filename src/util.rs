@@ -1,0 +1,45 @@
+//! Small helpers shared by the library and the CLI: atomic file writes and number parsing.
+
+use std::io::Write;
+use std::path::Path;
+
+/// Write `contents` to `path` atomically: write a temporary file beside it, flush it to disk, then
+/// rename it over the target, so a crash or an error never leaves a half-written file.
+pub fn write_atomic(path: &Path, contents: &[u8]) -> std::io::Result<()> {
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    let name = path
+        .file_name()
+        .ok_or_else(|| std::io::Error::new(std::io::ErrorKind::InvalidInput, "path has no file name"))?;
+    let tmp = dir.join(format!(".{}.tmp{}", name.to_string_lossy(), std::process::id()));
+    let result = (|| {
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(contents)?;
+        f.sync_all()?;
+        std::fs::rename(&tmp, path)
+    })();
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result
+}
+
+/// Parse a comma-separated list of finite numbers such as `0,0.5,-1.571`.
+///
+/// Errors name the offending item (1-based) and its text.
+pub fn parse_list(text: &str) -> Result<Vec<f64>, String> {
+    let mut out = Vec::new();
+    for (i, item) in text.split(',').enumerate() {
+        let item = item.trim();
+        let v: f64 = item
+            .parse()
+            .map_err(|_| format!("item {} ({item:?}) is not a number", i + 1))?;
+        if !v.is_finite() {
+            return Err(format!("item {} ({item:?}) is not finite", i + 1));
+        }
+        out.push(v);
+    }
+    Ok(out)
+}
