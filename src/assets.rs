@@ -39,7 +39,12 @@ pub fn embedded_robot(name: &str) -> Result<Robot, RobotFileError> {
     })?;
     Robot::from_toml_str(text, &label, |urdf| {
         let urdf_label = PathBuf::from(format!("<embedded assets/{urdf}>"));
-        match embedded(Path::new(urdf).file_name().and_then(|s| s.to_str()).unwrap_or(urdf)) {
+        match embedded(
+            Path::new(urdf)
+                .file_name()
+                .and_then(|s| s.to_str())
+                .unwrap_or(urdf),
+        ) {
             Some(t) => Ok((t.to_string(), urdf_label)),
             None => Err(RobotFileError::Io {
                 file: urdf_label,

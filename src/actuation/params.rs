@@ -51,11 +51,17 @@ pub struct ActuatorParams {
 impl ActuatorParams {
     /// Diagonal of `B_ρ` [kg·m²].
     pub fn b_rho(&self) -> DVector<f64> {
-        DVector::from_iterator(self.joints.len(), self.joints.iter().map(|j| j.motor_inertia))
+        DVector::from_iterator(
+            self.joints.len(),
+            self.joints.iter().map(|j| j.motor_inertia),
+        )
     }
     /// Diagonal of `B_θ` [kg·m²].
     pub fn b_theta(&self) -> DVector<f64> {
-        DVector::from_iterator(self.joints.len(), self.joints.iter().map(|j| j.apparent_inertia))
+        DVector::from_iterator(
+            self.joints.len(),
+            self.joints.iter().map(|j| j.apparent_inertia),
+        )
     }
     /// Diagonal of `K` [N·m/rad].
     pub fn stiffness(&self) -> DVector<f64> {

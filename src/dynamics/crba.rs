@@ -11,7 +11,11 @@ use nalgebra::{DMatrix, DVector};
 
 /// Compute `M(q)` [kg·m², symmetric positive definite] into `data.mass_matrix` (runs forward
 /// kinematics first) and return it.
-pub fn crba<'a>(model: &Model, data: &'a mut Data, q: &DVector<f64>) -> Result<&'a DMatrix<f64>, InputError> {
+pub fn crba<'a>(
+    model: &Model,
+    data: &'a mut Data,
+    q: &DVector<f64>,
+) -> Result<&'a DMatrix<f64>, InputError> {
     check_vector(model, "q", q)?;
     forward_kinematics_unchecked(model, data, q);
     crba_after_kinematics(model, data);

@@ -4,12 +4,19 @@
 //! `V = −Σ_i m_i gᵀ c_i` (zero at the world origin's height; links fixed to the base are constant and
 //! left out).
 
-use super::{Data, InputError, check_vector, kinematics::forward_kinematics_unchecked, spatial::Motion};
+use super::{
+    Data, InputError, check_vector, kinematics::forward_kinematics_unchecked, spatial::Motion,
+};
 use crate::model::Model;
 use nalgebra::DVector;
 
 /// Kinetic energy [J] of the link side at `(q, q̇)`.
-pub fn kinetic_energy(model: &Model, data: &mut Data, q: &DVector<f64>, qdot: &DVector<f64>) -> Result<f64, InputError> {
+pub fn kinetic_energy(
+    model: &Model,
+    data: &mut Data,
+    q: &DVector<f64>,
+    qdot: &DVector<f64>,
+) -> Result<f64, InputError> {
     check_vector(model, "q", q)?;
     check_vector(model, "qdot", qdot)?;
     forward_kinematics_unchecked(model, data, q);
@@ -27,8 +34,16 @@ pub fn kinetic_energy(model: &Model, data: &mut Data, q: &DVector<f64>, qdot: &D
 }
 
 /// Gravitational potential energy [J] at `q`.
-pub fn potential_energy(model: &Model, data: &mut Data, q: &DVector<f64>) -> Result<f64, InputError> {
+pub fn potential_energy(
+    model: &Model,
+    data: &mut Data,
+    q: &DVector<f64>,
+) -> Result<f64, InputError> {
     check_vector(model, "q", q)?;
     forward_kinematics_unchecked(model, data, q);
-    Ok(-data.inertia_world.iter().map(|b| model.gravity.dot(&b.h)).sum::<f64>())
+    Ok(-data
+        .inertia_world
+        .iter()
+        .map(|b| model.gravity.dot(&b.h))
+        .sum::<f64>())
 }

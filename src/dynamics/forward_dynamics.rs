@@ -1,7 +1,10 @@
 //! Forward dynamics `q̈ = M(q)⁻¹ (τ − h(q, q̇))` of the rigid link side (Featherstone 2008, ch. 6:
 //! CRBA + RNEA + Cholesky), allocation-free: the factorisation reuses a buffer of [`Data`].
 
-use super::{Data, InputError, check_vector, crba::crba_after_kinematics, kinematics::forward_kinematics_unchecked, rnea::rnea_after_kinematics};
+use super::{
+    Data, InputError, check_vector, crba::crba_after_kinematics,
+    kinematics::forward_kinematics_unchecked, rnea::rnea_after_kinematics,
+};
 use crate::model::Model;
 use nalgebra::DVector;
 
@@ -26,7 +29,8 @@ pub fn forward_dynamics<'a>(
     buf.copy_from(&data.mass_matrix);
     // M is symmetric positive definite for a valid model (positive masses, PD inertias); Cholesky
     // cannot fail then.
-    let chol = nalgebra::Cholesky::new(buf).expect("M(q) is positive definite for a validated model");
+    let chol =
+        nalgebra::Cholesky::new(buf).expect("M(q) is positive definite for a validated model");
     chol.solve_mut(&mut data.qddot);
     data.chol = chol.unpack_dirty();
     Ok(&data.qddot)

@@ -11,7 +11,13 @@ use nalgebra::{DMatrix, Vector3};
 
 /// Write the 6 × n Jacobian of the world point `p` rigidly attached to body `body` into `out`
 /// (`body = None`: a point on the fixed base, all zeros).
-pub fn point_jacobian(model: &Model, data: &Data, body: Option<usize>, p: &Vector3<f64>, out: &mut DMatrix<f64>) {
+pub fn point_jacobian(
+    model: &Model,
+    data: &Data,
+    body: Option<usize>,
+    p: &Vector3<f64>,
+    out: &mut DMatrix<f64>,
+) {
     debug_assert_eq!(out.shape(), (6, model.nv()));
     out.fill(0.0);
     let mut b = body;

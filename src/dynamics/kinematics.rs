@@ -1,4 +1,4 @@
-//! Forward kinematics (Featherstone 2008, §4.? joint models; world-frame form).
+//! Forward kinematics (Featherstone 2008, ch. 4 joint models, in world coordinates).
 //!
 //! For body `i` with parent `λ(i)` and joint origin `X_J0` (pose of the joint frame at `q = 0` in the
 //! parent body frame), the world pose is `ᵂT_i = ᵂT_λ(i) · X_J0 · J(q_i)` with `J` a rotation about
@@ -6,13 +6,20 @@
 //! world coordinates at the world origin is `S_i = (a_w, p × a_w)` for a revolute joint through the
 //! world point `p`, and `S_i = (0, a_w)` for a prismatic joint (`a_w` the world-frame axis).
 
-use super::{Data, InputError, check_vector, spatial::{Motion, SpatialInertia}};
+use super::{
+    Data, InputError, check_vector,
+    spatial::{Motion, SpatialInertia},
+};
 use crate::model::{JointKind, Model};
-use nalgebra::{DVector, IsometryMatrix3, Rotation3, Translation3, Vector3};
+use nalgebra::{DVector, IsometryMatrix3, Matrix3, Rotation3, Translation3, Vector3};
 
 /// Compute the world pose of every body, the joints' world motion subspaces and the bodies'
 /// world-frame spatial inertias into `data`.
-pub fn forward_kinematics(model: &Model, data: &mut Data, q: &DVector<f64>) -> Result<(), InputError> {
+pub fn forward_kinematics(
+    model: &Model,
+    data: &mut Data,
+    q: &DVector<f64>,
+) -> Result<(), InputError> {
     check_vector(model, "q", q)?;
     forward_kinematics_unchecked(model, data, q);
     Ok(())
@@ -20,29 +27,62 @@ pub fn forward_kinematics(model: &Model, data: &mut Data, q: &DVector<f64>) -> R
 
 pub(crate) fn forward_kinematics_unchecked(model: &Model, data: &mut Data, q: &DVector<f64>) {
     for (i, joint) in model.joints.iter().enumerate() {
-        let parent = match joint.parent {
-            Some(p) => data.body_pose[p],
-            None => IsometryMatrix3::identity(),
+        let (pr, pp) = match joint.parent {
+            Some(p) => (
+                *data.body_pose[p].rotation.matrix(),
+                data.body_pose[p].translation.vector,
+            ),
+            None => (Matrix3::identity(), Vector3::zeros()),
         };
-        let x = parent * joint.origin;
-        let axis_w: Vector3<f64> = x.rotation * joint.axis.into_inner();
-        let (pose, s) = match joint.kind {
+        // joint frame at q = 0 in world coordinates
+        let xr = pr * joint.origin.rotation.matrix();
+        let xp = pr * joint.origin.translation.vector + pp;
+        let (rot, pos, s) = match joint.kind {
             JointKind::Revolute | JointKind::Continuous => {
-                let r = Rotation3::from_axis_angle(&joint.axis, q[i]);
-                let p = x.translation.vector;
-                (IsometryMatrix3::from_parts(x.translation, x.rotation * r), Motion { ang: axis_w, lin: p.cross(&axis_w) })
+                let a = joint.axis.into_inner();
+                let rot = if a.x == 0.0 && a.y == 0.0 {
+                    // axis ±z (the common URDF case): R · R_z(±q) by columns, no matrix product
+                    let (sn, cs) = (q[i] * a.z.signum()).sin_cos();
+                    let (c0, c1) = (xr.column(0).into_owned(), xr.column(1).into_owned());
+                    Matrix3::from_columns(&[
+                        c0 * cs + c1 * sn,
+                        c1 * cs - c0 * sn,
+                        xr.column(2).into_owned(),
+                    ])
+                } else {
+                    xr * Rotation3::from_axis_angle(&joint.axis, q[i]).matrix()
+                };
+                let axis_w = xr * a;
+                (
+                    rot,
+                    xp,
+                    Motion {
+                        ang: axis_w,
+                        lin: xp.cross(&axis_w),
+                    },
+                )
             }
             JointKind::Prismatic => {
-                let t = Translation3::from(joint.axis.into_inner() * q[i]);
-                (x * t, Motion { ang: Vector3::zeros(), lin: axis_w })
+                let axis_w = xr * joint.axis.into_inner();
+                (
+                    xr,
+                    xp + axis_w * q[i],
+                    Motion {
+                        ang: Vector3::zeros(),
+                        lin: axis_w,
+                    },
+                )
             }
         };
-        data.body_pose[i] = pose;
+        data.body_pose[i] = IsometryMatrix3::from_parts(
+            Translation3::from(pos),
+            Rotation3::from_matrix_unchecked(rot),
+        );
         data.motion_subspace[i] = s;
         let b = &model.bodies[i];
-        let r = pose.rotation.matrix();
-        let c = pose.rotation * b.com + pose.translation.vector;
-        data.inertia_world[i] = SpatialInertia::from_com(b.mass, &c, &(r * b.inertia * r.transpose()));
+        let c = rot * b.com + pos;
+        data.inertia_world[i] =
+            SpatialInertia::from_com(b.mass, &c, &(rot * b.inertia * rot.transpose()));
     }
 }
 

@@ -14,7 +14,7 @@
 //! | [`forward_dynamics`](forward_dynamics()) | `q̈ = M⁻¹(τ − h)` by Cholesky |
 //! | [`energy`] | kinetic and potential energy |
 
-mod crba;
+pub(crate) mod crba;
 mod data;
 mod energy;
 mod forward_dynamics;
@@ -63,10 +63,18 @@ pub enum InputError {
 /// Check that `v` has one finite entry per joint of `model`.
 pub fn check_vector(model: &Model, what: &'static str, v: &DVector<f64>) -> Result<(), InputError> {
     if v.len() != model.nv() {
-        return Err(InputError::Length { what, expected: model.nv(), got: v.len() });
+        return Err(InputError::Length {
+            what,
+            expected: model.nv(),
+            got: v.len(),
+        });
     }
     match v.iter().position(|x| !x.is_finite()) {
-        Some(index) => Err(InputError::NonFinite { what, index, value: v[index] }),
+        Some(index) => Err(InputError::NonFinite {
+            what,
+            index,
+            value: v[index],
+        }),
         None => Ok(()),
     }
 }

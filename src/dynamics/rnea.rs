@@ -6,7 +6,9 @@
 //! `τ_i = S_iᵀ f_i`, `f_λ += f_i`. The result is `τ = M(q) q̈ + h(q, q̇)` of eq (2) (link side, no
 //! spring or motor terms).
 
-use super::{Data, InputError, check_vector, kinematics::forward_kinematics_unchecked, spatial::Motion};
+use super::{
+    Data, InputError, check_vector, kinematics::forward_kinematics_unchecked, spatial::Motion,
+};
 use crate::model::Model;
 use nalgebra::{DVector, Vector3};
 
@@ -27,7 +29,12 @@ pub fn rnea<'a>(
 }
 
 /// Bias forces `h(q, q̇)` = Coriolis, centrifugal and gravity torques [N·m] (RNEA with `q̈ = 0`).
-pub fn bias_forces<'a>(model: &Model, data: &'a mut Data, q: &DVector<f64>, qdot: &DVector<f64>) -> Result<&'a DVector<f64>, InputError> {
+pub fn bias_forces<'a>(
+    model: &Model,
+    data: &'a mut Data,
+    q: &DVector<f64>,
+    qdot: &DVector<f64>,
+) -> Result<&'a DVector<f64>, InputError> {
     check_vector(model, "q", q)?;
     check_vector(model, "qdot", qdot)?;
     forward_kinematics_unchecked(model, data, q);
@@ -36,7 +43,11 @@ pub fn bias_forces<'a>(model: &Model, data: &'a mut Data, q: &DVector<f64>, qdot
 }
 
 /// Gravity torques `g(q)` [N·m] (RNEA with `q̇ = q̈ = 0`).
-pub fn gravity_torques<'a>(model: &Model, data: &'a mut Data, q: &DVector<f64>) -> Result<&'a DVector<f64>, InputError> {
+pub fn gravity_torques<'a>(
+    model: &Model,
+    data: &'a mut Data,
+    q: &DVector<f64>,
+) -> Result<&'a DVector<f64>, InputError> {
     check_vector(model, "q", q)?;
     forward_kinematics_unchecked(model, data, q);
     let zeros = std::mem::take(&mut data.zeros);
@@ -47,17 +58,36 @@ pub fn gravity_torques<'a>(model: &Model, data: &'a mut Data, q: &DVector<f64>) 
 
 /// RNEA on the kinematics already in `data`. `qddot = None` means zero; `with_gravity = false` drops
 /// the gravity term (gives the velocity-product terms alone).
-pub(crate) fn rnea_after_kinematics(model: &Model, data: &mut Data, qdot: &DVector<f64>, qddot: Option<&DVector<f64>>, with_gravity: bool) {
+pub(crate) fn rnea_after_kinematics(
+    model: &Model,
+    data: &mut Data,
+    qdot: &DVector<f64>,
+    qddot: Option<&DVector<f64>>,
+    with_gravity: bool,
+) {
     let n = model.nv();
-    let a0 = Motion { ang: Vector3::zeros(), lin: if with_gravity { -model.gravity } else { Vector3::zeros() } };
+    let a0 = Motion {
+        ang: Vector3::zeros(),
+        lin: if with_gravity {
+            -model.gravity
+        } else {
+            Vector3::zeros()
+        },
+    };
     for i in 0..n {
         let s = data.motion_subspace[i];
         let (vp, ap) = match model.joints[i].parent {
             Some(p) => (data.velocity[p], data.acceleration[p]),
             None => (Motion::zero(), a0),
         };
-        let sqd = Motion { ang: s.ang * qdot[i], lin: s.lin * qdot[i] };
-        let v = Motion { ang: vp.ang + sqd.ang, lin: vp.lin + sqd.lin };
+        let sqd = Motion {
+            ang: s.ang * qdot[i],
+            lin: s.lin * qdot[i],
+        };
+        let v = Motion {
+            ang: vp.ang + sqd.ang,
+            lin: vp.lin + sqd.lin,
+        };
         let mut a = ap.add_scaled(&v.cross_motion(&sqd), 1.0);
         if let Some(qdd) = qddot {
             a = a.add_scaled(&s, qdd[i]);

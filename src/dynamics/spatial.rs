@@ -34,17 +34,26 @@ impl Motion {
     /// `self + other * s`.
     #[inline]
     pub fn add_scaled(&self, other: &Motion, s: f64) -> Motion {
-        Motion { ang: self.ang + other.ang * s, lin: self.lin + other.lin * s }
+        Motion {
+            ang: self.ang + other.ang * s,
+            lin: self.lin + other.lin * s,
+        }
     }
     /// Motion cross product `self ×ₘ m` (Featherstone eq 2.31).
     #[inline]
     pub fn cross_motion(&self, m: &Motion) -> Motion {
-        Motion { ang: self.ang.cross(&m.ang), lin: self.ang.cross(&m.lin) + self.lin.cross(&m.ang) }
+        Motion {
+            ang: self.ang.cross(&m.ang),
+            lin: self.ang.cross(&m.lin) + self.lin.cross(&m.ang),
+        }
     }
     /// Force cross product `self ×* f` (Featherstone eq 2.32).
     #[inline]
     pub fn cross_force(&self, f: &Force) -> Force {
-        Force { ang: self.ang.cross(&f.ang) + self.lin.cross(&f.lin), lin: self.ang.cross(&f.lin) }
+        Force {
+            ang: self.ang.cross(&f.ang) + self.lin.cross(&f.lin),
+            lin: self.ang.cross(&f.lin),
+        }
     }
     /// Power pairing `m · f`.
     #[inline]
@@ -86,14 +95,23 @@ impl Default for SpatialInertia {
 impl SpatialInertia {
     /// The zero inertia.
     pub fn zero() -> Self {
-        Self { mass: 0.0, h: Vector3::zeros(), i_o: Matrix3::zeros() }
+        Self {
+            mass: 0.0,
+            h: Vector3::zeros(),
+            i_o: Matrix3::zeros(),
+        }
     }
 
     /// A body of mass `m` with centre of mass `c` and barycentric inertia `i_com` (same axes), both in
     /// the frame in which the result is expressed. `I_O = I_c + m (|c|² 1 − c cᵀ)` (parallel axes).
+    #[inline]
     pub fn from_com(mass: f64, c: &Vector3<f64>, i_com: &Matrix3<f64>) -> Self {
         let i_o = i_com + (Matrix3::identity() * c.norm_squared() - c * c.transpose()) * mass;
-        Self { mass, h: c * mass, i_o }
+        Self {
+            mass,
+            h: c * mass,
+            i_o,
+        }
     }
 
     /// Apply to a motion: momentum `(H_O, L) = (I_O ω + h × v_O, m v_O + ω × h)`
@@ -116,6 +134,10 @@ impl SpatialInertia {
 
     /// Centre of mass `h / m` (the origin for a massless inertia).
     pub fn com(&self) -> Vector3<f64> {
-        if self.mass > 0.0 { self.h / self.mass } else { Vector3::zeros() }
+        if self.mass > 0.0 {
+            self.h / self.mass
+        } else {
+            Vector3::zeros()
+        }
     }
 }

@@ -24,7 +24,9 @@ pub enum ModelError {
         message: String,
     },
     /// A joint type impact-map does not model (floating, planar, spherical).
-    #[error("{file}: joint '{joint}' has type '{kind}', which is not supported (use revolute, continuous, prismatic or fixed)")]
+    #[error(
+        "{file}: joint '{joint}' has type '{kind}', which is not supported (use revolute, continuous, prismatic or fixed)"
+    )]
     UnsupportedJointType {
         /// The file.
         file: PathBuf,
@@ -76,7 +78,9 @@ pub enum ModelError {
         roots: Vec<String>,
     },
     /// A moving body (a link moved by a joint, with the links fixed to it) has no positive mass.
-    #[error("{file}: link '{link}' is moved by joint '{joint}' but its mass is {mass} kg (with the links fixed to it); a moving body needs an <inertial> with positive mass")]
+    #[error(
+        "{file}: link '{link}' is moved by joint '{joint}' but its mass is {mass} kg (with the links fixed to it); a moving body needs an <inertial> with positive mass"
+    )]
     NonPositiveMass {
         /// The file.
         file: PathBuf,
@@ -98,7 +102,9 @@ pub enum ModelError {
         mass: f64,
     },
     /// An inertia tensor that is not physical.
-    #[error("{file}: link '{link}': inertia tensor {reason} (principal moments {principal:?} kg m^2)")]
+    #[error(
+        "{file}: link '{link}': inertia tensor {reason} (principal moments {principal:?} kg m^2)"
+    )]
     InvalidInertia {
         /// The file.
         file: PathBuf,

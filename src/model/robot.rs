@@ -20,7 +20,9 @@
 //! ```
 
 use super::{Model, RobotFileError, from_urdf_str};
-use crate::actuation::{ActuatorParams, DEFAULT_SENSOR_CUTOFF_HZ, DEFAULT_TORQUE_LOOP_HZ, JointActuator};
+use crate::actuation::{
+    ActuatorParams, DEFAULT_SENSOR_CUTOFF_HZ, DEFAULT_TORQUE_LOOP_HZ, JointActuator,
+};
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 
@@ -87,11 +89,16 @@ pub struct Robot {
 impl Robot {
     /// Load a robot file; its `urdf` path is resolved relative to the file's directory.
     pub fn from_file(path: &Path) -> Result<Robot, RobotFileError> {
-        let text = std::fs::read_to_string(path).map_err(|source| RobotFileError::Io { file: path.to_path_buf(), source })?;
+        let text = std::fs::read_to_string(path).map_err(|source| RobotFileError::Io {
+            file: path.to_path_buf(),
+            source,
+        })?;
         let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
         Robot::from_toml_str(&text, path, |urdf| {
             let p = dir.join(urdf);
-            std::fs::read_to_string(&p).map(|t| (t, p.clone())).map_err(|source| RobotFileError::Io { file: p, source })
+            std::fs::read_to_string(&p)
+                .map(|t| (t, p.clone()))
+                .map_err(|source| RobotFileError::Io { file: p, source })
         })
     }
 
@@ -102,29 +109,55 @@ impl Robot {
         file: &Path,
         resolve_urdf: impl FnOnce(&str) -> Result<(String, PathBuf), RobotFileError>,
     ) -> Result<Robot, RobotFileError> {
-        let rf: RobotFile =
-            toml::from_str(text).map_err(|e| RobotFileError::Toml { file: file.to_path_buf(), message: e.to_string().trim_end().replace('\n', " | ") })?;
+        let rf: RobotFile = toml::from_str(text).map_err(|e| RobotFileError::Toml {
+            file: file.to_path_buf(),
+            message: e.to_string().trim_end().replace('\n', " | "),
+        })?;
         let (urdf_text, urdf_path) = resolve_urdf(&rf.urdf)?;
         let model = from_urdf_str(&urdf_text, &urdf_path)?;
         let file_buf = file.to_path_buf();
-        let bad_value = |parameter: &'static str, value: f64, reason: &str| RobotFileError::InvalidValue {
-            file: file_buf.clone(),
-            parameter,
-            value,
-            reason: reason.to_string(),
-        };
+        let bad_value =
+            |parameter: &'static str, value: f64, reason: &str| RobotFileError::InvalidValue {
+                file: file_buf.clone(),
+                parameter,
+                value,
+                reason: reason.to_string(),
+            };
         if !(rf.end_effector_radius.is_finite() && rf.end_effector_radius > 0.0) {
-            return Err(bad_value("end_effector_radius", rf.end_effector_radius, "must be a positive length in metres"));
+            return Err(bad_value(
+                "end_effector_radius",
+                rf.end_effector_radius,
+                "must be a positive length in metres",
+            ));
         }
-        let frame = model
-            .frame_index(&rf.contact_frame)
-            .ok_or_else(|| RobotFileError::UnknownFrame { file: file.to_path_buf(), frame: rf.contact_frame.clone() })?;
+        let frame =
+            model
+                .frame_index(&rf.contact_frame)
+                .ok_or_else(|| RobotFileError::UnknownFrame {
+                    file: file.to_path_buf(),
+                    frame: rf.contact_frame.clone(),
+                })?;
         if model.frames()[frame].body.is_none() {
-            return Err(RobotFileError::UnknownFrame { file: file.to_path_buf(), frame: format!("{} (fixed to the base, so it cannot make contact)", rf.contact_frame) });
+            return Err(RobotFileError::UnknownFrame {
+                file: file.to_path_buf(),
+                frame: format!(
+                    "{} (fixed to the base, so it cannot make contact)",
+                    rf.contact_frame
+                ),
+            });
         }
-        let default_cutoff = rf.actuator_defaults.sensor_cutoff_hz.unwrap_or(DEFAULT_SENSOR_CUTOFF_HZ);
-        let default_rate = rf.actuator_defaults.torque_loop_hz.unwrap_or(DEFAULT_TORQUE_LOOP_HZ);
-        for (v, p) in [(default_cutoff, "actuator_defaults.sensor_cutoff_hz"), (default_rate, "actuator_defaults.torque_loop_hz")] {
+        let default_cutoff = rf
+            .actuator_defaults
+            .sensor_cutoff_hz
+            .unwrap_or(DEFAULT_SENSOR_CUTOFF_HZ);
+        let default_rate = rf
+            .actuator_defaults
+            .torque_loop_hz
+            .unwrap_or(DEFAULT_TORQUE_LOOP_HZ);
+        for (v, p) in [
+            (default_cutoff, "actuator_defaults.sensor_cutoff_hz"),
+            (default_rate, "actuator_defaults.torque_loop_hz"),
+        ] {
             if !(v.is_finite() && v > 0.0) {
                 return Err(bad_value(p, v, "must be a positive frequency in Hz"));
             }
@@ -132,20 +165,32 @@ impl Robot {
 
         let mut slots: Vec<Option<JointActuator>> = vec![None; model.nv()];
         for e in rf.joint {
-            let joint_err = |problem: &str| RobotFileError::Joint { file: file.to_path_buf(), joint: e.name.clone(), problem: problem.to_string() };
-            let idx = model.joint_index(&e.name).ok_or_else(|| joint_err("is not a moving joint of the URDF"))?;
+            let joint_err = |problem: &str| RobotFileError::Joint {
+                file: file.to_path_buf(),
+                joint: e.name.clone(),
+                problem: problem.to_string(),
+            };
+            let idx = model
+                .joint_index(&e.name)
+                .ok_or_else(|| joint_err("is not a moving joint of the URDF"))?;
             if slots[idx].is_some() {
                 return Err(joint_err("is given twice"));
             }
-            let bad = |parameter: &'static str, value: f64, reason: &str| RobotFileError::InvalidParameter {
-                file: file.to_path_buf(),
-                joint: e.name.clone(),
-                parameter,
-                value,
-                reason: reason.to_string(),
+            let bad = |parameter: &'static str, value: f64, reason: &str| {
+                RobotFileError::InvalidParameter {
+                    file: file.to_path_buf(),
+                    joint: e.name.clone(),
+                    parameter,
+                    value,
+                    reason: reason.to_string(),
+                }
             };
             let positive = |parameter: &'static str, value: f64| {
-                if value.is_finite() && value > 0.0 { Ok(value) } else { Err(bad(parameter, value, "must be finite and > 0")) }
+                if value.is_finite() && value > 0.0 {
+                    Ok(value)
+                } else {
+                    Err(bad(parameter, value, "must be finite and > 0"))
+                }
             };
             let stiffness = positive("stiffness", e.stiffness)?;
             if !(e.damping.is_finite() && e.damping >= 0.0) {
@@ -153,8 +198,16 @@ impl Robot {
             }
             let motor_inertia = positive("motor_inertia", e.motor_inertia)?;
             let (torque_gain, apparent_inertia) = match (e.torque_gain, e.apparent_inertia) {
-                (Some(_), Some(_)) => return Err(joint_err("gives both torque_gain and apparent_inertia; give one (the other follows from eq 4: b_theta = b_rho / (1 + k_T))")),
-                (None, None) => return Err(joint_err("needs torque_gain (K_T) or apparent_inertia (B_theta)")),
+                (Some(_), Some(_)) => {
+                    return Err(joint_err(
+                        "gives both torque_gain and apparent_inertia; give one (the other follows from eq 4: b_theta = b_rho / (1 + k_T))",
+                    ));
+                }
+                (None, None) => {
+                    return Err(joint_err(
+                        "needs torque_gain (K_T) or apparent_inertia (B_theta)",
+                    ));
+                }
                 (Some(kt), None) => {
                     let kt = positive("torque_gain", kt)?;
                     (kt, motor_inertia / (1.0 + kt))
@@ -162,13 +215,23 @@ impl Robot {
                 (None, Some(bt)) => {
                     let bt = positive("apparent_inertia", bt)?;
                     if bt >= motor_inertia {
-                        return Err(bad("apparent_inertia", bt, &format!("must be below motor_inertia = {motor_inertia} (b_theta < b_rho)")));
+                        return Err(bad(
+                            "apparent_inertia",
+                            bt,
+                            &format!(
+                                "must be below motor_inertia = {motor_inertia} (b_theta < b_rho)"
+                            ),
+                        ));
                     }
                     (motor_inertia / bt - 1.0, bt)
                 }
             };
-            let sensor_cutoff_hz = positive("sensor_cutoff_hz", e.sensor_cutoff_hz.unwrap_or(default_cutoff))?;
-            let torque_loop_hz = positive("torque_loop_hz", e.torque_loop_hz.unwrap_or(default_rate))?;
+            let sensor_cutoff_hz = positive(
+                "sensor_cutoff_hz",
+                e.sensor_cutoff_hz.unwrap_or(default_cutoff),
+            )?;
+            let torque_loop_hz =
+                positive("torque_loop_hz", e.torque_loop_hz.unwrap_or(default_rate))?;
             slots[idx] = Some(JointActuator {
                 joint: e.name.clone(),
                 stiffness,
@@ -184,12 +247,21 @@ impl Robot {
         for (i, s) in slots.into_iter().enumerate() {
             match s {
                 Some(a) => joints.push(a),
-                None => return Err(RobotFileError::MissingJoint { file: file.to_path_buf(), joint: model.joints()[i].name.clone() }),
+                None => {
+                    return Err(RobotFileError::MissingJoint {
+                        file: file.to_path_buf(),
+                        joint: model.joints()[i].name.clone(),
+                    });
+                }
             }
         }
         Ok(Robot {
             name: rf.name.unwrap_or_else(|| model.name().to_string()),
-            contact: ContactSpec { frame, frame_name: rf.contact_frame, radius: rf.end_effector_radius },
+            contact: ContactSpec {
+                frame,
+                frame_name: rf.contact_frame,
+                radius: rf.end_effector_radius,
+            },
             model,
             actuators: ActuatorParams { joints },
             source: file.display().to_string(),

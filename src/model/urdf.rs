@@ -6,7 +6,10 @@
 //! and inertials, zero axes, inverted limits, negative masses, moving bodies without positive mass, and
 //! inertia tensors that are not positive definite or violate the triangle inequality.
 
-use super::{Body, Frame, Geometry, Joint, JointKind, JointLimits, Model, ModelError, STANDARD_GRAVITY, Shape};
+use super::{
+    Body, Frame, Geometry, Joint, JointKind, JointLimits, Model, ModelError, STANDARD_GRAVITY,
+    Shape,
+};
 use crate::dynamics::spatial::SpatialInertia;
 use nalgebra::{IsometryMatrix3, Matrix3, Rotation3, Translation3, Unit, Vector3};
 use std::collections::HashMap;
@@ -17,7 +20,10 @@ const TRIANGLE_TOLERANCE: f64 = 1e-9;
 
 /// Load a model from a URDF file.
 pub fn from_urdf_file(path: &Path) -> Result<Model, ModelError> {
-    let text = std::fs::read_to_string(path).map_err(|source| ModelError::Io { file: path.to_path_buf(), source })?;
+    let text = std::fs::read_to_string(path).map_err(|source| ModelError::Io {
+        file: path.to_path_buf(),
+        source,
+    })?;
     from_urdf_str(&text, path)
 }
 
@@ -29,8 +35,18 @@ pub fn from_urdf_str(text: &str, file: &Path) -> Result<Model, ModelError> {
     let parsed = std::panic::catch_unwind(|| urdf_rs::read_from_string(text));
     let robot = match parsed {
         Ok(Ok(r)) => r,
-        Ok(Err(e)) => return Err(ModelError::Parse { file, message: e.to_string() }),
-        Err(_) => return Err(ModelError::Parse { file, message: "the XML parser failed on this input".into() }),
+        Ok(Err(e)) => {
+            return Err(ModelError::Parse {
+                file,
+                message: e.to_string(),
+            });
+        }
+        Err(_) => {
+            return Err(ModelError::Parse {
+                file,
+                message: "the XML parser failed on this input".into(),
+            });
+        }
     };
     Builder { file }.build(&robot)
 }
@@ -47,7 +63,11 @@ fn pose(p: &urdf_rs::Pose) -> IsometryMatrix3<f64> {
 impl Builder {
     fn finite(&self, element: impl FnOnce() -> String, values: &[f64]) -> Result<(), ModelError> {
         match values.iter().find(|v| !v.is_finite()) {
-            Some(&value) => Err(ModelError::NonFinite { file: self.file.clone(), element: element(), value }),
+            Some(&value) => Err(ModelError::NonFinite {
+                file: self.file.clone(),
+                element: element(),
+                value,
+            }),
             None => Ok(()),
         }
     }
@@ -62,7 +82,11 @@ impl Builder {
         let mut link_index: HashMap<&str, usize> = HashMap::new();
         for (i, l) in robot.links.iter().enumerate() {
             if link_index.insert(l.name.as_str(), i).is_some() {
-                return Err(ModelError::DuplicateName { file: file.clone(), kind: "link", name: l.name.clone() });
+                return Err(ModelError::DuplicateName {
+                    file: file.clone(),
+                    kind: "link",
+                    name: l.name.clone(),
+                });
             }
         }
         let mut joint_names: HashMap<&str, ()> = HashMap::new();
@@ -71,7 +95,11 @@ impl Builder {
         let mut children: Vec<Vec<usize>> = vec![Vec::new(); robot.links.len()];
         for (ji, j) in robot.joints.iter().enumerate() {
             if joint_names.insert(j.name.as_str(), ()).is_some() {
-                return Err(ModelError::DuplicateName { file: file.clone(), kind: "joint", name: j.name.clone() });
+                return Err(ModelError::DuplicateName {
+                    file: file.clone(),
+                    kind: "joint",
+                    name: j.name.clone(),
+                });
             }
             use urdf_rs::JointType as T;
             match j.joint_type {
@@ -81,12 +109,15 @@ impl Builder {
                 T::Spherical => return Err(self.unsupported(j, "spherical")),
             }
             let lookup = |role: &'static str, name: &str| {
-                link_index.get(name).copied().ok_or_else(|| ModelError::UnknownLink {
-                    file: file.clone(),
-                    joint: j.name.clone(),
-                    role,
-                    link: name.to_string(),
-                })
+                link_index
+                    .get(name)
+                    .copied()
+                    .ok_or_else(|| ModelError::UnknownLink {
+                        file: file.clone(),
+                        joint: j.name.clone(),
+                        role,
+                        link: name.to_string(),
+                    })
             };
             let p = lookup("parent", &j.parent.link)?;
             let c = lookup("child", &j.child.link)?;
@@ -104,43 +135,83 @@ impl Builder {
             if j.joint_type != T::Fixed {
                 self.finite(|| format!("joint '{}' <axis xyz>", j.name), &j.axis.xyz[..])?;
                 let lim = &j.limit;
-                for (v, what) in [(lim.lower, "lower"), (lim.upper, "upper"), (lim.velocity, "velocity"), (lim.effort, "effort")] {
+                for (v, what) in [
+                    (lim.lower, "lower"),
+                    (lim.upper, "upper"),
+                    (lim.velocity, "velocity"),
+                    (lim.effort, "effort"),
+                ] {
                     if v.is_nan() {
-                        return Err(ModelError::NonFinite { file: file.clone(), element: format!("joint '{}' <limit {what}>", j.name), value: v });
+                        return Err(ModelError::NonFinite {
+                            file: file.clone(),
+                            element: format!("joint '{}' <limit {what}>", j.name),
+                            value: v,
+                        });
                     }
                 }
                 if j.joint_type != T::Continuous && lim.lower > lim.upper {
-                    return Err(ModelError::InvalidLimits { file: file.clone(), joint: j.name.clone(), lower: lim.lower, upper: lim.upper });
+                    return Err(ModelError::InvalidLimits {
+                        file: file.clone(),
+                        joint: j.name.clone(),
+                        lower: lim.lower,
+                        upper: lim.upper,
+                    });
                 }
                 let a = Vector3::new(j.axis.xyz[0], j.axis.xyz[1], j.axis.xyz[2]);
                 if a.norm() < 1e-12 {
-                    return Err(ModelError::ZeroAxis { file: file.clone(), joint: j.name.clone() });
+                    return Err(ModelError::ZeroAxis {
+                        file: file.clone(),
+                        joint: j.name.clone(),
+                    });
                 }
             }
         }
-        let roots: Vec<usize> = (0..robot.links.len()).filter(|&i| parent_joint[i].is_none()).collect();
+        let roots: Vec<usize> = (0..robot.links.len())
+            .filter(|&i| parent_joint[i].is_none())
+            .collect();
         if roots.len() != 1 {
-            return Err(ModelError::Roots { file: file.clone(), roots: roots.iter().map(|&i| robot.links[i].name.clone()).collect() });
+            return Err(ModelError::Roots {
+                file: file.clone(),
+                roots: roots.iter().map(|&i| robot.links[i].name.clone()).collect(),
+            });
         }
 
         // Depth-first pre-order traversal from the root (children in file order): a moving joint gets
         // its body index when its child link is visited, so parents precede children.
         enum Via {
-            Fixed { body: Option<usize>, placement: IsometryMatrix3<f64> },
-            Moving { joint: usize, parent: Option<usize>, origin: IsometryMatrix3<f64> },
+            Fixed {
+                body: Option<usize>,
+                placement: IsometryMatrix3<f64>,
+            },
+            Moving {
+                joint: usize,
+                parent: Option<usize>,
+                origin: IsometryMatrix3<f64>,
+            },
         }
         let mut joints: Vec<Joint> = Vec::new();
         let mut link_body: Vec<Option<usize>> = vec![None; robot.links.len()];
-        let mut link_placement: Vec<IsometryMatrix3<f64>> = vec![IsometryMatrix3::identity(); robot.links.len()];
+        let mut link_placement: Vec<IsometryMatrix3<f64>> =
+            vec![IsometryMatrix3::identity(); robot.links.len()];
         let mut visited = vec![false; robot.links.len()];
         let mut frame_order: Vec<usize> = Vec::new();
-        let mut stack = vec![(roots[0], Via::Fixed { body: None, placement: IsometryMatrix3::identity() })];
+        let mut stack = vec![(
+            roots[0],
+            Via::Fixed {
+                body: None,
+                placement: IsometryMatrix3::identity(),
+            },
+        )];
         while let Some((l, via)) = stack.pop() {
             visited[l] = true;
             frame_order.push(l);
             let (body, placement) = match via {
                 Via::Fixed { body, placement } => (body, placement),
-                Via::Moving { joint, parent, origin } => {
+                Via::Moving {
+                    joint,
+                    parent,
+                    origin,
+                } => {
                     let j = &robot.joints[joint];
                     let kind = match j.joint_type {
                         urdf_rs::JointType::Revolute => JointKind::Revolute,
@@ -149,15 +220,27 @@ impl Builder {
                     };
                     let lim = &j.limit;
                     let unlimited = |v: f64| if v > 0.0 { v } else { f64::INFINITY };
-                    let (lower, upper) =
-                        if kind == JointKind::Continuous { (f64::NEG_INFINITY, f64::INFINITY) } else { (lim.lower, lim.upper) };
+                    let (lower, upper) = if kind == JointKind::Continuous {
+                        (f64::NEG_INFINITY, f64::INFINITY)
+                    } else {
+                        (lim.lower, lim.upper)
+                    };
                     joints.push(Joint {
                         name: j.name.clone(),
                         kind,
                         parent,
                         origin,
-                        axis: Unit::new_normalize(Vector3::new(j.axis.xyz[0], j.axis.xyz[1], j.axis.xyz[2])),
-                        limits: JointLimits { lower, upper, velocity: unlimited(lim.velocity), effort: unlimited(lim.effort) },
+                        axis: Unit::new_normalize(Vector3::new(
+                            j.axis.xyz[0],
+                            j.axis.xyz[1],
+                            j.axis.xyz[2],
+                        )),
+                        limits: JointLimits {
+                            lower,
+                            upper,
+                            velocity: unlimited(lim.velocity),
+                            effort: unlimited(lim.effort),
+                        },
                         child_link: j.child.link.clone(),
                     });
                     (Some(joints.len() - 1), IsometryMatrix3::identity())
@@ -171,16 +254,26 @@ impl Builder {
                 let c = link_index[j.child.link.as_str()];
                 let origin = placement * pose(&j.origin);
                 let via = if j.joint_type == urdf_rs::JointType::Fixed {
-                    Via::Fixed { body, placement: origin }
+                    Via::Fixed {
+                        body,
+                        placement: origin,
+                    }
                 } else {
-                    Via::Moving { joint: ji, parent: body, origin }
+                    Via::Moving {
+                        joint: ji,
+                        parent: body,
+                        origin,
+                    }
                 };
                 stack.push((c, via));
             }
         }
         if visited.iter().any(|v| !v) {
             // links unreachable from the single root form a loop
-            return Err(ModelError::Roots { file: file.clone(), roots: Vec::new() });
+            return Err(ModelError::Roots {
+                file: file.clone(),
+                roots: Vec::new(),
+            });
         }
         let link_body_final = link_body;
         if joints.is_empty() {
@@ -190,39 +283,54 @@ impl Builder {
         // Frames and inertias.
         let n = joints.len();
         let mut acc = vec![SpatialInertia::zero(); n];
-        let mut has_inertial = vec![false; n];
         let mut frames = Vec::with_capacity(robot.links.len());
         let mut frame_of_link = vec![0usize; robot.links.len()];
         for &l in &frame_order {
             let link = &robot.links[l];
             frame_of_link[l] = frames.len();
-            frames.push(Frame { name: link.name.clone(), body: link_body_final[l], placement: link_placement[l] });
+            frames.push(Frame {
+                name: link.name.clone(),
+                body: link_body_final[l],
+                placement: link_placement[l],
+            });
             let inr = &link.inertial;
             let what = format!("link '{}'", link.name);
             self.finite_pose(&format!("{what} <inertial>"), &inr.origin)?;
             let i = &inr.inertia;
             self.finite(|| format!("{what} <mass>"), &[inr.mass.value])?;
-            self.finite(|| format!("{what} <inertia>"), &[i.ixx, i.ixy, i.ixz, i.iyy, i.iyz, i.izz])?;
+            self.finite(
+                || format!("{what} <inertia>"),
+                &[i.ixx, i.ixy, i.ixz, i.iyy, i.iyz, i.izz],
+            )?;
             if inr.mass.value < 0.0 {
-                return Err(ModelError::NegativeMass { file: file.clone(), link: link.name.clone(), mass: inr.mass.value });
+                return Err(ModelError::NegativeMass {
+                    file: file.clone(),
+                    link: link.name.clone(),
+                    mass: inr.mass.value,
+                });
             }
-            let tensor = Matrix3::new(i.ixx, i.ixy, i.ixz, i.ixy, i.iyy, i.iyz, i.ixz, i.iyz, i.izz);
+            let tensor = Matrix3::new(
+                i.ixx, i.ixy, i.ixz, i.ixy, i.iyy, i.iyz, i.ixz, i.iyz, i.izz,
+            );
             if inr.mass.value > 0.0 {
                 self.check_inertia(&link.name, &tensor)?;
             }
-            if let Some(b) = link_body_final[l] {
-                if inr.mass.value > 0.0 {
-                    let in_body = link_placement[l] * pose(&inr.origin);
-                    let r = in_body.rotation.matrix();
-                    let c = in_body.translation.vector;
-                    acc[b].add(&SpatialInertia::from_com(inr.mass.value, &c, &(r * tensor * r.transpose())));
-                    has_inertial[b] = true;
-                }
+            if let Some(b) = link_body_final[l]
+                && inr.mass.value > 0.0
+            {
+                let in_body = link_placement[l] * pose(&inr.origin);
+                let r = in_body.rotation.matrix();
+                let c = in_body.translation.vector;
+                acc[b].add(&SpatialInertia::from_com(
+                    inr.mass.value,
+                    &c,
+                    &(r * tensor * r.transpose()),
+                ));
             }
         }
         let mut bodies = Vec::with_capacity(n);
         for (b, s) in acc.iter().enumerate() {
-            if !(s.mass > 0.0) {
+            if s.mass <= 0.0 {
                 return Err(ModelError::NonPositiveMass {
                     file: file.clone(),
                     link: joints[b].child_link.clone(),
@@ -231,9 +339,14 @@ impl Builder {
                 });
             }
             let c = s.com();
-            let i_com = s.i_o - (Matrix3::identity() * c.norm_squared() - c * c.transpose()) * s.mass;
+            let i_com =
+                s.i_o - (Matrix3::identity() * c.norm_squared() - c * c.transpose()) * s.mass;
             let i_com = (i_com + i_com.transpose()) * 0.5;
-            bodies.push(Body { mass: s.mass, com: c, inertia: i_com });
+            bodies.push(Body {
+                mass: s.mass,
+                com: c,
+                inertia: i_com,
+            });
         }
         let total_mass = bodies.iter().map(|b| b.mass).sum();
 
@@ -244,16 +357,38 @@ impl Builder {
                 let items: Vec<(&urdf_rs::Pose, &urdf_rs::Geometry, Option<[f64; 4]>)> = if visual {
                     link.visual
                         .iter()
-                        .map(|v| (&v.origin, &v.geometry, v.material.as_ref().and_then(|m| m.color.as_ref()).map(|c| c.rgba.0).or_else(|| material_color(robot, v))))
+                        .map(|v| {
+                            (
+                                &v.origin,
+                                &v.geometry,
+                                v.material
+                                    .as_ref()
+                                    .and_then(|m| m.color.as_ref())
+                                    .map(|c| c.rgba.0)
+                                    .or_else(|| material_color(robot, v)),
+                            )
+                        })
                         .collect()
                 } else {
-                    link.collision.iter().map(|c| (&c.origin, &c.geometry, None)).collect()
+                    link.collision
+                        .iter()
+                        .map(|c| (&c.origin, &c.geometry, None))
+                        .collect()
                 };
-                let what = format!("link '{}' <{}>", link.name, if visual { "visual" } else { "collision" });
+                let what = format!(
+                    "link '{}' <{}>",
+                    link.name,
+                    if visual { "visual" } else { "collision" }
+                );
                 for (origin, g, rgba) in items {
                     self.finite_pose(&what, origin)?;
                     let geometry = self.geometry(&what, g)?;
-                    out.push(Shape { frame: frame_of_link[l], origin: pose(origin), geometry, rgba });
+                    out.push(Shape {
+                        frame: frame_of_link[l],
+                        origin: pose(origin),
+                        geometry,
+                        rgba,
+                    });
                 }
             }
             Ok(out)
@@ -275,19 +410,46 @@ impl Builder {
     }
 
     fn unsupported(&self, j: &urdf_rs::Joint, kind: &str) -> ModelError {
-        ModelError::UnsupportedJointType { file: self.file.clone(), joint: j.name.clone(), kind: kind.to_string() }
+        ModelError::UnsupportedJointType {
+            file: self.file.clone(),
+            joint: j.name.clone(),
+            kind: kind.to_string(),
+        }
     }
 
     fn geometry(&self, what: &str, g: &urdf_rs::Geometry) -> Result<Geometry, ModelError> {
         use urdf_rs::Geometry as G;
         let (geom, nums): (Geometry, Vec<f64>) = match g {
-            G::Box { size } => (Geometry::Box { size: Vector3::new(size[0], size[1], size[2]) }, size.to_vec()),
-            G::Cylinder { radius, length } => (Geometry::Cylinder { radius: *radius, length: *length }, vec![*radius, *length]),
-            G::Capsule { radius, length } => (Geometry::Capsule { radius: *radius, length: *length }, vec![*radius, *length]),
+            G::Box { size } => (
+                Geometry::Box {
+                    size: Vector3::new(size[0], size[1], size[2]),
+                },
+                size.to_vec(),
+            ),
+            G::Cylinder { radius, length } => (
+                Geometry::Cylinder {
+                    radius: *radius,
+                    length: *length,
+                },
+                vec![*radius, *length],
+            ),
+            G::Capsule { radius, length } => (
+                Geometry::Capsule {
+                    radius: *radius,
+                    length: *length,
+                },
+                vec![*radius, *length],
+            ),
             G::Sphere { radius } => (Geometry::Sphere { radius: *radius }, vec![*radius]),
             G::Mesh { filename, scale } => {
                 let s = scale.map(|s| s.0).unwrap_or([1.0; 3]);
-                (Geometry::Mesh { filename: filename.clone(), scale: Vector3::new(s[0], s[1], s[2]) }, s.to_vec())
+                (
+                    Geometry::Mesh {
+                        filename: filename.clone(),
+                        scale: Vector3::new(s[0], s[1], s[2]),
+                    },
+                    s.to_vec(),
+                )
             }
         };
         self.finite(|| format!("{what} <geometry>"), &nums)?;
@@ -300,8 +462,13 @@ impl Builder {
         let eig = tensor.symmetric_eigen();
         let mut p = [eig.eigenvalues[0], eig.eigenvalues[1], eig.eigenvalues[2]];
         p.sort_by(|a, b| a.total_cmp(b));
-        let err = |reason| ModelError::InvalidInertia { file: self.file.clone(), link: link.to_string(), reason, principal: p };
-        if !(p[0] > 0.0) {
+        let err = |reason| ModelError::InvalidInertia {
+            file: self.file.clone(),
+            link: link.to_string(),
+            reason,
+            principal: p,
+        };
+        if p[0] <= 0.0 {
             return Err(err("is not positive definite"));
         }
         if p[2] > (p[0] + p[1]) * (1.0 + TRIANGLE_TOLERANCE) {
@@ -313,5 +480,11 @@ impl Builder {
 
 fn material_color(robot: &urdf_rs::Robot, v: &urdf_rs::Visual) -> Option<[f64; 4]> {
     let name = &v.material.as_ref()?.name;
-    robot.materials.iter().find(|m| &m.name == name)?.color.as_ref().map(|c| c.rgba.0)
+    robot
+        .materials
+        .iter()
+        .find(|m| &m.name == name)?
+        .color
+        .as_ref()
+        .map(|c| c.rgba.0)
 }

@@ -1,1 +1,369 @@
-//! The refined impact map, eqs (9)–(16).
+//! The refined rigid impact map of the paper, eqs (9)–(16), and its extensions.
+//!
+//! ## Derivation (paper Sec. II-C)
+//! For the rigid-joint model (8) with `M_θ = M(q) + B_θ`, an impulsive contact at a point with unit
+//! normal `n` gives the impact equation (9):
+//! `M_θ (q̇⁺ − q̇⁻) = J_Nᵀ Λ_N + J_Tᵀ Λ_T`, with `J_N = nᵀ J` (1 × n) and `J_T` (2 × n) the rows of the
+//! contact point's linear Jacobian `J` along `n` and along an orthonormal tangent basis `(t₁, t₂)`.
+//! Sliding friction (10) `Λ_T = −μ u_T Λ_N`, with `u_T` the unit direction of the ante-impact tangential
+//! contact velocity (11), turns (9) into (12)–(13): `q̇⁺ = q̇⁻ + M_θ⁻¹ J̃_μᵀ Λ_N` with
+//! `J̃_μ = J_N − μ u_Tᵀ J_T`. The inelastic impact law (14) `J_N q̇⁺ = 0`, generalised here to Newton's
+//! restitution `J_N q̇⁺ = −e J_N q̇⁻`, gives (15) `Λ_N = −(1 + e)(J_N M_θ⁻¹ J̃_μᵀ)⁻¹ J_N q̇⁻` and the
+//! predictor (16) `q̇⁺ = [I − (1 + e) M_θ⁻¹ J̃_μᵀ (J_N M_θ⁻¹ J̃_μᵀ)⁻¹ J_N] q̇⁻` (the paper's for `e = 0`).
+//!
+//! Variants ([`InertiaVariant`]): `M` alone (the earlier rigid predictor of ref. [1]), `M + B_ρ` and
+//! `M + B_θ` (the paper's). `μ = 0` gives the frictionless map of ref. [1].
+//!
+//! ## Beyond the paper
+//! * [`FrictionLaw::Coulomb`]: when the paper's sliding solution reverses the tangential velocity
+//!   (`u_T · v_t⁺ < 0`), the sticking solution (`v_t⁺ = 0`) is used if its impulse lies in the friction
+//!   cone (see [`predict`]).
+//! * [`predict_multi`]: several simultaneous contacts as a small linear complementarity problem.
+//!
+//! All functions are allocation-free except [`predict_multi`].
+
+mod impact_map;
+mod multi_contact;
+
+pub use impact_map::predict;
+pub use multi_contact::{MultiContactPrediction, predict_multi};
+
+use crate::dynamics::{Data, InputError};
+use crate::model::{Model, Robot};
+use nalgebra::{DMatrix, DVector, Unit, Vector3};
+use serde::{Deserialize, Serialize};
+
+/// Ante-impact tangential speed [m/s] below which `u_T` (eq 11) is undefined and the friction term is
+/// dropped (mode [`FrictionMode::NoTangentialMotion`]). 1 mm/s: well below the ≈ 0.1 m/s impacts of the
+/// paper, well above numerical noise.
+pub const DEFAULT_TANGENTIAL_SPEED_THRESHOLD: f64 = 1e-3;
+
+/// Relative size of the Delassus term `J_N M_θ⁻¹ J̃_μᵀ` against its frictionless value
+/// `J_N M_θ⁻¹ J_Nᵀ` below which the friction term is said to flip it (the problem is ill-posed).
+pub const DELASSUS_RELATIVE_TOLERANCE: f64 = 1e-6;
+
+/// Frictionless inverse effective mass `J_N M_θ⁻¹ J_Nᵀ` [1/kg] below which the contact is singular
+/// (the normal direction cannot be moved: effective mass above 10⁹ kg).
+pub const SINGULAR_INVERSE_MASS: f64 = 1e-9;
+
+/// Which inertia the impact map uses as `M_θ` in eqs (9)–(16).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default, Hash)]
+#[serde(rename_all = "snake_case")]
+pub enum InertiaVariant {
+    /// `M(q)`: the link-side inertia only (the earlier rigid predictor, ref. [1]).
+    Link,
+    /// `M(q) + B_ρ`: with the physical motor inertia.
+    #[serde(rename = "rho")]
+    MotorRho,
+    /// `M(q) + B_θ`: with the apparent motor inertia under torque control (the paper's).
+    #[default]
+    #[serde(rename = "theta")]
+    MotorTheta,
+}
+
+impl InertiaVariant {
+    /// All three variants, in the order `M`, `M + B_ρ`, `M + B_θ`.
+    pub const ALL: [InertiaVariant; 3] = [InertiaVariant::Link, InertiaVariant::MotorRho, InertiaVariant::MotorTheta];
+
+    /// Short name: `link`, `rho`, `theta`.
+    pub fn name(self) -> &'static str {
+        match self {
+            InertiaVariant::Link => "link",
+            InertiaVariant::MotorRho => "rho",
+            InertiaVariant::MotorTheta => "theta",
+        }
+    }
+
+    /// Parse `link`, `rho` or `theta`.
+    pub fn parse(s: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|v| v.name() == s)
+    }
+}
+
+/// Tangential impulse law.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum FrictionLaw {
+    /// Eq (16) exactly: sliding along `−u_T` throughout the impact (the default, matches the paper).
+    #[default]
+    #[serde(rename = "paper")]
+    PaperSliding,
+    /// Coulomb: sliding as in the paper unless that reverses the tangential velocity; then sticking if
+    /// the sticking impulse lies inside the friction cone.
+    Coulomb,
+}
+
+/// Which tangential law applied.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+#[non_exhaustive]
+pub enum FrictionMode {
+    /// `μ = 0`: frictionless.
+    Frictionless,
+    /// Sliding friction along `−u_T` (eq 10).
+    Sliding,
+    /// Tangential contact velocity brought to zero, impulse inside the cone (Coulomb law).
+    Sticking,
+    /// Ante-impact tangential speed below the threshold: `u_T` undefined, friction term dropped.
+    NoTangentialMotion,
+}
+
+impl FrictionMode {
+    /// snake_case name as in JSON.
+    pub fn name(self) -> &'static str {
+        match self {
+            FrictionMode::Frictionless => "frictionless",
+            FrictionMode::Sliding => "sliding",
+            FrictionMode::Sticking => "sticking",
+            FrictionMode::NoTangentialMotion => "no_tangential_motion",
+        }
+    }
+}
+
+/// Whether an impact happened.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Outcome {
+    /// The contact point approached the surface (`J_N q̇⁻ < 0`): the map was applied.
+    Impact,
+    /// The contact is not approaching (`J_N q̇⁻ ≥ 0`): `q̇⁺ = q̇⁻`, zero impulse.
+    NoImpact,
+}
+
+/// Settings of the impact map. `Default`: `M + B_θ`, `μ = 0`, `e = 0`, paper sliding law, 1 mm/s
+/// threshold.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct PredictorSettings {
+    /// Inertia used as `M_θ`; default `M + B_θ`.
+    pub inertia: InertiaVariant,
+    /// Coulomb friction coefficient μ ≥ 0 [-]; default 0 (the paper's experiments identify 0.3).
+    pub mu: f64,
+    /// Newton restitution coefficient e ∈ [0, 1] [-]; default 0 (eq 14, fully inelastic).
+    pub restitution: f64,
+    /// Tangential law; default the paper's sliding (eq 16).
+    pub friction_law: FrictionLaw,
+    /// Tangential speed [m/s] below which `u_T` is undefined; default 1e-3.
+    pub tangential_speed_threshold: f64,
+}
+
+impl Default for PredictorSettings {
+    fn default() -> Self {
+        Self {
+            inertia: InertiaVariant::MotorTheta,
+            mu: 0.0,
+            restitution: 0.0,
+            friction_law: FrictionLaw::PaperSliding,
+            tangential_speed_threshold: DEFAULT_TANGENTIAL_SPEED_THRESHOLD,
+        }
+    }
+}
+
+/// Where the contact is on the robot.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ContactPoint {
+    /// The origin of a frame (URDF link).
+    Frame(usize),
+    /// A point given in a body's frame [m].
+    BodyPoint {
+        /// Body index.
+        body: usize,
+        /// Point in the body frame [m].
+        point: Vector3<f64>,
+    },
+    /// The end-effector sphere of a [`Robot`]: its tip is the origin of `frame` and its centre lies
+    /// `radius` behind along the frame's −z; the contact point is `centre − radius · n`.
+    Sphere {
+        /// Frame at the sphere's tip.
+        frame: usize,
+        /// Radius [m].
+        radius: f64,
+    },
+}
+
+/// A contact: a point on the robot and the surface's unit normal `n` (pointing out of the surface,
+/// towards the robot; world frame). The tangent plane is ⟂ `n`, spanned by [`Contact::tangent_basis`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Contact {
+    /// The contact point.
+    pub point: ContactPoint,
+    /// Unit surface normal, world frame; default +z (a horizontal plate).
+    pub normal: Unit<Vector3<f64>>,
+}
+
+impl Contact {
+    /// The end-effector sphere of `robot` against a surface with normal `normal` (world frame).
+    pub fn end_effector(robot: &Robot, normal: Unit<Vector3<f64>>) -> Self {
+        Self { point: ContactPoint::Sphere { frame: robot.contact.frame, radius: robot.contact.radius }, normal }
+    }
+
+    /// The end-effector sphere of `robot` on a horizontal surface (normal +z).
+    pub fn end_effector_on_horizontal(robot: &Robot) -> Self {
+        Self::end_effector(robot, Vector3::z_axis())
+    }
+
+    /// Orthonormal tangent basis `(t₁, t₂)` with `t₁ × t₂ = n`; for `n = +z` it is `(x, y)`.
+    pub fn tangent_basis(&self) -> (Vector3<f64>, Vector3<f64>) {
+        let n = self.normal.into_inner();
+        let e = if n.x.abs() > 0.9 { Vector3::y() } else { Vector3::x() };
+        let t2 = n.cross(&e).normalize();
+        let t1 = t2.cross(&n);
+        (t1, t2)
+    }
+}
+
+/// Errors of the predictor.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum PredictError {
+    /// `q` or `q̇⁻` of the wrong length or not finite.
+    #[error(transparent)]
+    Input(#[from] InputError),
+    /// The normal is not finite or has zero length.
+    #[error("contact normal {normal:?} is not a finite non-zero vector")]
+    BadNormal {
+        /// The normal given.
+        normal: [f64; 3],
+    },
+    /// A setting is out of range.
+    #[error("setting {setting} = {value} {expected}")]
+    BadSetting {
+        /// The setting.
+        setting: &'static str,
+        /// Its value.
+        value: f64,
+        /// The valid range.
+        expected: &'static str,
+    },
+    /// A frame, body or sphere that the model does not have or that is fixed to the base.
+    #[error("contact point: {0}")]
+    BadContactPoint(String),
+    /// `J_N M_θ⁻¹ J_Nᵀ` vanishes: the configuration is singular along the normal.
+    #[error("singular contact: J_N M_theta^-1 J_N^T = {value:.3e} 1/kg (below {threshold:.0e}); the configuration cannot move the contact point along the normal")]
+    SingularContact {
+        /// `J_N M_θ⁻¹ J_Nᵀ` [1/kg].
+        value: f64,
+        /// The threshold.
+        threshold: f64,
+    },
+    /// `J_N M_θ⁻¹ J̃_μᵀ` is not safely positive: μ is large enough to flip (or nearly cancel) it.
+    #[error("ill-conditioned Delassus term: J_N M_theta^-1 J~_mu^T = {value:.3e} 1/kg against {frictionless:.3e} without friction (mu = {mu}); friction this large makes the sliding impact ill-posed")]
+    FrictionFlipsDelassus {
+        /// `J_N M_θ⁻¹ J̃_μᵀ` [1/kg].
+        value: f64,
+        /// Its frictionless value [1/kg].
+        frictionless: f64,
+        /// The friction coefficient.
+        mu: f64,
+    },
+    /// The multi-contact complementarity problem has no solution that the enumeration found.
+    #[error("multi-contact: no complementary solution found for {contacts} contacts")]
+    NoComplementarySolution {
+        /// Number of contacts.
+        contacts: usize,
+    },
+    /// A combination of settings that is not supported.
+    #[error("unsupported: {0}")]
+    Unsupported(&'static str),
+    /// Too many simultaneous contacts for the exact enumeration.
+    #[error("multi-contact: {got} contacts given, at most {max} supported")]
+    TooManyContacts {
+        /// Given.
+        got: usize,
+        /// Limit.
+        max: usize,
+    },
+}
+
+/// Result of one impact prediction (lives in [`PredictorData`]; copy what you keep).
+#[derive(Clone, Debug)]
+pub struct ImpactPrediction {
+    /// Impact or not.
+    pub outcome: Outcome,
+    /// Post-impact joint velocity `q̇⁺` [rad/s], eq (16).
+    pub qdot_plus: DVector<f64>,
+    /// Normal impulse `Λ_N` ≥ 0 [N·s], eq (15).
+    pub impulse_normal: f64,
+    /// Tangential impulse in the world frame [N·s] (eq 10: `−μ u_T Λ_N` when sliding).
+    pub impulse_tangential: Vector3<f64>,
+    /// Contact point in the world frame [m].
+    pub contact_point: Vector3<f64>,
+    /// Contact-point velocity before the impact, world frame [m/s].
+    pub contact_velocity_minus: Vector3<f64>,
+    /// Contact-point velocity after the impact, world frame [m/s].
+    pub contact_velocity_plus: Vector3<f64>,
+    /// Tangential law that applied.
+    pub friction_mode: FrictionMode,
+    /// `u_T` of eq (11) in the world frame (zero when undefined or unused).
+    pub u_t: Vector3<f64>,
+    /// `M_θ` used [kg·m²] (n × n).
+    pub mass_matrix: DMatrix<f64>,
+    /// `J_N` (1 × n) [m].
+    pub jacobian_normal: DMatrix<f64>,
+    /// `J_T` (2 × n) [m], rows along `t₁`, `t₂` of [`Contact::tangent_basis`].
+    pub jacobian_tangential: DMatrix<f64>,
+    /// `J̃_μ = J_N − μ u_Tᵀ J_T` (1 × n) [m] (equal to `J_N` unless sliding).
+    pub jacobian_tilde: DMatrix<f64>,
+    /// The Delassus term `J_N M_θ⁻¹ J̃_μᵀ` [1/kg] used in eq (15) (sticking: `J_N M_θ⁻¹ J_Nᵀ`).
+    pub delassus: f64,
+}
+
+/// Workspace of the predictor: the dynamics [`Data`], the motor inertias `B_ρ`, `B_θ` and preallocated
+/// result buffers.
+#[derive(Clone, Debug)]
+pub struct PredictorData {
+    /// Rigid-body workspace.
+    pub dynamics: Data,
+    /// Diagonal of `B_ρ` [kg·m²].
+    pub b_rho: DVector<f64>,
+    /// Diagonal of `B_θ` [kg·m²].
+    pub b_theta: DVector<f64>,
+    /// The last prediction.
+    pub prediction: ImpactPrediction,
+    pub(crate) jac: DMatrix<f64>,
+    pub(crate) chol: DMatrix<f64>,
+    pub(crate) y: DVector<f64>,
+    pub(crate) y3: DMatrix<f64>,
+    pub(crate) g3: DMatrix<f64>,
+}
+
+impl PredictorData {
+    /// Workspace for a robot (takes `B_ρ`, `B_θ` from its actuators).
+    pub fn new(robot: &Robot) -> Self {
+        Self::with_motor_inertias(&robot.model, robot.actuators.b_rho(), robot.actuators.b_theta())
+            .expect("a validated robot has one positive actuator per joint")
+    }
+
+    /// Workspace for a bare model with given motor-inertia diagonals [kg·m²] (zeros for a rigid robot).
+    pub fn with_motor_inertias(model: &Model, b_rho: DVector<f64>, b_theta: DVector<f64>) -> Result<Self, InputError> {
+        let n = model.nv();
+        crate::dynamics::check_vector(model, "b_rho", &b_rho)?;
+        crate::dynamics::check_vector(model, "b_theta", &b_theta)?;
+        Ok(Self {
+            dynamics: Data::new(model),
+            b_rho,
+            b_theta,
+            prediction: ImpactPrediction {
+                outcome: Outcome::NoImpact,
+                qdot_plus: DVector::zeros(n),
+                impulse_normal: 0.0,
+                impulse_tangential: Vector3::zeros(),
+                contact_point: Vector3::zeros(),
+                contact_velocity_minus: Vector3::zeros(),
+                contact_velocity_plus: Vector3::zeros(),
+                friction_mode: FrictionMode::Frictionless,
+                u_t: Vector3::zeros(),
+                mass_matrix: DMatrix::zeros(n, n),
+                jacobian_normal: DMatrix::zeros(1, n),
+                jacobian_tangential: DMatrix::zeros(2, n),
+                jacobian_tilde: DMatrix::zeros(1, n),
+                delassus: 0.0,
+            },
+            jac: DMatrix::zeros(6, n),
+            chol: DMatrix::zeros(n, n),
+            y: DVector::zeros(n),
+            y3: DMatrix::zeros(n, 3),
+            g3: DMatrix::zeros(3, n),
+        })
+    }
+}

@@ -17,14 +17,20 @@ pub fn joint_vector(robot: &Robot, flag: &str, text: &str) -> Result<DVector<f64
     let v = impact_map::util::parse_list(text).map_err(|e| format!("{flag}: {e}"))?;
     let n = robot.model.nv();
     if v.len() != n {
-        return Err(format!("{flag}: {} values given, robot '{}' has {n} joints", v.len(), robot.name));
+        return Err(format!(
+            "{flag}: {} values given, robot '{}' has {n} joints",
+            v.len(),
+            robot.name
+        ));
     }
     Ok(DVector::from_vec(v))
 }
 
 /// Rows of a matrix as nested vectors.
 pub fn rows(m: &DMatrix<f64>) -> Vec<Vec<f64>> {
-    (0..m.nrows()).map(|r| m.row(r).iter().copied().collect()).collect()
+    (0..m.nrows())
+        .map(|r| m.row(r).iter().copied().collect())
+        .collect()
 }
 
 /// A vector as a `Vec`.

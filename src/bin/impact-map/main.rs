@@ -10,7 +10,11 @@ use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
 #[derive(Parser)]
-#[command(name = "impact-map", version, about = "Post-impact velocity prediction for torque-controlled flexible-joint robots (Rey Arias et al., RA-L)")]
+#[command(
+    name = "impact-map",
+    version,
+    about = "Post-impact velocity prediction for torque-controlled flexible-joint robots (Rey Arias et al., RA-L)"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,

@@ -24,11 +24,19 @@ pub struct Args {
 pub fn run(a: &Args) -> Result<ExitCode, String> {
     let robot = load_robot(&a.robot)?;
     let q = joint_vector(&robot, "--q", &a.q)?;
-    let qdot = a.qdot.as_ref().map(|t| joint_vector(&robot, "--qdot", t)).transpose()?;
+    let qdot = a
+        .qdot
+        .as_ref()
+        .map(|t| joint_vector(&robot, "--qdot", t))
+        .transpose()?;
     let model = &robot.model;
     let mut data = Data::new(model);
-    let m = dynamics::crba(model, &mut data, &q).map_err(|e| e.to_string())?.clone();
-    let g = dynamics::gravity_torques(model, &mut data, &q).map_err(|e| e.to_string())?.clone();
+    let m = dynamics::crba(model, &mut data, &q)
+        .map_err(|e| e.to_string())?
+        .clone();
+    let g = dynamics::gravity_torques(model, &mut data, &q)
+        .map_err(|e| e.to_string())?
+        .clone();
     dynamics::forward_kinematics(model, &mut data, &q).map_err(|e| e.to_string())?;
     let frame = robot.contact.frame;
     let pose = dynamics::frame_pose(model, &data, frame);
@@ -49,12 +57,17 @@ pub fn run(a: &Args) -> Result<ExitCode, String> {
         },
     });
     if let Some(qd) = &qdot {
-        let h = dynamics::bias_forces(model, &mut data, &q, qd).map_err(|e| e.to_string())?.clone();
+        let h = dynamics::bias_forces(model, &mut data, &q, qd)
+            .map_err(|e| e.to_string())?
+            .clone();
         let v = &jlin * qd;
         out["qdot"] = json!(vec_of(qd));
         out["bias_torque"] = json!(vec_of(&h));
         out["contact"]["velocity"] = json!(v.iter().copied().collect::<Vec<_>>());
     }
-    println!("{}", serde_json::to_string_pretty(&out).expect("JSON of finite numbers"));
+    println!(
+        "{}",
+        serde_json::to_string_pretty(&out).expect("JSON of finite numbers")
+    );
     Ok(ExitCode::SUCCESS)
 }

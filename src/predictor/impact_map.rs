@@ -1,0 +1,257 @@
+//! The single-contact refined impact map, eqs (9)–(16), with the Coulomb-consistent sticking check.
+//!
+//! Steps (paper Sec. II-C): forward kinematics; the contact point `p` and its linear Jacobian `J`;
+//! `J_N = nᵀ J`, `J_T = [t₁ t₂]ᵀ J`; `M_θ = M(q) + B` (B = 0, `B_ρ` or `B_θ`); `v⁻ = J q̇⁻`.
+//! * `v_n⁻ = nᵀ v⁻ ≥ 0`: no impact, `q̇⁺ = q̇⁻`.
+//! * `u_T = v_t⁻ / |v_t⁻|` (eq 11) if `μ > 0` and `|v_t⁻|` ≥ the threshold, else the friction term is
+//!   dropped (`J̃_μ = J_N`).
+//! * `y = M_θ⁻¹ J̃_μᵀ`, `δ = J_N y` (the Delassus term), `Λ_N = −(1 + e) v_n⁻ / δ` (eq 15),
+//!   `q̇⁺ = q̇⁻ + y Λ_N` (eqs 13, 16), `Λ_T = −μ u_T Λ_N` (eq 10).
+//!
+//! [`FrictionLaw::Coulomb`]: if the sliding answer has `u_T · v_t⁺ < 0` (the friction impulse would have
+//! reversed the slip, which sliding friction cannot do), solve the sticking case: the 3 × 3 Delassus
+//! matrix `W = G M_θ⁻¹ Gᵀ`, `G = [n t₁ t₂]ᵀ J`, and `W Λ = (−(1 + e) v_n⁻, −v_t1⁻, −v_t2⁻)` (normal law,
+//! zero tangential velocity). If `Λ_N > 0` and `|Λ_t| ≤ μ Λ_N` the answer is sticking; otherwise the
+//! sliding answer is kept. With no ante-impact slip, the frictionless answer is checked the same way
+//! (sticking if the frictionless impact would create slip that the cone can stop).
+
+use super::{
+    Contact, ContactPoint, DELASSUS_RELATIVE_TOLERANCE, FrictionLaw, FrictionMode, ImpactPrediction, InertiaVariant, Outcome,
+    PredictError, PredictorData, PredictorSettings, SINGULAR_INVERSE_MASS,
+};
+use crate::dynamics::{check_vector, crba::crba_after_kinematics, frame_pose, kinematics::forward_kinematics_unchecked, point_jacobian};
+use crate::model::Model;
+use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
+
+/// Predict the post-impact velocity at `(q, q̇⁻)` for one contact, eqs (9)–(16); the result is
+/// written into `data.prediction` and returned. Allocation-free.
+pub fn predict<'a>(
+    model: &Model,
+    data: &'a mut PredictorData,
+    q: &DVector<f64>,
+    qdot_minus: &DVector<f64>,
+    contact: &Contact,
+    settings: &PredictorSettings,
+) -> Result<&'a ImpactPrediction, PredictError> {
+    validate_settings(settings)?;
+    check_vector(model, "q", q)?;
+    check_vector(model, "qdot", qdot_minus)?;
+    let n_vec = contact.normal.into_inner();
+    if !n_vec.iter().all(|x| x.is_finite()) || (n_vec.norm() - 1.0).abs() > 1e-9 {
+        return Err(PredictError::BadNormal { normal: [n_vec.x, n_vec.y, n_vec.z] });
+    }
+    let nv = model.nv();
+    forward_kinematics_unchecked(model, &mut data.dynamics, q);
+    let (body, p) = resolve_point(model, data, contact)?;
+    point_jacobian(model, &data.dynamics, Some(body), &p, &mut data.jac);
+    crba_after_kinematics(model, &mut data.dynamics);
+
+    let (t1, t2) = contact.tangent_basis();
+    let out = &mut data.prediction;
+    out.contact_point = p;
+    out.mass_matrix.copy_from(&data.dynamics.mass_matrix);
+    let added = match settings.inertia {
+        InertiaVariant::Link => None,
+        InertiaVariant::MotorRho => Some(&data.b_rho),
+        InertiaVariant::MotorTheta => Some(&data.b_theta),
+    };
+    if let Some(b) = added {
+        for i in 0..nv {
+            out.mass_matrix[(i, i)] += b[i];
+        }
+    }
+    let mut v = Vector3::zeros();
+    for j in 0..nv {
+        let col = Vector3::new(data.jac[(0, j)], data.jac[(1, j)], data.jac[(2, j)]);
+        out.jacobian_normal[(0, j)] = n_vec.dot(&col);
+        out.jacobian_tangential[(0, j)] = t1.dot(&col);
+        out.jacobian_tangential[(1, j)] = t2.dot(&col);
+        v += col * qdot_minus[j];
+    }
+    out.contact_velocity_minus = v;
+    let v_n = n_vec.dot(&v);
+    let v_t = v - n_vec * v_n;
+
+    // Cholesky of M_θ into the reusable buffer (M_θ is SPD: M is, and B ≥ 0).
+    let mut buf = std::mem::take(&mut data.chol);
+    buf.copy_from(&out.mass_matrix);
+    let chol = nalgebra::Cholesky::new(buf).expect("M_theta is positive definite for a validated model");
+
+    // Frictionless inverse effective mass J_N M⁻¹ J_Nᵀ: the scale of every Delassus term.
+    for j in 0..nv {
+        data.y[j] = out.jacobian_normal[(0, j)];
+    }
+    chol.solve_mut(&mut data.y);
+    let delassus0: f64 = (0..nv).map(|j| out.jacobian_normal[(0, j)] * data.y[j]).sum();
+
+    if v_n >= 0.0 {
+        out.outcome = Outcome::NoImpact;
+        out.qdot_plus.copy_from(qdot_minus);
+        out.impulse_normal = 0.0;
+        out.impulse_tangential = Vector3::zeros();
+        out.contact_velocity_plus = v;
+        out.friction_mode = if settings.mu > 0.0 { FrictionMode::NoTangentialMotion } else { FrictionMode::Frictionless };
+        out.u_t = Vector3::zeros();
+        out.jacobian_tilde.copy_from(&out.jacobian_normal);
+        out.delassus = delassus0;
+        data.chol = chol.unpack_dirty();
+        return Ok(&data.prediction);
+    }
+    if delassus0 < SINGULAR_INVERSE_MASS {
+        data.chol = chol.unpack_dirty();
+        return Err(PredictError::SingularContact { value: delassus0, threshold: SINGULAR_INVERSE_MASS });
+    }
+
+    let slip = v_t.norm();
+    let sliding = settings.mu > 0.0 && slip >= settings.tangential_speed_threshold;
+    let u_t = if sliding { v_t / slip } else { Vector3::zeros() };
+    // J̃_μ = J_N − μ u_Tᵀ J_T, with u_T in tangent coordinates (u_T·t₁, u_T·t₂)
+    let (u1, u2) = (u_t.dot(&t1), u_t.dot(&t2));
+    for j in 0..nv {
+        out.jacobian_tilde[(0, j)] = out.jacobian_normal[(0, j)]
+            - settings.mu * (u1 * out.jacobian_tangential[(0, j)] + u2 * out.jacobian_tangential[(1, j)]);
+    }
+    let delassus = if sliding {
+        for j in 0..nv {
+            data.y[j] = out.jacobian_tilde[(0, j)];
+        }
+        chol.solve_mut(&mut data.y);
+        (0..nv).map(|j| out.jacobian_normal[(0, j)] * data.y[j]).sum()
+    } else {
+        delassus0 // data.y already holds M⁻¹ J_Nᵀ
+    };
+    if delassus < DELASSUS_RELATIVE_TOLERANCE * delassus0 {
+        data.chol = chol.unpack_dirty();
+        return Err(PredictError::FrictionFlipsDelassus { value: delassus, frictionless: delassus0, mu: settings.mu });
+    }
+    // eq (15) with restitution, eq (13)
+    let lambda_n = -(1.0 + settings.restitution) * v_n / delassus;
+    out.outcome = Outcome::Impact;
+    out.delassus = delassus;
+    out.impulse_normal = lambda_n;
+    out.impulse_tangential = -u_t * (settings.mu * lambda_n);
+    out.u_t = u_t;
+    out.friction_mode = if settings.mu == 0.0 {
+        FrictionMode::Frictionless
+    } else if sliding {
+        FrictionMode::Sliding
+    } else {
+        FrictionMode::NoTangentialMotion
+    };
+    for j in 0..nv {
+        out.qdot_plus[j] = qdot_minus[j] + data.y[j] * lambda_n;
+    }
+    out.contact_velocity_plus = jac_times(&data.jac, &out.qdot_plus);
+
+    if settings.friction_law == FrictionLaw::Coulomb && settings.mu > 0.0 {
+        let vt_plus = out.contact_velocity_plus - n_vec * n_vec.dot(&out.contact_velocity_plus);
+        let reversed = if sliding { u_t.dot(&vt_plus) < 0.0 } else { vt_plus.norm() >= settings.tangential_speed_threshold };
+        if reversed {
+            try_sticking(data, &chol, qdot_minus, n_vec, t1, t2, v_n, v_t, settings);
+        }
+    }
+    data.chol = chol.unpack_dirty();
+    Ok(&data.prediction)
+}
+
+/// Sticking solution of the Coulomb law; replaces the prediction if its impulse is inside the cone.
+#[allow(clippy::too_many_arguments)]
+fn try_sticking(
+    data: &mut PredictorData,
+    chol: &nalgebra::Cholesky<f64, nalgebra::Dyn>,
+    qdot_minus: &DVector<f64>,
+    n: Vector3<f64>,
+    t1: Vector3<f64>,
+    t2: Vector3<f64>,
+    v_n: f64,
+    v_t: Vector3<f64>,
+    settings: &PredictorSettings,
+) {
+    let nv = qdot_minus.len();
+    let out = &mut data.prediction;
+    for j in 0..nv {
+        data.g3[(0, j)] = out.jacobian_normal[(0, j)];
+        data.g3[(1, j)] = out.jacobian_tangential[(0, j)];
+        data.g3[(2, j)] = out.jacobian_tangential[(1, j)];
+    }
+    data.y3.tr_copy_from(&data.g3);
+    chol.solve_mut(&mut data.y3); // Y3 = M⁻¹ Gᵀ (n × 3)
+    let mut w = Matrix3::zeros();
+    for r in 0..3 {
+        for c in 0..3 {
+            w[(r, c)] = (0..nv).map(|j| data.g3[(r, j)] * data.y3[(j, c)]).sum();
+        }
+    }
+    let rhs = Vector3::new(-(1.0 + settings.restitution) * v_n, -v_t.dot(&t1), -v_t.dot(&t2));
+    let Some(lambda) = w.lu().solve(&rhs) else { return };
+    let (ln, lt) = (lambda[0], (lambda[1] * lambda[1] + lambda[2] * lambda[2]).sqrt());
+    if !(ln > 0.0 && lt <= settings.mu * ln && lambda.iter().all(|x| x.is_finite())) {
+        return;
+    }
+    for j in 0..nv {
+        out.qdot_plus[j] = qdot_minus[j] + data.y3[(j, 0)] * lambda[0] + data.y3[(j, 1)] * lambda[1] + data.y3[(j, 2)] * lambda[2];
+    }
+    out.impulse_normal = ln;
+    out.impulse_tangential = t1 * lambda[1] + t2 * lambda[2];
+    out.friction_mode = FrictionMode::Sticking;
+    out.u_t = Vector3::zeros();
+    out.jacobian_tilde.copy_from(&out.jacobian_normal);
+    out.delassus = w[(0, 0)];
+    out.contact_velocity_plus = jac_times(&data.jac, &out.qdot_plus);
+    let _ = n;
+}
+
+/// Linear rows of a 6 × n Jacobian times a joint vector.
+fn jac_times(jac: &DMatrix<f64>, qd: &DVector<f64>) -> Vector3<f64> {
+    let mut v = Vector3::zeros();
+    for j in 0..qd.len() {
+        v += Vector3::new(jac[(0, j)], jac[(1, j)], jac[(2, j)]) * qd[j];
+    }
+    v
+}
+
+pub(crate) fn validate_settings(s: &PredictorSettings) -> Result<(), PredictError> {
+    if !(s.mu.is_finite() && s.mu >= 0.0) {
+        return Err(PredictError::BadSetting { setting: "mu", value: s.mu, expected: "must be finite and >= 0" });
+    }
+    if !(0.0..=1.0).contains(&s.restitution) {
+        return Err(PredictError::BadSetting { setting: "restitution", value: s.restitution, expected: "must lie in [0, 1]" });
+    }
+    if !(s.tangential_speed_threshold.is_finite() && s.tangential_speed_threshold >= 0.0) {
+        return Err(PredictError::BadSetting {
+            setting: "tangential_speed_threshold",
+            value: s.tangential_speed_threshold,
+            expected: "must be finite and >= 0 (m/s)",
+        });
+    }
+    Ok(())
+}
+
+/// World position of the contact point and the body carrying it (kinematics must be current).
+pub(crate) fn resolve_point(model: &Model, data: &PredictorData, contact: &Contact) -> Result<(usize, Vector3<f64>), PredictError> {
+    let frame_body = |f: usize| -> Result<usize, PredictError> {
+        let fr = model.frames().get(f).ok_or_else(|| PredictError::BadContactPoint(format!("frame index {f} out of range")))?;
+        fr.body.ok_or_else(|| PredictError::BadContactPoint(format!("frame '{}' is fixed to the base", fr.name)))
+    };
+    match contact.point {
+        ContactPoint::Frame(f) => {
+            let b = frame_body(f)?;
+            Ok((b, frame_pose(model, &data.dynamics, f).translation.vector))
+        }
+        ContactPoint::BodyPoint { body, point } => {
+            if body >= model.nv() || !point.iter().all(|x| x.is_finite()) {
+                return Err(PredictError::BadContactPoint(format!("body {body}, point {point:?}")));
+            }
+            Ok((body, (data.dynamics.body_pose[body] * nalgebra::Point3::from(point)).coords))
+        }
+        ContactPoint::Sphere { frame, radius } => {
+            if !(radius.is_finite() && radius >= 0.0) {
+                return Err(PredictError::BadContactPoint(format!("sphere radius {radius}")));
+            }
+            let b = frame_body(frame)?;
+            let pose = frame_pose(model, &data.dynamics, frame);
+            let centre = pose.translation.vector - pose.rotation * Vector3::z() * radius;
+            Ok((b, centre - contact.normal.into_inner() * radius))
+        }
+    }
+}

@@ -1,0 +1,41 @@
+//! Shared test helpers: a deterministic random generator and random states within joint limits.
+#![allow(dead_code)]
+
+use impact_map::Model;
+use nalgebra::DVector;
+
+/// SplitMix64: deterministic, dependency-free random numbers for tests.
+pub struct Rng(pub u64);
+
+impl Rng {
+    pub fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E3779B97F4A7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58476D1CE4E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D049BB133111EB);
+        z ^ (z >> 31)
+    }
+    /// Uniform in [0, 1).
+    pub fn uniform(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
+    }
+    /// Uniform in [a, b).
+    pub fn range(&mut self, a: f64, b: f64) -> f64 {
+        a + (b - a) * self.uniform()
+    }
+    /// Random joint positions within the model's limits (±π for unlimited joints).
+    pub fn q(&mut self, model: &Model) -> DVector<f64> {
+        DVector::from_iterator(
+            model.nv(),
+            model.joints().iter().map(|j| {
+                let lo = j.limits.lower.max(-std::f64::consts::PI);
+                let hi = j.limits.upper.min(std::f64::consts::PI);
+                self.range(lo, hi)
+            }),
+        )
+    }
+    /// Random vector with entries in [-s, s).
+    pub fn vec(&mut self, n: usize, s: f64) -> DVector<f64> {
+        DVector::from_iterator(n, (0..n).map(|_| self.range(-s, s)))
+    }
+}

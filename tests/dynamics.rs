@@ -1,0 +1,349 @@
+//! Cross-algorithm and physical-invariant tests of the rigid-body dynamics on the Panda and the planar
+//! RRR robot.
+
+mod common;
+
+use common::Rng;
+use impact_map::assets;
+use impact_map::dynamics::{self, Data};
+use nalgebra::{DMatrix, DVector, Vector3};
+
+fn robots() -> Vec<impact_map::Robot> {
+    vec![assets::panda().unwrap(), assets::planar_rrr().unwrap()]
+}
+
+#[test]
+fn crba_equals_rnea_columns() {
+    let mut rng = Rng(1);
+    for robot in robots() {
+        let model = &robot.model;
+        let n = model.nv();
+        let mut data = Data::new(model);
+        for _ in 0..20 {
+            let q = rng.q(model);
+            let m = dynamics::crba(model, &mut data, &q).unwrap().clone();
+            let zero = DVector::zeros(n);
+            let g = dynamics::gravity_torques(model, &mut data, &q)
+                .unwrap()
+                .clone();
+            for j in 0..n {
+                let mut e = DVector::zeros(n);
+                e[j] = 1.0;
+                let col = dynamics::rnea(model, &mut data, &q, &zero, &e).unwrap() - &g;
+                for i in 0..n {
+                    assert!(
+                        (col[i] - m[(i, j)]).abs() < 1e-10,
+                        "{}: M[{i},{j}] = {} vs RNEA {}",
+                        robot.name,
+                        m[(i, j)],
+                        col[i]
+                    );
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn mass_matrix_symmetric_positive_definite() {
+    let mut rng = Rng(2);
+    for robot in robots() {
+        let model = &robot.model;
+        let mut data = Data::new(model);
+        for _ in 0..200 {
+            let q = rng.q(model);
+            let m = dynamics::crba(model, &mut data, &q).unwrap().clone();
+            assert!((&m - m.transpose()).abs().max() < 1e-14);
+            let eig = m.clone().symmetric_eigen();
+            assert!(
+                eig.eigenvalues.min() > 0.0,
+                "{}: M not PD at q = {q}",
+                robot.name
+            );
+        }
+    }
+}
+
+/// Central finite differences of forward kinematics of the contact frame: position (linear rows) and
+/// orientation (angular rows, from R(q+h) R(q-h)ᵀ).
+#[test]
+fn jacobian_equals_finite_differences() {
+    let mut rng = Rng(3);
+    let h = 1e-6;
+    for robot in robots() {
+        let model = &robot.model;
+        let n = model.nv();
+        let mut data = Data::new(model);
+        for frame in [
+            robot.contact.frame,
+            model
+                .frame_index(&model.joints()[n / 2].child_link)
+                .unwrap(),
+        ] {
+            for _ in 0..10 {
+                let q = rng.q(model);
+                dynamics::forward_kinematics(model, &mut data, &q).unwrap();
+                let jac = dynamics::frame_jacobian(model, &mut data, frame).clone();
+                for j in 0..n {
+                    let mut qp = q.clone();
+                    qp[j] += h;
+                    let mut qm = q.clone();
+                    qm[j] -= h;
+                    dynamics::forward_kinematics(model, &mut data, &qp).unwrap();
+                    let tp = dynamics::frame_pose(model, &data, frame);
+                    dynamics::forward_kinematics(model, &mut data, &qm).unwrap();
+                    let tm = dynamics::frame_pose(model, &data, frame);
+                    let dp = (tp.translation.vector - tm.translation.vector) / (2.0 * h);
+                    // Ṙ = [ω]× R  =>  [ω]× = (R(q+h) − R(q−h)) / 2h · R(q)ᵀ
+                    let r0 = dynamics::frame_pose(
+                        model,
+                        &{
+                            dynamics::forward_kinematics(model, &mut data, &q).unwrap();
+                            data.clone()
+                        },
+                        frame,
+                    )
+                    .rotation;
+                    let w = (tp.rotation.matrix() - tm.rotation.matrix()) / (2.0 * h)
+                        * r0.matrix().transpose();
+                    let dr = Vector3::new(
+                        w[(2, 1)] - w[(1, 2)],
+                        w[(0, 2)] - w[(2, 0)],
+                        w[(1, 0)] - w[(0, 1)],
+                    ) * 0.5;
+                    for r in 0..3 {
+                        assert!(
+                            (dp[r] - jac[(r, j)]).abs() < 1e-6,
+                            "{}: linear J[{r},{j}] {} vs FD {}",
+                            robot.name,
+                            jac[(r, j)],
+                            dp[r]
+                        );
+                        assert!(
+                            (dr[r] - jac[(r + 3, j)]).abs() < 1e-6,
+                            "{}: angular J[{r},{j}] {} vs FD {}",
+                            robot.name,
+                            jac[(r + 3, j)],
+                            dr[r]
+                        );
+                    }
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn panda_flange_at_published_position_for_q_zero() {
+    let robot = assets::panda().unwrap();
+    let model = &robot.model;
+    let mut data = Data::new(model);
+    dynamics::forward_kinematics(model, &mut data, &DVector::zeros(7)).unwrap();
+    let flange = dynamics::frame_pose(model, &data, model.frame_index("panda_link8").unwrap());
+    assert!(
+        (flange.translation.vector - Vector3::new(0.088, 0.0, 0.926)).norm() < 1e-12,
+        "{}",
+        flange.translation.vector
+    );
+    // flange z axis points down at q = 0
+    assert!((flange.rotation * Vector3::z() + Vector3::z()).norm() < 1e-12);
+    // the contact point is the sphere tip, 2 r below the flange
+    let tip = dynamics::frame_pose(model, &data, robot.contact.frame);
+    assert!((tip.translation.vector - Vector3::new(0.088, 0.0, 0.926 - 0.06)).norm() < 1e-12);
+}
+
+#[test]
+fn panda_total_mass_is_gaz_sum_plus_end_effector() {
+    let robot = assets::panda().unwrap();
+    let gaz = 4.970684 + 0.646926 + 3.228604 + 3.587895 + 1.225946 + 1.666555 + 0.735522;
+    assert!((gaz - 16.062132_f64).abs() < 1e-9);
+    let ee = 4.0 / 3.0 * std::f64::consts::PI * 0.03_f64.powi(3) * 2700.0;
+    assert!(
+        (robot.model.total_mass() - (gaz + ee)).abs() < 1e-5,
+        "total {} vs {}",
+        robot.model.total_mass(),
+        gaz + ee
+    );
+}
+
+#[test]
+fn planar_rrr_matches_table_one() {
+    let robot = assets::planar_rrr().unwrap();
+    let masses: Vec<f64> = robot.model.bodies().iter().map(|b| b.mass).collect();
+    assert_eq!(masses, vec![3.8755, 4.8138, 2.7481]);
+    let bt = robot.actuators.b_theta();
+    assert_eq!(bt.as_slice(), &[0.15, 0.1125, 0.05]);
+    for a in &robot.actuators.joints {
+        assert!((a.torque_gain - 3.0).abs() < 1e-12);
+        assert!((a.derivative_gain() - 0.003).abs() < 1e-12);
+    }
+    // tip at l1 + l2 + l3 along x for q = 0
+    let model = &robot.model;
+    let mut data = Data::new(model);
+    dynamics::forward_kinematics(model, &mut data, &DVector::zeros(3)).unwrap();
+    let tip = dynamics::frame_pose(model, &data, robot.contact.frame)
+        .translation
+        .vector;
+    assert!(
+        (tip - Vector3::new(0.327 + 0.393 + 0.167, 0.0, 0.0)).norm() < 1e-12,
+        "{tip}"
+    );
+    // positive q1 lifts the arm (counter-clockwise in x-z seen from -y)
+    dynamics::forward_kinematics(model, &mut data, &DVector::from_vec(vec![0.1, 0.0, 0.0]))
+        .unwrap();
+    assert!(
+        dynamics::frame_pose(model, &data, robot.contact.frame)
+            .translation
+            .z
+            > 0.0
+    );
+}
+
+#[test]
+fn kinetic_energy_equals_quadratic_form() {
+    let mut rng = Rng(4);
+    for robot in robots() {
+        let model = &robot.model;
+        let mut data = Data::new(model);
+        for _ in 0..20 {
+            let q = rng.q(model);
+            let qd = rng.vec(model.nv(), 2.0);
+            let m = dynamics::crba(model, &mut data, &q).unwrap().clone();
+            let t = dynamics::kinetic_energy(model, &mut data, &q, &qd).unwrap();
+            assert!((t - 0.5 * qd.dot(&(&m * &qd))).abs() < 1e-12 * (1.0 + t));
+        }
+    }
+}
+
+#[test]
+fn gravity_torque_is_gradient_of_potential() {
+    let mut rng = Rng(5);
+    let robot = assets::panda().unwrap();
+    let model = &robot.model;
+    let mut data = Data::new(model);
+    for _ in 0..10 {
+        let q = rng.q(model);
+        let g = dynamics::gravity_torques(model, &mut data, &q)
+            .unwrap()
+            .clone();
+        for j in 0..7 {
+            let h = 1e-6;
+            let mut qp = q.clone();
+            qp[j] += h;
+            let mut qm = q.clone();
+            qm[j] -= h;
+            let dv = (dynamics::potential_energy(model, &mut data, &qp).unwrap()
+                - dynamics::potential_energy(model, &mut data, &qm).unwrap())
+                / (2.0 * h);
+            assert!(
+                (dv - g[j]).abs() < 1e-6,
+                "joint {j}: dV/dq {dv} vs g {}",
+                g[j]
+            );
+        }
+    }
+}
+
+fn rk4_step(
+    robot: &impact_map::Robot,
+    data: &mut Data,
+    q: &mut DVector<f64>,
+    qd: &mut DVector<f64>,
+    dt: f64,
+) {
+    let model = &robot.model;
+    let tau = DVector::zeros(model.nv());
+    let mut f = |q: &DVector<f64>, qd: &DVector<f64>| {
+        dynamics::forward_dynamics(model, data, q, qd, &tau)
+            .unwrap()
+            .clone()
+    };
+    let a1 = f(q, qd);
+    let (q2, v2) = (&*q + &*qd * (dt / 2.0), &*qd + &a1 * (dt / 2.0));
+    let a2 = f(&q2, &v2);
+    let (q3, v3) = (&*q + &v2 * (dt / 2.0), &*qd + &a2 * (dt / 2.0));
+    let a3 = f(&q3, &v3);
+    let (q4, v4) = (&*q + &v3 * dt, &*qd + &a3 * dt);
+    let a4 = f(&q4, &v4);
+    *q += (&*qd + &v2 * 2.0 + &v3 * 2.0 + &v4) * (dt / 6.0);
+    *qd += (&a1 + &a2 * 2.0 + &a3 * 2.0 + &a4) * (dt / 6.0);
+}
+
+/// A free-swinging Panda under gravity (no torque) conserves T + V: RK4 at 1e-4 s for 1 s.
+#[test]
+fn free_swinging_panda_conserves_energy() {
+    let robot = assets::panda().unwrap();
+    let model = &robot.model;
+    let mut data = Data::new(model);
+    let mut q = DVector::from_vec(vec![0.3, 0.4, -0.2, -1.8, 0.3, 1.6, 0.5]);
+    let mut qd = DVector::from_vec(vec![0.5, -0.3, 0.4, 0.2, -0.6, 0.8, 1.0]);
+    let energy = |data: &mut Data, q: &DVector<f64>, qd: &DVector<f64>| {
+        dynamics::kinetic_energy(model, data, q, qd).unwrap()
+            + dynamics::potential_energy(model, data, q).unwrap()
+    };
+    let e0 = energy(&mut data, &q, &qd);
+    let mut max_kinetic: f64 = 0.0;
+    let mut max_drift: f64 = 0.0;
+    for _ in 0..10_000 {
+        rk4_step(&robot, &mut data, &mut q, &mut qd, 1e-4);
+        max_drift = max_drift.max((energy(&mut data, &q, &qd) - e0).abs());
+        max_kinetic = max_kinetic.max(dynamics::kinetic_energy(model, &mut data, &q, &qd).unwrap());
+    }
+    assert!(
+        max_kinetic > 1.0,
+        "the arm must actually swing (max T = {max_kinetic} J)"
+    );
+    assert!(
+        max_drift / e0.abs() < 1e-6,
+        "relative drift {} (|E0| = {e0} J)",
+        max_drift / e0.abs()
+    );
+    // also small against the kinetic energy exchanged
+    assert!(
+        max_drift / max_kinetic < 1e-6,
+        "drift {max_drift} J vs max kinetic {max_kinetic} J"
+    );
+}
+
+#[test]
+fn forward_dynamics_inverts_rnea() {
+    let mut rng = Rng(6);
+    for robot in robots() {
+        let model = &robot.model;
+        let mut data = Data::new(model);
+        for _ in 0..20 {
+            let q = rng.q(model);
+            let qd = rng.vec(model.nv(), 1.0);
+            let qdd = rng.vec(model.nv(), 5.0);
+            let tau = dynamics::rnea(model, &mut data, &q, &qd, &qdd)
+                .unwrap()
+                .clone();
+            let back = dynamics::forward_dynamics(model, &mut data, &q, &qd, &tau)
+                .unwrap()
+                .clone();
+            assert!((back - &qdd).abs().max() < 1e-9);
+        }
+    }
+}
+
+#[test]
+fn wrong_lengths_and_nan_are_errors() {
+    let robot = assets::panda().unwrap();
+    let model = &robot.model;
+    let mut data = Data::new(model);
+    assert!(matches!(
+        dynamics::crba(model, &mut data, &DVector::zeros(6)),
+        Err(dynamics::InputError::Length {
+            expected: 7,
+            got: 6,
+            ..
+        })
+    ));
+    let mut q = DVector::zeros(7);
+    q[3] = f64::NAN;
+    assert!(matches!(
+        dynamics::crba(model, &mut data, &q),
+        Err(dynamics::InputError::NonFinite { index: 3, .. })
+    ));
+    let _ = DMatrix::<f64>::zeros(1, 1);
+}

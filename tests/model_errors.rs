@@ -1,0 +1,329 @@
+//! Every bad-URDF and bad-robot-file case yields its own error variant, naming the element; garbled
+//! text never panics.
+
+use impact_map::model::{ModelError, RobotFileError, from_urdf_str};
+use impact_map::{Robot, assets};
+use proptest::prelude::*;
+use std::path::{Path, PathBuf};
+
+/// A valid two-link URDF; tests replace pieces of it.
+const GOOD: &str = r#"<robot name="two">
+  <link name="base"/>
+  <link name="l1">
+    <inertial><origin xyz="0 0 0.1" rpy="0 0 0"/><mass value="1.0"/>
+      <inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.005"/></inertial>
+  </link>
+  <link name="l2">
+    <inertial><origin xyz="0.1 0 0" rpy="0.3 0.2 0.1"/><mass value="0.5"/>
+      <inertia ixx="0.002" ixy="0" ixz="0" iyy="0.003" iyz="0" izz="0.004"/></inertial>
+  </link>
+  <link name="tool"/>
+  <joint name="j1" type="revolute"><parent link="base"/><child link="l1"/>
+    <origin xyz="0 0 0.3" rpy="0 0 0"/><axis xyz="0 0 1"/><limit lower="-2" upper="2" effort="10" velocity="2"/></joint>
+  <joint name="j2" type="continuous"><parent link="l1"/><child link="l2"/>
+    <origin xyz="0 0 0.2" rpy="0 0 0"/><axis xyz="0 1 0"/></joint>
+  <joint name="jt" type="fixed"><parent link="l2"/><child link="tool"/><origin xyz="0.2 0 0" rpy="0 0 0"/></joint>
+</robot>"#;
+
+fn load(text: &str) -> Result<impact_map::Model, ModelError> {
+    from_urdf_str(text, Path::new("test.urdf"))
+}
+
+#[test]
+fn good_urdf_loads_with_fixed_frames_addressable() {
+    let m = load(GOOD).unwrap();
+    assert_eq!(m.nv(), 2);
+    assert_eq!(m.joint_names(), vec!["j1", "j2"]);
+    assert!(m.frame_index("tool").is_some());
+    assert!(m.frame_index("base").is_some());
+    assert_eq!(m.frames()[m.frame_index("tool").unwrap()].body, Some(1));
+}
+
+#[test]
+fn fixed_link_inertia_is_merged_into_parent_body() {
+    let merged = GOOD.replace(r#"<link name="tool"/>"#, r#"<link name="tool"><inertial><origin xyz="0 0 0"/><mass value="0.25"/><inertia ixx="1e-4" ixy="0" ixz="0" iyy="1e-4" iyz="0" izz="1e-4"/></inertial></link>"#);
+    let m = load(&merged).unwrap();
+    let b = &m.bodies()[1];
+    assert!((b.mass - 0.75).abs() < 1e-15);
+    // CoM: (0.5 * 0.1 + 0.25 * 0.2) / 0.75 along x
+    assert!((b.com.x - (0.05 + 0.05) / 0.75).abs() < 1e-15);
+}
+
+#[test]
+fn unsupported_joint_types() {
+    for kind in ["floating", "planar"] {
+        let text = GOOD.replace(
+            r#"name="j2" type="continuous""#,
+            &format!(r#"name="j2" type="{kind}""#),
+        );
+        match load(&text) {
+            Err(ModelError::UnsupportedJointType { joint, kind: k, .. }) => {
+                assert_eq!(joint, "j2");
+                assert_eq!(k, kind);
+            }
+            other => panic!("{kind}: {other:?}"),
+        }
+    }
+}
+
+#[test]
+fn missing_mass_on_moving_body() {
+    let text = GOOD.replace(r#"<mass value="0.5"/>"#, r#"<mass value="0"/>"#);
+    match load(&text) {
+        Err(ModelError::NonPositiveMass { link, joint, .. }) => {
+            assert_eq!((link.as_str(), joint.as_str()), ("l2", "j2"))
+        }
+        other => panic!("{other:?}"),
+    }
+    // no <inertial> at all
+    let start = GOOD.find(r#"<link name="l2">"#).unwrap();
+    let end = start + GOOD[start..].find("</link>").unwrap() + "</link>".len();
+    let text = format!("{}<link name=\"l2\"/>{}", &GOOD[..start], &GOOD[end..]);
+    assert!(
+        matches!(load(&text), Err(ModelError::NonPositiveMass { .. })),
+        "{:?}",
+        load(&text)
+    );
+}
+
+#[test]
+fn negative_mass() {
+    let text = GOOD.replace(r#"<mass value="0.5"/>"#, r#"<mass value="-0.5"/>"#);
+    assert!(matches!(load(&text), Err(ModelError::NegativeMass { link, .. }) if link == "l2"));
+}
+
+#[test]
+fn inertia_not_positive_definite() {
+    let text = GOOD.replace(r#"ixx="0.002" ixy="0""#, r#"ixx="-0.002" ixy="0""#);
+    assert!(
+        matches!(load(&text), Err(ModelError::InvalidInertia { link, reason: "is not positive definite", .. }) if link == "l2")
+    );
+}
+
+#[test]
+fn inertia_violates_triangle_inequality() {
+    let text = GOOD.replace(r#"izz="0.004""#, r#"izz="0.009""#);
+    assert!(
+        matches!(load(&text), Err(ModelError::InvalidInertia { link, reason: "violates the triangle inequality", .. }) if link == "l2")
+    );
+}
+
+#[test]
+fn several_roots() {
+    let text = GOOD.replace(
+        r#"<link name="tool"/>"#,
+        r#"<link name="tool"/><link name="stray"/>"#,
+    );
+    match load(&text) {
+        Err(ModelError::Roots { roots, .. }) => {
+            assert_eq!(roots, vec!["base".to_string(), "stray".to_string()])
+        }
+        other => panic!("{other:?}"),
+    }
+}
+
+#[test]
+fn unknown_parent_and_child_links() {
+    let text = GOOD.replace(r#"<parent link="l1"/>"#, r#"<parent link="nope"/>"#);
+    assert!(
+        matches!(load(&text), Err(ModelError::UnknownLink { joint, role: "parent", link, .. }) if joint == "j2" && link == "nope")
+    );
+    let text = GOOD.replace(r#"<child link="tool"/>"#, r#"<child link="nada"/>"#);
+    assert!(
+        matches!(load(&text), Err(ModelError::UnknownLink { joint, role: "child", .. }) if joint == "jt")
+    );
+}
+
+#[test]
+fn nan_numbers() {
+    let text = GOOD.replace(
+        r#"<origin xyz="0 0 0.2" rpy="0 0 0"/>"#,
+        r#"<origin xyz="0 NaN 0.2" rpy="0 0 0"/>"#,
+    );
+    match load(&text) {
+        Err(ModelError::NonFinite { element, .. }) => assert!(element.contains("j2"), "{element}"),
+        other => panic!("{other:?}"),
+    }
+    let text = GOOD.replace(r#"<mass value="1.0"/>"#, r#"<mass value="nan"/>"#);
+    assert!(
+        matches!(load(&text), Err(ModelError::NonFinite { element, .. }) if element.contains("l1"))
+    );
+}
+
+#[test]
+fn unparsable_numbers() {
+    let text = GOOD.replace(r#"<mass value="1.0"/>"#, r#"<mass value="one"/>"#);
+    assert!(
+        matches!(load(&text), Err(ModelError::Parse { .. })),
+        "{:?}",
+        load(&text)
+    );
+    let text = GOOD.replace(r#"xyz="0 0 0.3""#, r#"xyz="0 zero 0.3""#);
+    assert!(matches!(load(&text), Err(ModelError::Parse { .. })));
+}
+
+#[test]
+fn zero_axis_inverted_limits_duplicates_two_parents() {
+    let text = GOOD.replace(r#"<axis xyz="0 1 0"/>"#, r#"<axis xyz="0 0 0"/>"#);
+    assert!(matches!(load(&text), Err(ModelError::ZeroAxis { joint, .. }) if joint == "j2"));
+    let text = GOOD.replace(r#"lower="-2" upper="2""#, r#"lower="2" upper="-2""#);
+    assert!(matches!(load(&text), Err(ModelError::InvalidLimits { joint, .. }) if joint == "j1"));
+    let text = GOOD.replace(
+        r#"<link name="tool"/>"#,
+        r#"<link name="tool"/><link name="l1"/>"#,
+    );
+    assert!(matches!(
+        load(&text),
+        Err(ModelError::DuplicateName { kind: "link", .. })
+    ));
+    let text = GOOD.replace(
+        r#"<parent link="l2"/><child link="tool"/>"#,
+        r#"<parent link="l2"/><child link="l1"/>"#,
+    );
+    assert!(matches!(load(&text), Err(ModelError::TwoParents { link, .. }) if link == "l1"));
+}
+
+#[test]
+fn error_messages_name_the_file() {
+    let text = GOOD.replace(r#"<mass value="0.5"/>"#, r#"<mass value="0"/>"#);
+    let msg = load(&text).unwrap_err().to_string();
+    assert!(
+        msg.starts_with("test.urdf:") && msg.contains("'l2'") && msg.contains("'j2'"),
+        "{msg}"
+    );
+}
+
+fn robot_file(body: &str) -> Result<Robot, RobotFileError> {
+    Robot::from_toml_str(body, Path::new("r.toml"), |_| {
+        Ok((GOOD.to_string(), PathBuf::from("two.urdf")))
+    })
+}
+
+const GOOD_TOML: &str = r#"
+urdf = "two.urdf"
+contact_frame = "tool"
+end_effector_radius = 0.02
+[[joint]]
+name = "j1"
+stiffness = 1e4
+damping = 10
+motor_inertia = 0.4
+torque_gain = 3
+[[joint]]
+name = "j2"
+stiffness = 1e4
+damping = 10
+motor_inertia = 0.4
+apparent_inertia = 0.1
+"#;
+
+#[test]
+fn robot_file_derives_b_theta_and_k_t() {
+    let r = robot_file(GOOD_TOML).unwrap();
+    assert!((r.actuators.joints[0].apparent_inertia - 0.1).abs() < 1e-15);
+    assert!((r.actuators.joints[1].torque_gain - 3.0).abs() < 1e-12);
+    assert_eq!(r.actuators.joints[0].sensor_cutoff_hz, 300.0);
+    assert_eq!(r.actuators.joints[0].torque_loop_hz, 4000.0);
+}
+
+#[test]
+fn robot_file_errors_name_the_joint() {
+    let e = robot_file(&GOOD_TOML.replace("apparent_inertia = 0.1", "apparent_inertia = 0.5"))
+        .unwrap_err();
+    assert!(
+        matches!(&e, RobotFileError::InvalidParameter { joint, parameter: "apparent_inertia", .. } if joint == "j2"),
+        "{e}"
+    );
+    let e = robot_file(&GOOD_TOML.replacen("stiffness = 1e4", "stiffness = -1", 1)).unwrap_err();
+    assert!(
+        matches!(&e, RobotFileError::InvalidParameter { joint, parameter: "stiffness", .. } if joint == "j1"),
+        "{e}"
+    );
+    let e = robot_file(
+        &GOOD_TOML.replace("torque_gain = 3", "torque_gain = 3\napparent_inertia = 0.1"),
+    )
+    .unwrap_err();
+    assert!(
+        matches!(&e, RobotFileError::Joint { joint, .. } if joint == "j1"),
+        "{e}"
+    );
+    let e = robot_file(&GOOD_TOML.replace("name = \"j2\"", "name = \"j9\"")).unwrap_err();
+    assert!(
+        matches!(&e, RobotFileError::Joint { joint, .. } if joint == "j9"),
+        "{e}"
+    );
+    let e = robot_file(&GOOD_TOML.replace("contact_frame = \"tool\"", "contact_frame = \"hand\""))
+        .unwrap_err();
+    assert!(matches!(&e, RobotFileError::UnknownFrame { .. }), "{e}");
+    let e = robot_file(&GOOD_TOML.replace(
+        "damping = 10\nmotor_inertia = 0.4\napparent",
+        "damping = 10\nmotor_inertia = 0.4\nbogus = 1\napparent",
+    ))
+    .unwrap_err();
+    match &e {
+        RobotFileError::Toml { message, .. } => assert!(
+            message.contains("bogus") && message.contains("line"),
+            "{message}"
+        ),
+        other => panic!("{other}"),
+    }
+    let only_one = &GOOD_TOML[..GOOD_TOML.rfind("[[joint]]").unwrap()];
+    assert!(
+        matches!(robot_file(only_one), Err(RobotFileError::MissingJoint { joint, .. }) if joint == "j2")
+    );
+}
+
+#[test]
+fn embedded_assets_load_and_missing_files_are_errors() {
+    assert_eq!(assets::panda().unwrap().model.nv(), 7);
+    assert_eq!(assets::planar_rrr().unwrap().model.nv(), 3);
+    assert!(matches!(
+        Robot::from_file(Path::new("/nonexistent/robot.toml")),
+        Err(RobotFileError::Io { .. })
+    ));
+    let from_disk =
+        Robot::from_file(&Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/panda.toml")).unwrap();
+    assert_eq!(from_disk.model.nv(), 7);
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 256, .. ProptestConfig::default() })]
+
+    /// Garbled URDF text (random byte edits of a valid file) never panics the loader.
+    #[test]
+    fn garbled_urdf_never_panics(edits in proptest::collection::vec((0usize..2000, any::<u8>(), 0u8..3), 1..12)) {
+        let mut bytes = assets::PLANAR_RRR_URDF.as_bytes().to_vec();
+        for (pos, b, op) in edits {
+            let p = pos % bytes.len();
+            match op {
+                0 => bytes[p] = b,
+                1 => { bytes.remove(p); }
+                _ => bytes.insert(p, b),
+            }
+        }
+        let text = String::from_utf8_lossy(&bytes);
+        let _ = load(&text);
+    }
+
+    /// Garbled robot-file text never panics.
+    #[test]
+    fn garbled_toml_never_panics(edits in proptest::collection::vec((0usize..600, any::<u8>(), 0u8..3), 1..12)) {
+        let mut bytes = GOOD_TOML.as_bytes().to_vec();
+        for (pos, b, op) in edits {
+            let p = pos % bytes.len();
+            match op {
+                0 => bytes[p] = b,
+                1 => { bytes.remove(p); }
+                _ => bytes.insert(p, b),
+            }
+        }
+        let _ = robot_file(&String::from_utf8_lossy(&bytes));
+    }
+
+    /// Arbitrary text never panics either loader.
+    #[test]
+    fn arbitrary_text_never_panics(s in ".{0,400}") {
+        let _ = load(&s);
+        let _ = robot_file(&s);
+    }
+}
