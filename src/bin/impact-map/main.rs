@@ -5,6 +5,7 @@
 
 mod common;
 mod model_cmd;
+mod predict_cmd;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -25,12 +26,16 @@ enum Command {
     /// Print the model quantities at a configuration as JSON: mass matrix, gravity torques, motor
     /// inertias, contact-point position and Jacobian.
     Model(model_cmd::Args),
+    /// Predict post-impact joint velocities with the refined impact map (eq 16) for a JSON array of
+    /// cases; prints a JSON array, one object (or {"error": ...}) per case.
+    Predict(predict_cmd::Args),
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Model(a) => model_cmd::run(&a),
+        Command::Predict(a) => predict_cmd::run(&a),
     };
     match result {
         Ok(code) => code,
