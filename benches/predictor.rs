@@ -13,9 +13,23 @@ fn bench(c: &mut Criterion) {
     let contact = Contact::end_effector_on_horizontal(&robot);
     let q = DVector::from_vec(vec![0.0, 0.2, 0.0, -2.0, 0.0, 2.2, 0.785]);
     let qd = DVector::from_vec(vec![0.0, 0.5, 0.0, 0.3, 0.0, -0.3, 0.0]);
-    let s = PredictorSettings { mu: 0.3, ..Default::default() };
+    let s = PredictorSettings {
+        mu: 0.3,
+        ..Default::default()
+    };
     c.bench_function("predict_panda", |b| {
-        b.iter(|| predictor::predict(&robot.model, &mut data, black_box(&q), black_box(&qd), &contact, &s).unwrap().impulse_normal)
+        b.iter(|| {
+            predictor::predict(
+                &robot.model,
+                &mut data,
+                black_box(&q),
+                black_box(&qd),
+                &contact,
+                &s,
+            )
+            .unwrap()
+            .impulse_normal
+        })
     });
     // batch throughput: 1000 different states per iteration
     let states: Vec<(DVector<f64>, DVector<f64>)> = (0..1000)
@@ -31,7 +45,9 @@ fn bench(c: &mut Criterion) {
         b.iter(|| {
             let mut acc = 0.0;
             for (q, qd) in &states {
-                acc += predictor::predict(&robot.model, &mut data, q, qd, &contact, &s).unwrap().impulse_normal;
+                acc += predictor::predict(&robot.model, &mut data, q, qd, &contact, &s)
+                    .unwrap()
+                    .impulse_normal;
             }
             acc
         })

@@ -22,8 +22,19 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     println!("qdot-   [deg/s] {}", fmt(&qdot_minus));
     for inertia in InertiaVariant::ALL {
         // mu = 0.3: the friction coefficient the paper identified for aluminium on steel.
-        let settings = PredictorSettings { inertia, mu: 0.3, ..Default::default() };
-        let p = predictor::predict(&robot.model, &mut data, &q, &qdot_minus, &contact, &settings)?;
+        let settings = PredictorSettings {
+            inertia,
+            mu: 0.3,
+            ..Default::default()
+        };
+        let p = predictor::predict(
+            &robot.model,
+            &mut data,
+            &q,
+            &qdot_minus,
+            &contact,
+            &settings,
+        )?;
         println!(
             "{:<6}  [deg/s] {}   impulse {:.4} N s, {}",
             inertia.name(),
@@ -36,5 +47,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
 }
 
 fn fmt(v: &DVector<f64>) -> String {
-    v.iter().map(|x| format!("{:7.2}", x.to_degrees())).collect::<Vec<_>>().join(" ")
+    v.iter()
+        .map(|x| format!("{:7.2}", x.to_degrees()))
+        .collect::<Vec<_>>()
+        .join(" ")
 }

@@ -6,7 +6,8 @@ mod common;
 use common::Rng;
 use impact_map::model::from_urdf_str;
 use impact_map::predictor::{
-    self, Contact, ContactPoint, FrictionLaw, FrictionMode, InertiaVariant, Outcome, PredictError, PredictorData, PredictorSettings,
+    self, Contact, ContactPoint, FrictionLaw, FrictionMode, InertiaVariant, Outcome, PredictError,
+    PredictorData, PredictorSettings,
 };
 use impact_map::{Model, assets, dynamics};
 use nalgebra::{DMatrix, DVector, Unit, Vector3};
@@ -22,7 +23,15 @@ fn approaching_states(n: usize, seed: u64) -> Vec<(DVector<f64>, DVector<f64>)> 
     while out.len() < n {
         let q = rng.q(&robot.model);
         let mut qd = rng.vec(7, 1.0);
-        let p = predictor::predict(&robot.model, &mut data, &q, &qd, &contact, &PredictorSettings::default()).unwrap();
+        let p = predictor::predict(
+            &robot.model,
+            &mut data,
+            &q,
+            &qd,
+            &contact,
+            &PredictorSettings::default(),
+        )
+        .unwrap();
         let vn = p.contact_velocity_minus.z;
         if vn.abs() < 1e-3 {
             continue;
@@ -45,7 +54,12 @@ fn invariants_over_random_panda_states() {
     for (q, qd) in approaching_states(300, 11) {
         for &(mu, e) in &[(0.0, 0.0), (0.3, 0.0), (0.3, 0.5), (0.0, 1.0), (0.8, 0.2)] {
             for variant in InertiaVariant::ALL {
-                let s = PredictorSettings { inertia: variant, mu, restitution: e, ..Default::default() };
+                let s = PredictorSettings {
+                    inertia: variant,
+                    mu,
+                    restitution: e,
+                    ..Default::default()
+                };
                 let p = match predictor::predict(model, &mut data, &q, &qd, &contact, &s) {
                     Ok(p) => p.clone(),
                     Err(PredictError::FrictionFlipsDelassus { .. }) if mu > 0.0 => continue,
@@ -56,24 +70,43 @@ fn invariants_over_random_panda_states() {
                 let vn_minus = (jn * &qd)[0];
                 let vn_plus = (jn * &p.qdot_plus)[0];
                 // J_N q̇⁺ = −e J_N q̇⁻
-                assert!((vn_plus + e * vn_minus).abs() <= 1e-12 * vn_minus.abs(), "vn+ {vn_plus} vs -e vn- {}", -e * vn_minus);
+                assert!(
+                    (vn_plus + e * vn_minus).abs() <= 1e-12 * vn_minus.abs(),
+                    "vn+ {vn_plus} vs -e vn- {}",
+                    -e * vn_minus
+                );
                 // M_θ (q̇⁺ − q̇⁻) = J̃ᵀ Λ_N
                 let lhs = &p.mass_matrix * (&p.qdot_plus - &qd);
                 let rhs = p.jacobian_tilde.transpose() * p.impulse_normal;
-                assert!((&lhs - &rhs).abs().max() <= 1e-10 * (1.0 + rhs.abs().max()), "impact equation residual {}", (&lhs - &rhs).abs().max());
+                assert!(
+                    (&lhs - &rhs).abs().max() <= 1e-10 * (1.0 + rhs.abs().max()),
+                    "impact equation residual {}",
+                    (&lhs - &rhs).abs().max()
+                );
                 assert!(p.impulse_normal > 0.0);
                 // the tangential impulse opposes u_T
                 if p.friction_mode == FrictionMode::Sliding {
                     assert!(p.impulse_tangential.dot(&p.u_t) < 0.0);
-                    assert!((p.impulse_tangential.norm() - mu * p.impulse_normal).abs() < 1e-12 * p.impulse_normal);
+                    assert!(
+                        (p.impulse_tangential.norm() - mu * p.impulse_normal).abs()
+                            < 1e-12 * p.impulse_normal
+                    );
                     assert!((p.u_t.norm() - 1.0).abs() < 1e-12 && p.u_t.z.abs() < 1e-12);
                 }
                 // μ = 0, e ≤ 1: kinetic energy in the metric M_θ does not increase
                 if mu == 0.0 {
                     let t = |v: &DVector<f64>| 0.5 * v.dot(&(&p.mass_matrix * v));
-                    assert!(t(&p.qdot_plus) <= t(&qd) * (1.0 + 1e-12), "energy grew: {} -> {}", t(&qd), t(&p.qdot_plus));
+                    assert!(
+                        t(&p.qdot_plus) <= t(&qd) * (1.0 + 1e-12),
+                        "energy grew: {} -> {}",
+                        t(&qd),
+                        t(&p.qdot_plus)
+                    );
                     if e == 1.0 {
-                        assert!((t(&p.qdot_plus) - t(&qd)).abs() <= 1e-10 * t(&qd), "e = 1 conserves energy");
+                        assert!(
+                            (t(&p.qdot_plus) - t(&qd)).abs() <= 1e-10 * t(&qd),
+                            "e = 1 conserves energy"
+                        );
                     }
                 }
                 checked += 1;
@@ -92,8 +125,14 @@ fn zero_friction_is_the_frictionless_map() {
     let contact = Contact::end_effector_on_horizontal(&robot);
     for (q, qd) in approaching_states(50, 12) {
         for variant in InertiaVariant::ALL {
-            let s = PredictorSettings { inertia: variant, mu: 0.0, ..Default::default() };
-            let p = predictor::predict(model, &mut data, &q, &qd, &contact, &s).unwrap().clone();
+            let s = PredictorSettings {
+                inertia: variant,
+                mu: 0.0,
+                ..Default::default()
+            };
+            let p = predictor::predict(model, &mut data, &q, &qd, &contact, &s)
+                .unwrap()
+                .clone();
             let minv = p.mass_matrix.clone().try_inverse().unwrap();
             let jn = &p.jacobian_normal;
             let d = (jn * &minv * jn.transpose())[0];
@@ -109,13 +148,28 @@ fn zero_friction_is_the_frictionless_map() {
 fn zero_b_theta_gives_the_link_variant() {
     let robot = assets::panda().unwrap();
     let model = &robot.model;
-    let mut data = PredictorData::with_motor_inertias(model, robot.actuators.b_rho(), DVector::zeros(7)).unwrap();
+    let mut data =
+        PredictorData::with_motor_inertias(model, robot.actuators.b_rho(), DVector::zeros(7))
+            .unwrap();
     let contact = Contact::end_effector_on_horizontal(&robot);
     for (q, qd) in approaching_states(30, 13) {
-        let theta = PredictorSettings { inertia: InertiaVariant::MotorTheta, mu: 0.3, ..Default::default() };
-        let link = PredictorSettings { inertia: InertiaVariant::Link, ..theta };
-        let a = predictor::predict(model, &mut data, &q, &qd, &contact, &theta).unwrap().qdot_plus.clone();
-        let b = predictor::predict(model, &mut data, &q, &qd, &contact, &link).unwrap().qdot_plus.clone();
+        let theta = PredictorSettings {
+            inertia: InertiaVariant::MotorTheta,
+            mu: 0.3,
+            ..Default::default()
+        };
+        let link = PredictorSettings {
+            inertia: InertiaVariant::Link,
+            ..theta
+        };
+        let a = predictor::predict(model, &mut data, &q, &qd, &contact, &theta)
+            .unwrap()
+            .qdot_plus
+            .clone();
+        let b = predictor::predict(model, &mut data, &q, &qd, &contact, &link)
+            .unwrap()
+            .qdot_plus
+            .clone();
         assert_eq!(a, b);
     }
 }
@@ -133,8 +187,12 @@ const POINT_MASS: &str = r#"<robot name="point_mass">
 
 fn point_mass() -> (Model, PredictorData, Contact) {
     let model = from_urdf_str(POINT_MASS, Path::new("point_mass.urdf")).unwrap();
-    let data = PredictorData::with_motor_inertias(&model, DVector::zeros(3), DVector::zeros(3)).unwrap();
-    let contact = Contact { point: ContactPoint::Frame(model.frame_index("ball").unwrap()), normal: Vector3::z_axis() };
+    let data =
+        PredictorData::with_motor_inertias(&model, DVector::zeros(3), DVector::zeros(3)).unwrap();
+    let contact = Contact {
+        point: ContactPoint::Frame(model.frame_index("ball").unwrap()),
+        normal: Vector3::z_axis(),
+    };
     (model, data, contact)
 }
 
@@ -145,7 +203,11 @@ fn point_mass_oblique_sliding_closed_form() {
     let (vx, vz, mu) = (1.0, -0.8, 0.3);
     let q = DVector::zeros(3);
     let qd = DVector::from_vec(vec![vx, 0.0, vz]);
-    let s = PredictorSettings { inertia: InertiaVariant::Link, mu, ..Default::default() };
+    let s = PredictorSettings {
+        inertia: InertiaVariant::Link,
+        mu,
+        ..Default::default()
+    };
     let p = predictor::predict(&model, &mut data, &q, &qd, &contact, &s).unwrap();
     // Λ_N = −m_z v_z; v_x⁺ = v_x − μ Λ_N / m_x; v_z⁺ = 0
     assert!((p.impulse_normal - (-mz * vz)).abs() < 1e-14);
@@ -163,13 +225,28 @@ fn coulomb_returns_sticking_where_paper_sliding_reverses_the_slip() {
     let (vx, vz, mu) = (0.2, -1.0, 0.8);
     let q = DVector::zeros(3);
     let qd = DVector::from_vec(vec![vx, 0.0, vz]);
-    let paper = PredictorSettings { inertia: InertiaVariant::Link, mu, ..Default::default() };
-    let p = predictor::predict(&model, &mut data, &q, &qd, &contact, &paper).unwrap().clone();
+    let paper = PredictorSettings {
+        inertia: InertiaVariant::Link,
+        mu,
+        ..Default::default()
+    };
+    let p = predictor::predict(&model, &mut data, &q, &qd, &contact, &paper)
+        .unwrap()
+        .clone();
     assert_eq!(p.friction_mode, FrictionMode::Sliding);
-    assert!(p.qdot_plus[0] < 0.0, "the paper's law reverses the slip: {}", p.qdot_plus[0]);
+    assert!(
+        p.qdot_plus[0] < 0.0,
+        "the paper's law reverses the slip: {}",
+        p.qdot_plus[0]
+    );
     assert!((p.qdot_plus[0] - (vx + mu * vz * mz / mx)).abs() < 1e-14);
-    let coulomb = PredictorSettings { friction_law: FrictionLaw::Coulomb, ..paper };
-    let c = predictor::predict(&model, &mut data, &q, &qd, &contact, &coulomb).unwrap().clone();
+    let coulomb = PredictorSettings {
+        friction_law: FrictionLaw::Coulomb,
+        ..paper
+    };
+    let c = predictor::predict(&model, &mut data, &q, &qd, &contact, &coulomb)
+        .unwrap()
+        .clone();
     assert_eq!(c.friction_mode, FrictionMode::Sticking);
     // sticking: v⁺ = 0, Λ_N = −m_z v_z, Λ_t = −m_x v_x inside the cone
     assert!(c.qdot_plus.abs().max() < 1e-14, "{}", c.qdot_plus);
@@ -177,8 +254,13 @@ fn coulomb_returns_sticking_where_paper_sliding_reverses_the_slip() {
     assert!((c.impulse_tangential.x + mx * vx).abs() < 1e-13);
     // when sliding does not reverse, Coulomb equals the paper
     let qd2 = DVector::from_vec(vec![1.0, 0.0, -0.3]);
-    let a = predictor::predict(&model, &mut data, &q, &qd2, &contact, &paper).unwrap().qdot_plus.clone();
-    let b = predictor::predict(&model, &mut data, &q, &qd2, &contact, &coulomb).unwrap().clone();
+    let a = predictor::predict(&model, &mut data, &q, &qd2, &contact, &paper)
+        .unwrap()
+        .qdot_plus
+        .clone();
+    let b = predictor::predict(&model, &mut data, &q, &qd2, &contact, &coulomb)
+        .unwrap()
+        .clone();
     assert_eq!(b.friction_mode, FrictionMode::Sliding);
     assert_eq!(a, b.qdot_plus);
 }
@@ -188,7 +270,11 @@ fn slow_tangential_motion_drops_friction() {
     let (model, mut data, contact) = point_mass();
     let q = DVector::zeros(3);
     let qd = DVector::from_vec(vec![1e-5, 0.0, -0.5]);
-    let s = PredictorSettings { inertia: InertiaVariant::Link, mu: 0.3, ..Default::default() };
+    let s = PredictorSettings {
+        inertia: InertiaVariant::Link,
+        mu: 0.3,
+        ..Default::default()
+    };
     let p = predictor::predict(&model, &mut data, &q, &qd, &contact, &s).unwrap();
     assert_eq!(p.friction_mode, FrictionMode::NoTangentialMotion);
     assert_eq!(p.qdot_plus[0], 1e-5);
@@ -209,8 +295,16 @@ const TWO_R: &str = r#"<robot name="two_r">
 #[test]
 fn two_dof_arm_closed_form() {
     let model = from_urdf_str(TWO_R, Path::new("two_r.urdf")).unwrap();
-    let mut data = PredictorData::with_motor_inertias(&model, DVector::zeros(2), DVector::from_vec(vec![0.1, 0.05])).unwrap();
-    let contact = Contact { point: ContactPoint::Frame(model.frame_index("tip").unwrap()), normal: Vector3::z_axis() };
+    let mut data = PredictorData::with_motor_inertias(
+        &model,
+        DVector::zeros(2),
+        DVector::from_vec(vec![0.1, 0.05]),
+    )
+    .unwrap();
+    let contact = Contact {
+        point: ContactPoint::Frame(model.frame_index("tip").unwrap()),
+        normal: Vector3::z_axis(),
+    };
     let (m1, c1, i1, l1, m2, c2, i2, l2) = (2.0, 0.4, 0.02, 0.5, 1.5, 0.3, 0.01, 0.6);
     let (q1, q2) = (0.4_f64, -1.1_f64);
     let qd = DVector::from_vec(vec![-0.7, 0.3]);
@@ -228,10 +322,29 @@ fn two_dof_arm_closed_form() {
     assert!(vn < 0.0);
     let lam = -vn / delta;
     let expect = [qd[0] + y1 * lam, qd[1] + y2 * lam];
-    let s = PredictorSettings { inertia: InertiaVariant::MotorTheta, ..Default::default() };
-    let p = predictor::predict(&model, &mut data, &DVector::from_vec(vec![q1, q2]), &qd, &contact, &s).unwrap();
-    assert!((p.mass_matrix[(0, 0)] - m11).abs() < 1e-12 && (p.mass_matrix[(0, 1)] - m12).abs() < 1e-12 && (p.mass_matrix[(1, 1)] - m22).abs() < 1e-12);
-    assert!((p.qdot_plus[0] - expect[0]).abs() < 1e-12 && (p.qdot_plus[1] - expect[1]).abs() < 1e-12, "{} vs {expect:?}", p.qdot_plus);
+    let s = PredictorSettings {
+        inertia: InertiaVariant::MotorTheta,
+        ..Default::default()
+    };
+    let p = predictor::predict(
+        &model,
+        &mut data,
+        &DVector::from_vec(vec![q1, q2]),
+        &qd,
+        &contact,
+        &s,
+    )
+    .unwrap();
+    assert!(
+        (p.mass_matrix[(0, 0)] - m11).abs() < 1e-12
+            && (p.mass_matrix[(0, 1)] - m12).abs() < 1e-12
+            && (p.mass_matrix[(1, 1)] - m22).abs() < 1e-12
+    );
+    assert!(
+        (p.qdot_plus[0] - expect[0]).abs() < 1e-12 && (p.qdot_plus[1] - expect[1]).abs() < 1e-12,
+        "{} vs {expect:?}",
+        p.qdot_plus
+    );
     assert!((p.impulse_normal - lam).abs() < 1e-12);
 }
 
@@ -242,7 +355,15 @@ fn not_approaching_is_no_impact() {
     let contact = Contact::end_effector_on_horizontal(&robot);
     for (q, qd) in approaching_states(10, 14) {
         let up = -qd;
-        let p = predictor::predict(&robot.model, &mut data, &q, &up, &contact, &PredictorSettings::default()).unwrap();
+        let p = predictor::predict(
+            &robot.model,
+            &mut data,
+            &q,
+            &up,
+            &contact,
+            &PredictorSettings::default(),
+        )
+        .unwrap();
         assert_eq!(p.outcome, Outcome::NoImpact);
         assert_eq!(p.qdot_plus, up);
         assert_eq!(p.impulse_normal, 0.0);
@@ -254,10 +375,20 @@ fn singular_configuration_is_an_error_naming_the_value() {
     let robot = assets::planar_rrr().unwrap();
     let mut data = PredictorData::new(&robot);
     // stretched along x, a wall with normal −x: the tip cannot move along x
-    let contact = Contact { point: ContactPoint::Frame(robot.contact.frame), normal: -Vector3::x_axis() };
+    let contact = Contact {
+        point: ContactPoint::Frame(robot.contact.frame),
+        normal: -Vector3::x_axis(),
+    };
     let q = DVector::from_vec(vec![1e-7, 0.0, 0.0]);
     let qd = DVector::from_vec(vec![-1.0, 0.0, 0.0]);
-    match predictor::predict(&robot.model, &mut data, &q, &qd, &contact, &PredictorSettings::default()) {
+    match predictor::predict(
+        &robot.model,
+        &mut data,
+        &q,
+        &qd,
+        &contact,
+        &PredictorSettings::default(),
+    ) {
         Err(e @ PredictError::SingularContact { value, .. }) => {
             assert!(value < 1e-9);
             assert!(e.to_string().contains("singular"));
@@ -269,10 +400,18 @@ fn singular_configuration_is_an_error_naming_the_value() {
 #[test]
 fn huge_friction_flipping_the_delassus_term_is_an_error() {
     let model = from_urdf_str(TWO_R, Path::new("two_r.urdf")).unwrap();
-    let mut data = PredictorData::with_motor_inertias(&model, DVector::zeros(2), DVector::zeros(2)).unwrap();
-    let contact = Contact { point: ContactPoint::Frame(model.frame_index("tip").unwrap()), normal: Vector3::z_axis() };
+    let mut data =
+        PredictorData::with_motor_inertias(&model, DVector::zeros(2), DVector::zeros(2)).unwrap();
+    let contact = Contact {
+        point: ContactPoint::Frame(model.frame_index("tip").unwrap()),
+        normal: Vector3::z_axis(),
+    };
     let q = DVector::from_vec(vec![0.6, -1.4]);
-    let s = PredictorSettings { inertia: InertiaVariant::Link, mu: 50.0, ..Default::default() };
+    let s = PredictorSettings {
+        inertia: InertiaVariant::Link,
+        mu: 50.0,
+        ..Default::default()
+    };
     let mut flipped = 0;
     for k in 0..16 {
         let ang = k as f64 * std::f64::consts::PI / 8.0;
@@ -286,7 +425,10 @@ fn huge_friction_flipping_the_delassus_term_is_an_error() {
             Err(e) => panic!("{e}"),
         }
     }
-    assert!(flipped > 0, "some slip direction makes J_N M^-1 J~^T negative at mu = 50");
+    assert!(
+        flipped > 0,
+        "some slip direction makes J_N M^-1 J~^T negative at mu = 50"
+    );
 }
 
 #[test]
@@ -298,12 +440,41 @@ fn bad_inputs_are_errors() {
     let mut qd = DVector::zeros(7);
     qd[2] = f64::NAN;
     let s = PredictorSettings::default();
-    assert!(matches!(predictor::predict(&robot.model, &mut data, &q, &qd, &contact, &s), Err(PredictError::Input(_))));
-    assert!(matches!(predictor::predict(&robot.model, &mut data, &DVector::zeros(6), &q, &contact, &s), Err(PredictError::Input(_))));
-    let bad = Contact { normal: Unit::new_unchecked(Vector3::new(f64::NAN, 0.0, 1.0)), ..contact };
-    assert!(matches!(predictor::predict(&robot.model, &mut data, &q, &q, &bad, &s), Err(PredictError::BadNormal { .. })));
-    for s in [PredictorSettings { mu: -0.1, ..s }, PredictorSettings { restitution: 1.5, ..s }, PredictorSettings { mu: f64::NAN, ..s }] {
-        assert!(matches!(predictor::predict(&robot.model, &mut data, &q, &q, &contact, &s), Err(PredictError::BadSetting { .. })));
+    assert!(matches!(
+        predictor::predict(&robot.model, &mut data, &q, &qd, &contact, &s),
+        Err(PredictError::Input(_))
+    ));
+    assert!(matches!(
+        predictor::predict(
+            &robot.model,
+            &mut data,
+            &DVector::zeros(6),
+            &q,
+            &contact,
+            &s
+        ),
+        Err(PredictError::Input(_))
+    ));
+    let bad = Contact {
+        normal: Unit::new_unchecked(Vector3::new(f64::NAN, 0.0, 1.0)),
+        ..contact
+    };
+    assert!(matches!(
+        predictor::predict(&robot.model, &mut data, &q, &q, &bad, &s),
+        Err(PredictError::BadNormal { .. })
+    ));
+    for s in [
+        PredictorSettings { mu: -0.1, ..s },
+        PredictorSettings {
+            restitution: 1.5,
+            ..s
+        },
+        PredictorSettings { mu: f64::NAN, ..s },
+    ] {
+        assert!(matches!(
+            predictor::predict(&robot.model, &mut data, &q, &q, &contact, &s),
+            Err(PredictError::BadSetting { .. })
+        ));
     }
 }
 
@@ -314,11 +485,24 @@ fn one_contact_in_the_multi_contact_solver_is_the_single_contact_answer() {
     let contact = Contact::end_effector_on_horizontal(&robot);
     for (q, qd) in approaching_states(30, 15) {
         for mu in [0.0, 0.3] {
-            let s = PredictorSettings { mu, restitution: 0.2, ..Default::default() };
-            let single = predictor::predict(&robot.model, &mut data, &q, &qd, &contact, &s).unwrap().clone();
-            let multi = predictor::predict_multi(&robot.model, &mut data, &q, &qd, &[contact], &s).unwrap();
-            assert!((&multi.qdot_plus - &single.qdot_plus).abs().max() <= 1e-12 * (1.0 + single.qdot_plus.abs().max()));
-            assert!((multi.impulses_normal[0] - single.impulse_normal).abs() <= 1e-12 * single.impulse_normal);
+            let s = PredictorSettings {
+                mu,
+                restitution: 0.2,
+                ..Default::default()
+            };
+            let single = predictor::predict(&robot.model, &mut data, &q, &qd, &contact, &s)
+                .unwrap()
+                .clone();
+            let multi =
+                predictor::predict_multi(&robot.model, &mut data, &q, &qd, &[contact], &s).unwrap();
+            assert!(
+                (&multi.qdot_plus - &single.qdot_plus).abs().max()
+                    <= 1e-12 * (1.0 + single.qdot_plus.abs().max())
+            );
+            assert!(
+                (multi.impulses_normal[0] - single.impulse_normal).abs()
+                    <= 1e-12 * single.impulse_normal
+            );
             assert_eq!(multi.friction_modes[0], single.friction_mode);
         }
     }
@@ -334,24 +518,37 @@ fn separating_second_contact_is_released() {
     let mut checked = 0;
     for (q, qd) in approaching_states(20, 16) {
         let s = PredictorSettings::default();
-        let single = predictor::predict(model, &mut data, &q, &qd, &ee, &s).unwrap().clone();
+        let single = predictor::predict(model, &mut data, &q, &qd, &ee, &s)
+            .unwrap()
+            .clone();
         // a second contact at the elbow whose normal is the elbow's post-impact velocity: it separates
         dynamics::forward_kinematics(model, &mut data.dynamics, &q).unwrap();
-        let elbow = ContactPoint::BodyPoint { body: elbow_body, point: Vector3::zeros() };
+        let elbow = ContactPoint::BodyPoint {
+            body: elbow_body,
+            point: Vector3::zeros(),
+        };
         let p = data.dynamics.body_pose[elbow_body].translation.vector;
         let mut jac = DMatrix::zeros(6, 7);
         dynamics::point_jacobian(model, &data.dynamics, Some(elbow_body), &p, &mut jac);
         let v_plus = jac.rows(0, 3) * &single.qdot_plus;
         let v_minus = jac.rows(0, 3) * &qd;
         let v_plus = Vector3::new(v_plus[0], v_plus[1], v_plus[2]);
-        if v_plus.norm() < 1e-6 || Vector3::new(v_minus[0], v_minus[1], v_minus[2]).dot(&v_plus) <= 0.0 {
+        if v_plus.norm() < 1e-6
+            || Vector3::new(v_minus[0], v_minus[1], v_minus[2]).dot(&v_plus) <= 0.0
+        {
             continue;
         }
-        let second = Contact { point: elbow, normal: Unit::new_normalize(v_plus) };
+        let second = Contact {
+            point: elbow,
+            normal: Unit::new_normalize(v_plus),
+        };
         let multi = predictor::predict_multi(model, &mut data, &q, &qd, &[ee, second], &s).unwrap();
         assert_eq!(multi.active, vec![true, false]);
         assert_eq!(multi.impulses_normal[1], 0.0);
-        assert!((&multi.qdot_plus - &single.qdot_plus).abs().max() <= 1e-12 * (1.0 + single.qdot_plus.abs().max()));
+        assert!(
+            (&multi.qdot_plus - &single.qdot_plus).abs().max()
+                <= 1e-12 * (1.0 + single.qdot_plus.abs().max())
+        );
         checked += 1;
     }
     assert!(checked >= 5, "only {checked} states had a separating elbow");
@@ -361,21 +558,37 @@ fn separating_second_contact_is_released() {
 fn two_symmetric_contacts_give_a_symmetric_answer() {
     let (model, mut data, contact) = point_mass();
     let a = 0.4_f64;
-    let c1 = Contact { normal: Unit::new_normalize(Vector3::new(a.sin(), 0.0, a.cos())), ..contact };
-    let c2 = Contact { normal: Unit::new_normalize(Vector3::new(-a.sin(), 0.0, a.cos())), ..contact };
+    let c1 = Contact {
+        normal: Unit::new_normalize(Vector3::new(a.sin(), 0.0, a.cos())),
+        ..contact
+    };
+    let c2 = Contact {
+        normal: Unit::new_normalize(Vector3::new(-a.sin(), 0.0, a.cos())),
+        ..contact
+    };
     let q = DVector::zeros(3);
     let qd = DVector::from_vec(vec![0.0, 0.0, -1.0]);
-    let s = PredictorSettings { inertia: InertiaVariant::Link, ..Default::default() };
+    let s = PredictorSettings {
+        inertia: InertiaVariant::Link,
+        ..Default::default()
+    };
     let m = predictor::predict_multi(&model, &mut data, &q, &qd, &[c1, c2], &s).unwrap();
     assert_eq!(m.active, vec![true, true]);
     assert!((m.impulses_normal[0] - m.impulses_normal[1]).abs() < 1e-14);
-    assert!(m.qdot_plus.abs().max() < 1e-14, "both faces of the V-groove stop the ball: {}", m.qdot_plus);
+    assert!(
+        m.qdot_plus.abs().max() < 1e-14,
+        "both faces of the V-groove stop the ball: {}",
+        m.qdot_plus
+    );
     // a contact that would have to pull is released: the V-groove with the ball moving along +x hits only one face
     let qd = DVector::from_vec(vec![1.0, 0.0, -0.2]);
     let m = predictor::predict_multi(&model, &mut data, &q, &qd, &[c1, c2], &s).unwrap();
     assert_eq!(m.active.iter().filter(|&&x| x).count(), 1);
     for (k, v) in m.contact_velocities_plus.iter().enumerate() {
         let n = if k == 0 { c1.normal } else { c2.normal };
-        assert!(n.dot(v) >= -1e-12, "contact {k} penetrates after the impact");
+        assert!(
+            n.dot(v) >= -1e-12,
+            "contact {k} penetrates after the impact"
+        );
     }
 }

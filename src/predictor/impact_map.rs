@@ -16,10 +16,14 @@
 //! (sticking if the frictionless impact would create slip that the cone can stop).
 
 use super::{
-    Contact, ContactPoint, DELASSUS_RELATIVE_TOLERANCE, FrictionLaw, FrictionMode, ImpactPrediction, InertiaVariant, Outcome,
-    PredictError, PredictorData, PredictorSettings, SINGULAR_INVERSE_MASS,
+    Contact, ContactPoint, DELASSUS_RELATIVE_TOLERANCE, FrictionLaw, FrictionMode,
+    ImpactPrediction, InertiaVariant, Outcome, PredictError, PredictorData, PredictorSettings,
+    SINGULAR_INVERSE_MASS,
 };
-use crate::dynamics::{check_vector, crba::crba_after_kinematics, frame_pose, kinematics::forward_kinematics_unchecked, point_jacobian};
+use crate::dynamics::{
+    check_vector, crba::crba_after_kinematics, frame_pose,
+    kinematics::forward_kinematics_unchecked, point_jacobian,
+};
 use crate::model::Model;
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 
@@ -38,7 +42,9 @@ pub fn predict<'a>(
     check_vector(model, "qdot", qdot_minus)?;
     let n_vec = contact.normal.into_inner();
     if !n_vec.iter().all(|x| x.is_finite()) || (n_vec.norm() - 1.0).abs() > 1e-9 {
-        return Err(PredictError::BadNormal { normal: [n_vec.x, n_vec.y, n_vec.z] });
+        return Err(PredictError::BadNormal {
+            normal: [n_vec.x, n_vec.y, n_vec.z],
+        });
     }
     let nv = model.nv();
     forward_kinematics_unchecked(model, &mut data.dynamics, q);
@@ -75,14 +81,17 @@ pub fn predict<'a>(
     // Cholesky of M_θ into the reusable buffer (M_θ is SPD: M is, and B ≥ 0).
     let mut buf = std::mem::take(&mut data.chol);
     buf.copy_from(&out.mass_matrix);
-    let chol = nalgebra::Cholesky::new(buf).expect("M_theta is positive definite for a validated model");
+    let chol =
+        nalgebra::Cholesky::new(buf).expect("M_theta is positive definite for a validated model");
 
     // Frictionless inverse effective mass J_N M⁻¹ J_Nᵀ: the scale of every Delassus term.
     for j in 0..nv {
         data.y[j] = out.jacobian_normal[(0, j)];
     }
     chol.solve_mut(&mut data.y);
-    let delassus0: f64 = (0..nv).map(|j| out.jacobian_normal[(0, j)] * data.y[j]).sum();
+    let delassus0: f64 = (0..nv)
+        .map(|j| out.jacobian_normal[(0, j)] * data.y[j])
+        .sum();
 
     if v_n >= 0.0 {
         out.outcome = Outcome::NoImpact;
@@ -90,7 +99,11 @@ pub fn predict<'a>(
         out.impulse_normal = 0.0;
         out.impulse_tangential = Vector3::zeros();
         out.contact_velocity_plus = v;
-        out.friction_mode = if settings.mu > 0.0 { FrictionMode::NoTangentialMotion } else { FrictionMode::Frictionless };
+        out.friction_mode = if settings.mu > 0.0 {
+            FrictionMode::NoTangentialMotion
+        } else {
+            FrictionMode::Frictionless
+        };
         out.u_t = Vector3::zeros();
         out.jacobian_tilde.copy_from(&out.jacobian_normal);
         out.delassus = delassus0;
@@ -99,30 +112,44 @@ pub fn predict<'a>(
     }
     if delassus0 < SINGULAR_INVERSE_MASS {
         data.chol = chol.unpack_dirty();
-        return Err(PredictError::SingularContact { value: delassus0, threshold: SINGULAR_INVERSE_MASS });
+        return Err(PredictError::SingularContact {
+            value: delassus0,
+            threshold: SINGULAR_INVERSE_MASS,
+        });
     }
 
     let slip = v_t.norm();
     let sliding = settings.mu > 0.0 && slip >= settings.tangential_speed_threshold;
-    let u_t = if sliding { v_t / slip } else { Vector3::zeros() };
+    let u_t = if sliding {
+        v_t / slip
+    } else {
+        Vector3::zeros()
+    };
     // J̃_μ = J_N − μ u_Tᵀ J_T, with u_T in tangent coordinates (u_T·t₁, u_T·t₂)
     let (u1, u2) = (u_t.dot(&t1), u_t.dot(&t2));
     for j in 0..nv {
         out.jacobian_tilde[(0, j)] = out.jacobian_normal[(0, j)]
-            - settings.mu * (u1 * out.jacobian_tangential[(0, j)] + u2 * out.jacobian_tangential[(1, j)]);
+            - settings.mu
+                * (u1 * out.jacobian_tangential[(0, j)] + u2 * out.jacobian_tangential[(1, j)]);
     }
     let delassus = if sliding {
         for j in 0..nv {
             data.y[j] = out.jacobian_tilde[(0, j)];
         }
         chol.solve_mut(&mut data.y);
-        (0..nv).map(|j| out.jacobian_normal[(0, j)] * data.y[j]).sum()
+        (0..nv)
+            .map(|j| out.jacobian_normal[(0, j)] * data.y[j])
+            .sum()
     } else {
         delassus0 // data.y already holds M⁻¹ J_Nᵀ
     };
     if delassus < DELASSUS_RELATIVE_TOLERANCE * delassus0 {
         data.chol = chol.unpack_dirty();
-        return Err(PredictError::FrictionFlipsDelassus { value: delassus, frictionless: delassus0, mu: settings.mu });
+        return Err(PredictError::FrictionFlipsDelassus {
+            value: delassus,
+            frictionless: delassus0,
+            mu: settings.mu,
+        });
     }
     // eq (15) with restitution, eq (13)
     let lambda_n = -(1.0 + settings.restitution) * v_n / delassus;
@@ -145,7 +172,11 @@ pub fn predict<'a>(
 
     if settings.friction_law == FrictionLaw::Coulomb && settings.mu > 0.0 {
         let vt_plus = out.contact_velocity_plus - n_vec * n_vec.dot(&out.contact_velocity_plus);
-        let reversed = if sliding { u_t.dot(&vt_plus) < 0.0 } else { vt_plus.norm() >= settings.tangential_speed_threshold };
+        let reversed = if sliding {
+            u_t.dot(&vt_plus) < 0.0
+        } else {
+            vt_plus.norm() >= settings.tangential_speed_threshold
+        };
         if reversed {
             try_sticking(data, &chol, qdot_minus, n_vec, t1, t2, v_n, v_t, settings);
         }
@@ -182,14 +213,26 @@ fn try_sticking(
             w[(r, c)] = (0..nv).map(|j| data.g3[(r, j)] * data.y3[(j, c)]).sum();
         }
     }
-    let rhs = Vector3::new(-(1.0 + settings.restitution) * v_n, -v_t.dot(&t1), -v_t.dot(&t2));
-    let Some(lambda) = w.lu().solve(&rhs) else { return };
-    let (ln, lt) = (lambda[0], (lambda[1] * lambda[1] + lambda[2] * lambda[2]).sqrt());
+    let rhs = Vector3::new(
+        -(1.0 + settings.restitution) * v_n,
+        -v_t.dot(&t1),
+        -v_t.dot(&t2),
+    );
+    let Some(lambda) = w.lu().solve(&rhs) else {
+        return;
+    };
+    let (ln, lt) = (
+        lambda[0],
+        (lambda[1] * lambda[1] + lambda[2] * lambda[2]).sqrt(),
+    );
     if !(ln > 0.0 && lt <= settings.mu * ln && lambda.iter().all(|x| x.is_finite())) {
         return;
     }
     for j in 0..nv {
-        out.qdot_plus[j] = qdot_minus[j] + data.y3[(j, 0)] * lambda[0] + data.y3[(j, 1)] * lambda[1] + data.y3[(j, 2)] * lambda[2];
+        out.qdot_plus[j] = qdot_minus[j]
+            + data.y3[(j, 0)] * lambda[0]
+            + data.y3[(j, 1)] * lambda[1]
+            + data.y3[(j, 2)] * lambda[2];
     }
     out.impulse_normal = ln;
     out.impulse_tangential = t1 * lambda[1] + t2 * lambda[2];
@@ -212,10 +255,18 @@ fn jac_times(jac: &DMatrix<f64>, qd: &DVector<f64>) -> Vector3<f64> {
 
 pub(crate) fn validate_settings(s: &PredictorSettings) -> Result<(), PredictError> {
     if !(s.mu.is_finite() && s.mu >= 0.0) {
-        return Err(PredictError::BadSetting { setting: "mu", value: s.mu, expected: "must be finite and >= 0" });
+        return Err(PredictError::BadSetting {
+            setting: "mu",
+            value: s.mu,
+            expected: "must be finite and >= 0",
+        });
     }
     if !(0.0..=1.0).contains(&s.restitution) {
-        return Err(PredictError::BadSetting { setting: "restitution", value: s.restitution, expected: "must lie in [0, 1]" });
+        return Err(PredictError::BadSetting {
+            setting: "restitution",
+            value: s.restitution,
+            expected: "must lie in [0, 1]",
+        });
     }
     if !(s.tangential_speed_threshold.is_finite() && s.tangential_speed_threshold >= 0.0) {
         return Err(PredictError::BadSetting {
@@ -228,10 +279,18 @@ pub(crate) fn validate_settings(s: &PredictorSettings) -> Result<(), PredictErro
 }
 
 /// World position of the contact point and the body carrying it (kinematics must be current).
-pub(crate) fn resolve_point(model: &Model, data: &PredictorData, contact: &Contact) -> Result<(usize, Vector3<f64>), PredictError> {
+pub(crate) fn resolve_point(
+    model: &Model,
+    data: &PredictorData,
+    contact: &Contact,
+) -> Result<(usize, Vector3<f64>), PredictError> {
     let frame_body = |f: usize| -> Result<usize, PredictError> {
-        let fr = model.frames().get(f).ok_or_else(|| PredictError::BadContactPoint(format!("frame index {f} out of range")))?;
-        fr.body.ok_or_else(|| PredictError::BadContactPoint(format!("frame '{}' is fixed to the base", fr.name)))
+        let fr = model.frames().get(f).ok_or_else(|| {
+            PredictError::BadContactPoint(format!("frame index {f} out of range"))
+        })?;
+        fr.body.ok_or_else(|| {
+            PredictError::BadContactPoint(format!("frame '{}' is fixed to the base", fr.name))
+        })
     };
     match contact.point {
         ContactPoint::Frame(f) => {
@@ -240,13 +299,20 @@ pub(crate) fn resolve_point(model: &Model, data: &PredictorData, contact: &Conta
         }
         ContactPoint::BodyPoint { body, point } => {
             if body >= model.nv() || !point.iter().all(|x| x.is_finite()) {
-                return Err(PredictError::BadContactPoint(format!("body {body}, point {point:?}")));
+                return Err(PredictError::BadContactPoint(format!(
+                    "body {body}, point {point:?}"
+                )));
             }
-            Ok((body, (data.dynamics.body_pose[body] * nalgebra::Point3::from(point)).coords))
+            Ok((
+                body,
+                (data.dynamics.body_pose[body] * nalgebra::Point3::from(point)).coords,
+            ))
         }
         ContactPoint::Sphere { frame, radius } => {
             if !(radius.is_finite() && radius >= 0.0) {
-                return Err(PredictError::BadContactPoint(format!("sphere radius {radius}")));
+                return Err(PredictError::BadContactPoint(format!(
+                    "sphere radius {radius}"
+                )));
             }
             let b = frame_body(frame)?;
             let pose = frame_pose(model, &data.dynamics, frame);

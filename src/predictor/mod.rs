@@ -63,7 +63,11 @@ pub enum InertiaVariant {
 
 impl InertiaVariant {
     /// All three variants, in the order `M`, `M + B_ρ`, `M + B_θ`.
-    pub const ALL: [InertiaVariant; 3] = [InertiaVariant::Link, InertiaVariant::MotorRho, InertiaVariant::MotorTheta];
+    pub const ALL: [InertiaVariant; 3] = [
+        InertiaVariant::Link,
+        InertiaVariant::MotorRho,
+        InertiaVariant::MotorTheta,
+    ];
 
     /// Short name: `link`, `rho`, `theta`.
     pub fn name(self) -> &'static str {
@@ -194,7 +198,13 @@ pub struct Contact {
 impl Contact {
     /// The end-effector sphere of `robot` against a surface with normal `normal` (world frame).
     pub fn end_effector(robot: &Robot, normal: Unit<Vector3<f64>>) -> Self {
-        Self { point: ContactPoint::Sphere { frame: robot.contact.frame, radius: robot.contact.radius }, normal }
+        Self {
+            point: ContactPoint::Sphere {
+                frame: robot.contact.frame,
+                radius: robot.contact.radius,
+            },
+            normal,
+        }
     }
 
     /// The end-effector sphere of `robot` on a horizontal surface (normal +z).
@@ -205,7 +215,11 @@ impl Contact {
     /// Orthonormal tangent basis `(t₁, t₂)` with `t₁ × t₂ = n`; for `n = +z` it is `(x, y)`.
     pub fn tangent_basis(&self) -> (Vector3<f64>, Vector3<f64>) {
         let n = self.normal.into_inner();
-        let e = if n.x.abs() > 0.9 { Vector3::y() } else { Vector3::x() };
+        let e = if n.x.abs() > 0.9 {
+            Vector3::y()
+        } else {
+            Vector3::x()
+        };
         let t2 = n.cross(&e).normalize();
         let t1 = t2.cross(&n);
         (t1, t2)
@@ -239,7 +253,9 @@ pub enum PredictError {
     #[error("contact point: {0}")]
     BadContactPoint(String),
     /// `J_N M_θ⁻¹ J_Nᵀ` vanishes: the configuration is singular along the normal.
-    #[error("singular contact: J_N M_theta^-1 J_N^T = {value:.3e} 1/kg (below {threshold:.0e}); the configuration cannot move the contact point along the normal")]
+    #[error(
+        "singular contact: J_N M_theta^-1 J_N^T = {value:.3e} 1/kg (below {threshold:.0e}); the configuration cannot move the contact point along the normal"
+    )]
     SingularContact {
         /// `J_N M_θ⁻¹ J_Nᵀ` [1/kg].
         value: f64,
@@ -247,7 +263,9 @@ pub enum PredictError {
         threshold: f64,
     },
     /// `J_N M_θ⁻¹ J̃_μᵀ` is not safely positive: μ is large enough to flip (or nearly cancel) it.
-    #[error("ill-conditioned Delassus term: J_N M_theta^-1 J~_mu^T = {value:.3e} 1/kg against {frictionless:.3e} without friction (mu = {mu}); friction this large makes the sliding impact ill-posed")]
+    #[error(
+        "ill-conditioned Delassus term: J_N M_theta^-1 J~_mu^T = {value:.3e} 1/kg against {frictionless:.3e} without friction (mu = {mu}); friction this large makes the sliding impact ill-posed"
+    )]
     FrictionFlipsDelassus {
         /// `J_N M_θ⁻¹ J̃_μᵀ` [1/kg].
         value: f64,
@@ -330,12 +348,20 @@ pub struct PredictorData {
 impl PredictorData {
     /// Workspace for a robot (takes `B_ρ`, `B_θ` from its actuators).
     pub fn new(robot: &Robot) -> Self {
-        Self::with_motor_inertias(&robot.model, robot.actuators.b_rho(), robot.actuators.b_theta())
-            .expect("a validated robot has one positive actuator per joint")
+        Self::with_motor_inertias(
+            &robot.model,
+            robot.actuators.b_rho(),
+            robot.actuators.b_theta(),
+        )
+        .expect("a validated robot has one positive actuator per joint")
     }
 
     /// Workspace for a bare model with given motor-inertia diagonals [kg·m²] (zeros for a rigid robot).
-    pub fn with_motor_inertias(model: &Model, b_rho: DVector<f64>, b_theta: DVector<f64>) -> Result<Self, InputError> {
+    pub fn with_motor_inertias(
+        model: &Model,
+        b_rho: DVector<f64>,
+        b_theta: DVector<f64>,
+    ) -> Result<Self, InputError> {
         let n = model.nv();
         crate::dynamics::check_vector(model, "b_rho", &b_rho)?;
         crate::dynamics::check_vector(model, "b_theta", &b_theta)?;

@@ -12,10 +12,13 @@
 
 use super::impact_map::{resolve_point, validate_settings};
 use super::{
-    Contact, DELASSUS_RELATIVE_TOLERANCE, FrictionLaw, FrictionMode, InertiaVariant, Outcome, PredictError, PredictorData,
-    PredictorSettings, SINGULAR_INVERSE_MASS,
+    Contact, DELASSUS_RELATIVE_TOLERANCE, FrictionLaw, FrictionMode, InertiaVariant, Outcome,
+    PredictError, PredictorData, PredictorSettings, SINGULAR_INVERSE_MASS,
 };
-use crate::dynamics::{check_vector, crba::crba_after_kinematics, kinematics::forward_kinematics_unchecked, point_jacobian};
+use crate::dynamics::{
+    check_vector, crba::crba_after_kinematics, kinematics::forward_kinematics_unchecked,
+    point_jacobian,
+};
 use crate::model::Model;
 use nalgebra::{DMatrix, DVector, Vector3};
 
@@ -57,10 +60,15 @@ pub fn predict_multi(
 ) -> Result<MultiContactPrediction, PredictError> {
     validate_settings(settings)?;
     if settings.friction_law == FrictionLaw::Coulomb && settings.mu > 0.0 {
-        return Err(PredictError::Unsupported("the Coulomb friction law with several contacts (use the paper's sliding law)"));
+        return Err(PredictError::Unsupported(
+            "the Coulomb friction law with several contacts (use the paper's sliding law)",
+        ));
     }
     if contacts.len() > MAX_CONTACTS {
-        return Err(PredictError::TooManyContacts { got: contacts.len(), max: MAX_CONTACTS });
+        return Err(PredictError::TooManyContacts {
+            got: contacts.len(),
+            max: MAX_CONTACTS,
+        });
     }
     check_vector(model, "q", q)?;
     check_vector(model, "qdot", qdot_minus)?;
@@ -79,7 +87,8 @@ pub fn predict_multi(
             mass[(i, i)] += b[i];
         }
     }
-    let chol = nalgebra::Cholesky::new(mass).expect("M_theta is positive definite for a validated model");
+    let chol =
+        nalgebra::Cholesky::new(mass).expect("M_theta is positive definite for a validated model");
 
     let mut jn = DMatrix::zeros(m, nv);
     let mut jtilde = DMatrix::zeros(m, nv);
@@ -91,7 +100,9 @@ pub fn predict_multi(
     for (k, c) in contacts.iter().enumerate() {
         let n = c.normal.into_inner();
         if !n.iter().all(|x| x.is_finite()) || (n.norm() - 1.0).abs() > 1e-9 {
-            return Err(PredictError::BadNormal { normal: [n.x, n.y, n.z] });
+            return Err(PredictError::BadNormal {
+                normal: [n.x, n.y, n.z],
+            });
         }
         let (body, p) = resolve_point(model, data, c)?;
         let mut jac = DMatrix::zeros(6, nv);
@@ -102,7 +113,11 @@ pub fn predict_multi(
         let v_t = v - n * n.dot(&v);
         let slip = v_t.norm();
         let sliding = settings.mu > 0.0 && slip >= settings.tangential_speed_threshold;
-        let u_t = if sliding { v_t / slip } else { Vector3::zeros() };
+        let u_t = if sliding {
+            v_t / slip
+        } else {
+            Vector3::zeros()
+        };
         let (t1, t2) = c.tangent_basis();
         let (u1, u2) = (u_t.dot(&t1), u_t.dot(&t2));
         for j in 0..nv {
@@ -131,16 +146,27 @@ pub fn predict_multi(
     let mut b = DVector::zeros(m);
     for k in 0..m {
         let vn: f64 = (0..nv).map(|j| jn[(k, j)] * qdot_minus[j]).sum();
-        b[k] = if vn < 0.0 { (1.0 + settings.restitution) * vn } else { vn };
+        b[k] = if vn < 0.0 {
+            (1.0 + settings.restitution) * vn
+        } else {
+            vn
+        };
         for l in 0..m {
             a[(k, l)] = (0..nv).map(|j| jn[(k, j)] * y[(j, l)]).sum();
         }
         let d0: f64 = (0..nv).map(|j| jn[(k, j)] * y0[(j, k)]).sum();
         if vn < 0.0 && d0 < SINGULAR_INVERSE_MASS {
-            return Err(PredictError::SingularContact { value: d0, threshold: SINGULAR_INVERSE_MASS });
+            return Err(PredictError::SingularContact {
+                value: d0,
+                threshold: SINGULAR_INVERSE_MASS,
+            });
         }
         if vn < 0.0 && a[(k, k)] < DELASSUS_RELATIVE_TOLERANCE * d0 {
-            return Err(PredictError::FrictionFlipsDelassus { value: a[(k, k)], frictionless: d0, mu: settings.mu });
+            return Err(PredictError::FrictionFlipsDelassus {
+                value: a[(k, k)],
+                frictionless: d0,
+                mu: settings.mu,
+            });
         }
     }
     let lambda = solve_lcp(&a, &b).ok_or(PredictError::NoComplementarySolution { contacts: m })?;
@@ -152,9 +178,15 @@ pub fn predict_multi(
     }
     let active: Vec<bool> = lambda.iter().map(|&l| l > 0.0).collect();
     Ok(MultiContactPrediction {
-        outcome: if active.iter().any(|&x| x) { Outcome::Impact } else { Outcome::NoImpact },
+        outcome: if active.iter().any(|&x| x) {
+            Outcome::Impact
+        } else {
+            Outcome::NoImpact
+        },
         qdot_plus,
-        impulses_tangential: (0..m).map(|k| -u_ts[k] * (settings.mu * lambda[k])).collect(),
+        impulses_tangential: (0..m)
+            .map(|k| -u_ts[k] * (settings.mu * lambda[k]))
+            .collect(),
         impulses_normal: lambda.iter().copied().collect(),
         active,
         contact_points: points,
@@ -183,12 +215,17 @@ fn solve_lcp(a: &DMatrix<f64>, b: &DVector<f64>) -> Option<DVector<f64>> {
             let s = idx.len();
             let sub = DMatrix::from_fn(s, s, |r, c| a[(idx[r], idx[c])]);
             let rhs = DVector::from_fn(s, |r, _| -b[idx[r]]);
-            let Some(sol) = sub.lu().solve(&rhs) else { continue };
+            let Some(sol) = sub.lu().solve(&rhs) else {
+                continue;
+            };
             for (r, &k) in idx.iter().enumerate() {
                 lambda[k] = sol[r];
             }
         }
-        if lambda.iter().any(|l| !l.is_finite() || *l < -tol * bscale / scale) {
+        if lambda
+            .iter()
+            .any(|l| !l.is_finite() || *l < -tol * bscale / scale)
+        {
             continue;
         }
         let w = a * &lambda + b;

@@ -1,8 +1,10 @@
 //! `impact-map predict`: the refined impact map (eq 16) for a batch of cases.
 
 use crate::common::{load_robot, rows, vec_of};
-use impact_map::predictor::{self, Contact, FrictionLaw, InertiaVariant, Outcome, PredictorData, PredictorSettings};
 use impact_map::Robot;
+use impact_map::predictor::{
+    self, Contact, FrictionLaw, InertiaVariant, Outcome, PredictorData, PredictorSettings,
+};
 use nalgebra::{DVector, Unit, Vector3};
 use serde_json::{Value, json};
 use std::io::Read;
@@ -36,21 +38,32 @@ pub fn run(a: &Args) -> Result<ExitCode, String> {
     let robot = load_robot(&a.robot)?;
     let text = if a.cases == "-" {
         let mut s = String::new();
-        std::io::stdin().read_to_string(&mut s).map_err(|e| format!("--cases -: cannot read stdin: {e}"))?;
+        std::io::stdin()
+            .read_to_string(&mut s)
+            .map_err(|e| format!("--cases -: cannot read stdin: {e}"))?;
         s
     } else {
         std::fs::read_to_string(&a.cases).map_err(|e| format!("--cases {}: {e}", a.cases))?
     };
     let cases: Vec<Value> = match serde_json::from_str(&text) {
         Ok(Value::Array(v)) => v,
-        Ok(_) => return Err(format!("--cases {}: expected a JSON array of cases", a.cases)),
+        Ok(_) => {
+            return Err(format!(
+                "--cases {}: expected a JSON array of cases",
+                a.cases
+            ));
+        }
         Err(e) => return Err(format!("--cases {}: invalid JSON: {e}", a.cases)),
     };
     let settings = PredictorSettings {
         inertia: InertiaVariant::parse(&a.inertia).expect("clap restricts the values"),
         mu: a.mu,
         restitution: a.restitution,
-        friction_law: if a.friction_law == "coulomb" { FrictionLaw::Coulomb } else { FrictionLaw::PaperSliding },
+        friction_law: if a.friction_law == "coulomb" {
+            FrictionLaw::Coulomb
+        } else {
+            FrictionLaw::PaperSliding
+        },
         ..Default::default()
     };
     let mut data = PredictorData::new(&robot);
@@ -66,29 +79,51 @@ pub fn run(a: &Args) -> Result<ExitCode, String> {
             }
         })
         .collect();
-    println!("{}", serde_json::to_string_pretty(&out).expect("finite numbers"));
+    println!(
+        "{}",
+        serde_json::to_string_pretty(&out).expect("finite numbers")
+    );
     if failed > 0 {
-        eprintln!("impact-map: error: {failed} of {} cases failed (see their \"error\" entries)", out.len());
+        eprintln!(
+            "impact-map: error: {failed} of {} cases failed (see their \"error\" entries)",
+            out.len()
+        );
         return Ok(ExitCode::from(2));
     }
     Ok(ExitCode::SUCCESS)
 }
 
 fn numbers(case: &Value, key: &str, len: usize) -> Result<Option<Vec<f64>>, String> {
-    let Some(v) = case.get(key) else { return Ok(None) };
-    let arr = v.as_array().ok_or_else(|| format!("\"{key}\" must be an array of numbers"))?;
+    let Some(v) = case.get(key) else {
+        return Ok(None);
+    };
+    let arr = v
+        .as_array()
+        .ok_or_else(|| format!("\"{key}\" must be an array of numbers"))?;
     let vals: Vec<f64> = arr
         .iter()
         .enumerate()
-        .map(|(k, x)| x.as_f64().filter(|x| x.is_finite()).ok_or_else(|| format!("\"{key}\"[{k}] is not a finite number")))
+        .map(|(k, x)| {
+            x.as_f64()
+                .filter(|x| x.is_finite())
+                .ok_or_else(|| format!("\"{key}\"[{k}] is not a finite number"))
+        })
         .collect::<Result<_, _>>()?;
     if vals.len() != len {
-        return Err(format!("\"{key}\" has {} entries, expected {len}", vals.len()));
+        return Err(format!(
+            "\"{key}\" has {} entries, expected {len}",
+            vals.len()
+        ));
     }
     Ok(Some(vals))
 }
 
-fn one_case(robot: &Robot, data: &mut PredictorData, case: &Value, base: &PredictorSettings) -> Result<Value, String> {
+fn one_case(
+    robot: &Robot,
+    data: &mut PredictorData,
+    case: &Value,
+    base: &PredictorSettings,
+) -> Result<Value, String> {
     if !case.is_object() {
         return Err("a case must be an object".into());
     }
@@ -111,7 +146,8 @@ fn one_case(robot: &Robot, data: &mut PredictorData, case: &Value, base: &Predic
     };
     let contact = Contact::end_effector(robot, normal);
     let (q, qd) = (DVector::from_vec(q), DVector::from_vec(qd));
-    let p = predictor::predict(&robot.model, data, &q, &qd, &contact, &settings).map_err(|e| e.to_string())?;
+    let p = predictor::predict(&robot.model, data, &q, &qd, &contact, &settings)
+        .map_err(|e| e.to_string())?;
     let v3 = |v: &Vector3<f64>| vec![v.x, v.y, v.z];
     Ok(json!({
         "outcome": if p.outcome == Outcome::Impact { "impact" } else { "no_impact" },
