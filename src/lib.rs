@@ -24,6 +24,7 @@
 
 pub mod actuation;
 pub mod assets;
+pub mod contact;
 pub mod dynamics;
 pub mod model;
 pub mod predictor;

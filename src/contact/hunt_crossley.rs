@@ -1,0 +1,61 @@
+//! The exponentially-extended Hunt–Crossley normal force, eq (6) of the paper (Carvalho & Martins 2019,
+//! ref. [23]):
+//!
+//! ```text
+//!        ⎧ 0                              δ < 0            (no contact)
+//! f_N =  ⎨ k_c δ^η + d_c δ^η δ̇            δ ≥ 0, δ̇ ≥ 0     (compression)
+//!        ⎩ k_c exp((d_c / k_c) δ̇) δ^η     δ ≥ 0, δ̇ < 0     (restitution)
+//! ```
+//!
+//! with penetration δ [m] and its rate δ̇ [m/s] (positive while penetrating deeper). Unlike the classical
+//! Hunt–Crossley law `k_c δ^η + d_c δ^η δ̇`, the force never turns negative (no sticky pull) when the
+//! bodies separate fast (`δ̇ < −k_c/d_c`), and it is continuous at `δ̇ = 0` and at `δ = 0`.
+
+/// Parameters of eq (6). `Default`: the steel-plate values of the paper's Table I.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct HuntCrossley {
+    /// Nonlinear stiffness `k_c` [N/m^η]; default 3.2e9 (Table I).
+    pub stiffness: f64,
+    /// Damping factor `d_c` [N·s/m^(η+1)]; default 3.2e12 (Table I).
+    pub damping: f64,
+    /// Hertz exponent `η` [-]; default 1.5 (Table I; 3/2 for a sphere on a plane).
+    pub exponent: f64,
+}
+
+impl Default for HuntCrossley {
+    fn default() -> Self {
+        Self { stiffness: 3.2e9, damping: 3.2e12, exponent: 1.5 }
+    }
+}
+
+impl HuntCrossley {
+    /// Normal force `f_N ≥ 0` [N] for penetration `delta` [m] and penetration rate `delta_dot` [m/s],
+    /// eq (6).
+    #[inline]
+    pub fn normal_force(&self, delta: f64, delta_dot: f64) -> f64 {
+        if delta < 0.0 || delta.is_nan() {
+            return 0.0;
+        }
+        let elastic = self.stiffness * delta.powf(self.exponent);
+        if delta_dot >= 0.0 {
+            elastic + self.damping * delta.powf(self.exponent) * delta_dot
+        } else {
+            elastic * (self.damping / self.stiffness * delta_dot).exp()
+        }
+    }
+
+    /// Whether the parameters are physical (finite, `k_c > 0`, `d_c ≥ 0`, `η ≥ 1`).
+    pub fn validate(&self) -> Result<(), String> {
+        if !(self.stiffness.is_finite() && self.stiffness > 0.0) {
+            return Err(format!("contact stiffness k_c = {} must be finite and > 0 [N/m^eta]", self.stiffness));
+        }
+        if !(self.damping.is_finite() && self.damping >= 0.0) {
+            return Err(format!("contact damping d_c = {} must be finite and >= 0 [N s/m^(eta+1)]", self.damping));
+        }
+        if !(self.exponent.is_finite() && self.exponent >= 1.0) {
+            return Err(format!("contact exponent eta = {} must be finite and >= 1", self.exponent));
+        }
+        Ok(())
+    }
+}
