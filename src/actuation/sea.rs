@@ -1,0 +1,73 @@
+//! The torque-controlled series-elastic joint, eqs (1)–(5), as the simulator integrates it.
+//!
+//! Per joint `i` (diagonal matrices, so joint by joint):
+//! * spring torque (1) `τ = k (θ − q)`, its rate `τ̇ = k (θ̇ − q̇)`;
+//! * torque on the link side (2): `τ_J = τ + d k⁻¹ τ̇ = k (θ − q) + d (θ̇ − q̇)`;
+//! * motor side (3): `b_ρ θ̈ = τ_act − τ_J`;
+//! * torque sensor: first-order low-pass of cut-off `f_c`, `τ̇_m = ω_c (τ − τ_m)`, `ω_c = 2π f_c`;
+//! * low-level loop (4b), evaluated at `torque_loop_hz` and held in between (zero-order hold):
+//!   `τ_act = u + k_T (u − τ_m) − k_S τ̇_m`, with `k_S = k_T d / k`.
+//!
+//! With an ideal sensor and a continuous loop, (3) + (4b) reduce to (5): `b_θ θ̈ + τ_J = u`,
+//! `b_θ = b_ρ / (1 + k_T)`: the motor appears with the smaller inertia `b_θ`.
+
+use super::ActuatorParams;
+use nalgebra::DVector;
+
+/// The motor-side state of all joints.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ActuatorState {
+    /// Motor positions θ (through the gear) [rad].
+    pub theta: DVector<f64>,
+    /// Motor velocities θ̇ [rad/s].
+    pub theta_dot: DVector<f64>,
+    /// Measured (low-pass filtered) spring torque τ_m [N·m].
+    pub tau_measured: DVector<f64>,
+    /// Actuation torque τ_act held since the last torque-loop update [N·m].
+    pub tau_act: DVector<f64>,
+}
+
+impl ActuatorState {
+    /// The state in static equilibrium with the link at `q` carrying joint torque `tau` (e.g. gravity
+    /// compensation): `θ = q + τ/k`, `θ̇ = q̇`, `τ_m = τ`, `τ_act = τ`.
+    pub fn at_equilibrium(params: &ActuatorParams, q: &DVector<f64>, qdot: &DVector<f64>, tau: &DVector<f64>) -> Self {
+        let n = params.joints.len();
+        let theta = DVector::from_fn(n, |i, _| q[i] + tau[i] / params.joints[i].stiffness);
+        Self { theta, theta_dot: qdot.clone(), tau_measured: tau.clone(), tau_act: tau.clone() }
+    }
+}
+
+/// Joint torque on the link side, `τ_J = k (θ − q) + d (θ̇ − q̇)` (eq 2's `τ + D K⁻¹ τ̇`) [N·m], into `out`.
+pub fn link_torque(params: &ActuatorParams, q: &DVector<f64>, qdot: &DVector<f64>, s: &ActuatorState, out: &mut DVector<f64>) {
+    for (i, a) in params.joints.iter().enumerate() {
+        out[i] = a.stiffness * (s.theta[i] - q[i]) + a.damping * (s.theta_dot[i] - qdot[i]);
+    }
+}
+
+/// The low-level torque loop, eq (4b): `τ_act = u + k_T (u − τ_m) − k_S τ̇_m` with the filtered
+/// torque and its rate `τ̇_m = ω_c (τ − τ_m)`; writes `s.tau_act` (to be held until the next update).
+pub fn torque_loop_update(params: &ActuatorParams, q: &DVector<f64>, u: &DVector<f64>, s: &mut ActuatorState) {
+    for (i, a) in params.joints.iter().enumerate() {
+        let tau = a.stiffness * (s.theta[i] - q[i]);
+        let tau_m_dot = 2.0 * std::f64::consts::PI * a.sensor_cutoff_hz * (tau - s.tau_measured[i]);
+        s.tau_act[i] = u[i] + a.torque_gain * (u[i] - s.tau_measured[i]) - a.derivative_gain() * tau_m_dot;
+    }
+}
+
+/// Time derivatives of the motor-side state for a held `τ_act`: writes `θ̈` (eq 3) into `theta_ddot` and
+/// `τ̇_m` (sensor low-pass) into `tau_measured_dot`.
+pub fn motor_derivatives(
+    params: &ActuatorParams,
+    q: &DVector<f64>,
+    qdot: &DVector<f64>,
+    s: &ActuatorState,
+    theta_ddot: &mut DVector<f64>,
+    tau_measured_dot: &mut DVector<f64>,
+) {
+    for (i, a) in params.joints.iter().enumerate() {
+        let tau = a.stiffness * (s.theta[i] - q[i]);
+        let tau_j = tau + a.damping * (s.theta_dot[i] - qdot[i]);
+        theta_ddot[i] = (s.tau_act[i] - tau_j) / a.motor_inertia;
+        tau_measured_dot[i] = 2.0 * std::f64::consts::PI * a.sensor_cutoff_hz * (tau - s.tau_measured[i]);
+    }
+}
