@@ -23,6 +23,7 @@
 #![warn(missing_docs)]
 
 pub mod actuation;
+pub mod analysis;
 pub mod assets;
 pub mod contact;
 pub mod dynamics;

@@ -2,7 +2,10 @@
 //! the motor responds with the apparent inertia `b_θ = b_ρ / (1 + k_T)`, and a link driven through the
 //! joint accelerates as the rigid model (8) with `M + B_θ` predicts.
 
-use impact_map::actuation::{ActuatorParams, ActuatorState, JointActuator, link_torque, motor_derivatives, torque_loop_update};
+use impact_map::actuation::{
+    ActuatorParams, ActuatorState, JointActuator, link_torque, motor_derivatives,
+    torque_loop_update,
+};
 use nalgebra::DVector;
 
 fn joint(loop_hz: f64, cutoff_hz: f64) -> ActuatorParams {
@@ -22,7 +25,13 @@ fn joint(loop_hz: f64, cutoff_hz: f64) -> ActuatorParams {
 
 /// One joint driving a link of inertia `link_inertia` (None: link clamped at q = 0), no gravity.
 /// RK4 on (q, q̇, θ, θ̇, τ_m) with `substeps` steps per torque-loop period; returns samples (t, q, θ, τ_m).
-fn simulate(p: &ActuatorParams, link_inertia: Option<f64>, u: f64, t_end: f64, substeps: usize) -> Vec<(f64, f64, f64, f64)> {
+fn simulate(
+    p: &ActuatorParams,
+    link_inertia: Option<f64>,
+    u: f64,
+    t_end: f64,
+    substeps: usize,
+) -> Vec<(f64, f64, f64, f64)> {
     let one = |x: f64| DVector::from_element(1, x);
     let mut s = ActuatorState::at_equilibrium(p, &one(0.0), &one(0.0), &one(0.0));
     let (mut q, mut qd) = (0.0, 0.0);
@@ -47,12 +56,16 @@ fn simulate(p: &ActuatorParams, link_inertia: Option<f64>, u: f64, t_end: f64, s
         torque_loop_update(p, &one(q), &uv, &mut s);
         for _ in 0..substeps {
             let y = [q, qd, s.theta[0], s.theta_dot[0], s.tau_measured[0]];
-            let add = |a: [f64; 5], b: [f64; 5], h: f64| std::array::from_fn::<f64, 5, _>(|k| a[k] + b[k] * h);
+            let add = |a: [f64; 5], b: [f64; 5], h: f64| {
+                std::array::from_fn::<f64, 5, _>(|k| a[k] + b[k] * h)
+            };
             let k1 = deriv(y, &s);
             let k2 = deriv(add(y, k1, dt / 2.0), &s);
             let k3 = deriv(add(y, k2, dt / 2.0), &s);
             let k4 = deriv(add(y, k3, dt), &s);
-            let y = std::array::from_fn::<f64, 5, _>(|k| y[k] + dt / 6.0 * (k1[k] + 2.0 * k2[k] + 2.0 * k3[k] + k4[k]));
+            let y = std::array::from_fn::<f64, 5, _>(|k| {
+                y[k] + dt / 6.0 * (k1[k] + 2.0 * k2[k] + 2.0 * k3[k] + k4[k])
+            });
             q = y[0];
             qd = y[1];
             s.theta[0] = y[2];
@@ -80,11 +93,16 @@ fn analytic(b: f64, t: f64, u: f64) -> f64 {
     let wn = (k / b).sqrt();
     let z = d / (2.0 * (k * b).sqrt());
     let wd = wn * (1.0 - z * z).sqrt();
-    u / k * (1.0 - (-z * wn * t).exp() * ((wd * t).cos() + z / (1.0 - z * z).sqrt() * (wd * t).sin()))
+    u / k
+        * (1.0 - (-z * wn * t).exp() * ((wd * t).cos() + z / (1.0 - z * z).sqrt() * (wd * t).sin()))
 }
 
 fn rms_error(r: &[(f64, f64, f64, f64)], b: f64, u: f64, t_end: f64) -> f64 {
-    let pts: Vec<f64> = r.iter().filter(|x| x.0 <= t_end).map(|x| x.2 - analytic(b, x.0, u)).collect();
+    let pts: Vec<f64> = r
+        .iter()
+        .filter(|x| x.0 <= t_end)
+        .map(|x| x.2 - analytic(b, x.0, u))
+        .collect();
     (pts.iter().map(|e| e * e).sum::<f64>() / pts.len() as f64).sqrt() / (u / 15e3)
 }
 
@@ -94,12 +112,20 @@ fn motor_responds_with_apparent_inertia_b_theta() {
     let ideal = simulate(&joint(200_000.0, 20_000.0), None, 10.0, 0.04, 2);
     let e_theta = rms_error(&ideal, 0.15, 10.0, 0.04);
     let e_rho = rms_error(&ideal, 0.6, 10.0, 0.04);
-    assert!(e_theta < 0.02, "ideal loop: rms error against the b_theta response {e_theta}");
+    assert!(
+        e_theta < 0.02,
+        "ideal loop: rms error against the b_theta response {e_theta}"
+    );
     assert!(e_rho > 0.5, "and far from the b_rho response ({e_rho})");
     // the real loop (4 kHz, 300 Hz sensor) still follows b_θ far better than b_ρ
     let real = simulate(&joint(4000.0, 300.0), None, 10.0, 0.04, 10);
-    let (rt, rr) = (rms_error(&real, 0.15, 10.0, 0.04), rms_error(&real, 0.6, 10.0, 0.04));
-    println!("rms error vs analytic: ideal loop b_theta {e_theta:.4}, b_rho {e_rho:.4}; 4 kHz/300 Hz loop b_theta {rt:.4}, b_rho {rr:.4}");
+    let (rt, rr) = (
+        rms_error(&real, 0.15, 10.0, 0.04),
+        rms_error(&real, 0.6, 10.0, 0.04),
+    );
+    println!(
+        "rms error vs analytic: ideal loop b_theta {e_theta:.4}, b_rho {e_rho:.4}; 4 kHz/300 Hz loop b_theta {rt:.4}, b_rho {rr:.4}"
+    );
     assert!(rt < 0.5 * rr, "4 kHz loop: b_theta {rt} vs b_rho {rr}");
 }
 
@@ -113,6 +139,11 @@ fn driven_link_accelerates_with_link_plus_apparent_inertia() {
     let t_end = r.last().unwrap().0;
     let a = 2.0 * q / (t_end * t_end);
     let (a_theta, a_rho) = (u / (il + 0.15), u / (il + 0.6));
-    println!("mean acceleration {a:.4} rad/s^2; (I_L + b_theta): {a_theta:.4}, (I_L + b_rho): {a_rho:.4}");
-    assert!((a - a_theta).abs() < 0.02 * a_theta, "a = {a}, expected {a_theta} (b_rho would give {a_rho})");
+    println!(
+        "mean acceleration {a:.4} rad/s^2; (I_L + b_theta): {a_theta:.4}, (I_L + b_rho): {a_rho:.4}"
+    );
+    assert!(
+        (a - a_theta).abs() < 0.02 * a_theta,
+        "a = {a}, expected {a_theta} (b_rho would give {a_rho})"
+    );
 }

@@ -7,9 +7,19 @@ use nalgebra::Vector3;
 #[test]
 fn defaults_are_table_one() {
     let hc = HuntCrossley::default();
-    assert_eq!((hc.stiffness, hc.damping, hc.exponent), (3.2e9, 3.2e12, 1.5));
+    assert_eq!(
+        (hc.stiffness, hc.damping, hc.exponent),
+        (3.2e9, 3.2e12, 1.5)
+    );
     assert!(hc.validate().is_ok());
-    assert!(HuntCrossley { stiffness: -1.0, ..hc }.validate().is_err());
+    assert!(
+        HuntCrossley {
+            stiffness: -1.0,
+            ..hc
+        }
+        .validate()
+        .is_err()
+    );
 }
 
 #[test]
@@ -58,14 +68,24 @@ fn continuous_at_zero_rate_and_zero_penetration() {
 
 #[test]
 fn regularized_coulomb_opposes_slip_and_saturates() {
-    let f = RegularizedCoulomb { mu: 0.3, slip_velocity: 1e-3 };
+    let f = RegularizedCoulomb {
+        mu: 0.3,
+        slip_velocity: 1e-3,
+    };
     let v = Vector3::new(0.1, -0.05, 0.0);
     let ft = f.force(100.0, &v);
     assert!(ft.dot(&v) < 0.0);
-    assert!((ft.norm() - 30.0).abs() < 30.0 * 1e-3, "|f_t| = {}", ft.norm());
+    assert!(
+        (ft.norm() - 30.0).abs() < 30.0 * 1e-3,
+        "|f_t| = {}",
+        ft.norm()
+    );
     assert_eq!(f.force(100.0, &Vector3::zeros()), Vector3::zeros());
     assert_eq!(f.force(0.0, &v), Vector3::zeros());
-    assert_eq!(RegularizedCoulomb::default().force(100.0, &v), Vector3::zeros());
+    assert_eq!(
+        RegularizedCoulomb::default().force(100.0, &v),
+        Vector3::zeros()
+    );
     // linear below the slip scale
     let small = f.force(100.0, &Vector3::new(1e-6, 0.0, 0.0));
     assert!((small.x + 30.0 * 1e-3).abs() < 1e-6);

@@ -347,3 +347,26 @@ fn wrong_lengths_and_nan_are_errors() {
     ));
     let _ = DMatrix::<f64>::zeros(1, 1);
 }
+
+#[test]
+fn hand_written_cholesky_matches_nalgebra() {
+    use impact_map::dynamics::cholesky;
+    let mut rng = Rng(7);
+    let robot = assets::panda().unwrap();
+    let model = &robot.model;
+    let mut data = Data::new(model);
+    for _ in 0..50 {
+        let q = rng.q(model);
+        let m = dynamics::crba(model, &mut data, &q).unwrap().clone();
+        let b = rng.vec(7, 3.0);
+        let mut l = m.clone();
+        assert!(cholesky::factor_in_place(&mut l));
+        let mut x = b.clone();
+        cholesky::solve_in_place(&l, &mut x);
+        let reference = m.clone().cholesky().unwrap().solve(&b);
+        assert!((&x - &reference).abs().max() < 1e-12 * (1.0 + reference.abs().max()));
+        assert!((&m * &x - &b).abs().max() < 1e-10);
+    }
+    let mut not_pd = DMatrix::from_row_slice(2, 2, &[1.0, 2.0, 2.0, 1.0]);
+    assert!(!cholesky::factor_in_place(&mut not_pd));
+}

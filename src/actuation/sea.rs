@@ -30,15 +30,31 @@ pub struct ActuatorState {
 impl ActuatorState {
     /// The state in static equilibrium with the link at `q` carrying joint torque `tau` (e.g. gravity
     /// compensation): `θ = q + τ/k`, `θ̇ = q̇`, `τ_m = τ`, `τ_act = τ`.
-    pub fn at_equilibrium(params: &ActuatorParams, q: &DVector<f64>, qdot: &DVector<f64>, tau: &DVector<f64>) -> Self {
+    pub fn at_equilibrium(
+        params: &ActuatorParams,
+        q: &DVector<f64>,
+        qdot: &DVector<f64>,
+        tau: &DVector<f64>,
+    ) -> Self {
         let n = params.joints.len();
         let theta = DVector::from_fn(n, |i, _| q[i] + tau[i] / params.joints[i].stiffness);
-        Self { theta, theta_dot: qdot.clone(), tau_measured: tau.clone(), tau_act: tau.clone() }
+        Self {
+            theta,
+            theta_dot: qdot.clone(),
+            tau_measured: tau.clone(),
+            tau_act: tau.clone(),
+        }
     }
 }
 
 /// Joint torque on the link side, `τ_J = k (θ − q) + d (θ̇ − q̇)` (eq 2's `τ + D K⁻¹ τ̇`) [N·m], into `out`.
-pub fn link_torque(params: &ActuatorParams, q: &DVector<f64>, qdot: &DVector<f64>, s: &ActuatorState, out: &mut DVector<f64>) {
+pub fn link_torque(
+    params: &ActuatorParams,
+    q: &DVector<f64>,
+    qdot: &DVector<f64>,
+    s: &ActuatorState,
+    out: &mut DVector<f64>,
+) {
     for (i, a) in params.joints.iter().enumerate() {
         out[i] = a.stiffness * (s.theta[i] - q[i]) + a.damping * (s.theta_dot[i] - qdot[i]);
     }
@@ -46,11 +62,17 @@ pub fn link_torque(params: &ActuatorParams, q: &DVector<f64>, qdot: &DVector<f64
 
 /// The low-level torque loop, eq (4b): `τ_act = u + k_T (u − τ_m) − k_S τ̇_m` with the filtered
 /// torque and its rate `τ̇_m = ω_c (τ − τ_m)`; writes `s.tau_act` (to be held until the next update).
-pub fn torque_loop_update(params: &ActuatorParams, q: &DVector<f64>, u: &DVector<f64>, s: &mut ActuatorState) {
+pub fn torque_loop_update(
+    params: &ActuatorParams,
+    q: &DVector<f64>,
+    u: &DVector<f64>,
+    s: &mut ActuatorState,
+) {
     for (i, a) in params.joints.iter().enumerate() {
         let tau = a.stiffness * (s.theta[i] - q[i]);
         let tau_m_dot = 2.0 * std::f64::consts::PI * a.sensor_cutoff_hz * (tau - s.tau_measured[i]);
-        s.tau_act[i] = u[i] + a.torque_gain * (u[i] - s.tau_measured[i]) - a.derivative_gain() * tau_m_dot;
+        s.tau_act[i] =
+            u[i] + a.torque_gain * (u[i] - s.tau_measured[i]) - a.derivative_gain() * tau_m_dot;
     }
 }
 
@@ -68,6 +90,7 @@ pub fn motor_derivatives(
         let tau = a.stiffness * (s.theta[i] - q[i]);
         let tau_j = tau + a.damping * (s.theta_dot[i] - qdot[i]);
         theta_ddot[i] = (s.tau_act[i] - tau_j) / a.motor_inertia;
-        tau_measured_dot[i] = 2.0 * std::f64::consts::PI * a.sensor_cutoff_hz * (tau - s.tau_measured[i]);
+        tau_measured_dot[i] =
+            2.0 * std::f64::consts::PI * a.sensor_cutoff_hz * (tau - s.tau_measured[i]);
     }
 }

@@ -20,7 +20,10 @@ pub struct RegularizedCoulomb {
 
 impl Default for RegularizedCoulomb {
     fn default() -> Self {
-        Self { mu: 0.0, slip_velocity: 1e-3 }
+        Self {
+            mu: 0.0,
+            slip_velocity: 1e-3,
+        }
     }
 }
 

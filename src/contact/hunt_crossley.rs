@@ -25,7 +25,11 @@ pub struct HuntCrossley {
 
 impl Default for HuntCrossley {
     fn default() -> Self {
-        Self { stiffness: 3.2e9, damping: 3.2e12, exponent: 1.5 }
+        Self {
+            stiffness: 3.2e9,
+            damping: 3.2e12,
+            exponent: 1.5,
+        }
     }
 }
 
@@ -48,13 +52,22 @@ impl HuntCrossley {
     /// Whether the parameters are physical (finite, `k_c > 0`, `d_c ≥ 0`, `η ≥ 1`).
     pub fn validate(&self) -> Result<(), String> {
         if !(self.stiffness.is_finite() && self.stiffness > 0.0) {
-            return Err(format!("contact stiffness k_c = {} must be finite and > 0 [N/m^eta]", self.stiffness));
+            return Err(format!(
+                "contact stiffness k_c = {} must be finite and > 0 [N/m^eta]",
+                self.stiffness
+            ));
         }
         if !(self.damping.is_finite() && self.damping >= 0.0) {
-            return Err(format!("contact damping d_c = {} must be finite and >= 0 [N s/m^(eta+1)]", self.damping));
+            return Err(format!(
+                "contact damping d_c = {} must be finite and >= 0 [N s/m^(eta+1)]",
+                self.damping
+            ));
         }
         if !(self.exponent.is_finite() && self.exponent >= 1.0) {
-            return Err(format!("contact exponent eta = {} must be finite and >= 1", self.exponent));
+            return Err(format!(
+                "contact exponent eta = {} must be finite and >= 1",
+                self.exponent
+            ));
         }
         Ok(())
     }

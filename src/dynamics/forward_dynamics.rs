@@ -1,5 +1,6 @@
 //! Forward dynamics `q̈ = M(q)⁻¹ (τ − h(q, q̇))` of the rigid link side (Featherstone 2008, ch. 6:
-//! CRBA + RNEA + Cholesky), allocation-free: the factorisation reuses a buffer of [`Data`].
+//! CRBA + RNEA + Cholesky), allocation-free: the factorisation ([`cholesky`](super::cholesky)) reuses a
+//! buffer of [`Data`].
 
 use super::{
     Data, InputError, check_vector, crba::crba_after_kinematics,

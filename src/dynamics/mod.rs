@@ -14,6 +14,7 @@
 //! | [`forward_dynamics`](forward_dynamics()) | `q̈ = M⁻¹(τ − h)` by Cholesky |
 //! | [`energy`] | kinetic and potential energy |
 
+pub mod cholesky;
 pub(crate) mod crba;
 mod data;
 mod energy;

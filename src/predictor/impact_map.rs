@@ -21,7 +21,7 @@ use super::{
     SINGULAR_INVERSE_MASS,
 };
 use crate::dynamics::{
-    check_vector, crba::crba_after_kinematics, frame_pose,
+    check_vector, cholesky, crba::crba_after_kinematics, frame_pose,
     kinematics::forward_kinematics_unchecked, point_jacobian,
 };
 use crate::model::Model;
@@ -78,20 +78,18 @@ pub fn predict<'a>(
     let v_n = n_vec.dot(&v);
     let v_t = v - n_vec * v_n;
 
-    // Cholesky of M_θ into the reusable buffer (M_θ is SPD: M is, and B ≥ 0).
-    let mut buf = std::mem::take(&mut data.chol);
-    buf.copy_from(&out.mass_matrix);
-    let chol =
-        nalgebra::Cholesky::new(buf).expect("M_theta is positive definite for a validated model");
+    // Cholesky M_θ = L Lᵀ into the reusable buffer (M_θ is SPD: M is, and B ≥ 0).
+    data.chol.copy_from(&out.mass_matrix);
+    let ok = cholesky::factor_in_place(&mut data.chol);
+    assert!(ok, "M_theta is positive definite for a validated model");
 
-    // Frictionless inverse effective mass J_N M⁻¹ J_Nᵀ: the scale of every Delassus term.
+    // z₀ = L⁻¹ J_Nᵀ; the frictionless inverse effective mass J_N M⁻¹ J_Nᵀ = |z₀|² scales every
+    // Delassus term.
     for j in 0..nv {
-        data.y[j] = out.jacobian_normal[(0, j)];
+        data.z[j] = out.jacobian_normal[(0, j)];
     }
-    chol.solve_mut(&mut data.y);
-    let delassus0: f64 = (0..nv)
-        .map(|j| out.jacobian_normal[(0, j)] * data.y[j])
-        .sum();
+    cholesky::forward_substitute(&data.chol, data.z.as_mut_slice());
+    let delassus0 = data.z.norm_squared();
 
     if v_n >= 0.0 {
         out.outcome = Outcome::NoImpact;
@@ -107,11 +105,9 @@ pub fn predict<'a>(
         out.u_t = Vector3::zeros();
         out.jacobian_tilde.copy_from(&out.jacobian_normal);
         out.delassus = delassus0;
-        data.chol = chol.unpack_dirty();
         return Ok(&data.prediction);
     }
     if delassus0 < SINGULAR_INVERSE_MASS {
-        data.chol = chol.unpack_dirty();
         return Err(PredictError::SingularContact {
             value: delassus0,
             threshold: SINGULAR_INVERSE_MASS,
@@ -132,19 +128,19 @@ pub fn predict<'a>(
             - settings.mu
                 * (u1 * out.jacobian_tangential[(0, j)] + u2 * out.jacobian_tangential[(1, j)]);
     }
+    // y = M⁻¹ J̃ᵀ = L⁻ᵀ z̃ with z̃ = L⁻¹ J̃ᵀ; δ = J_N M⁻¹ J̃ᵀ = z₀ · z̃
     let delassus = if sliding {
         for j in 0..nv {
             data.y[j] = out.jacobian_tilde[(0, j)];
         }
-        chol.solve_mut(&mut data.y);
-        (0..nv)
-            .map(|j| out.jacobian_normal[(0, j)] * data.y[j])
-            .sum()
+        cholesky::forward_substitute(&data.chol, data.y.as_mut_slice());
+        data.z.dot(&data.y)
     } else {
-        delassus0 // data.y already holds M⁻¹ J_Nᵀ
+        data.y.copy_from(&data.z);
+        delassus0
     };
+    cholesky::backward_substitute(&data.chol, data.y.as_mut_slice());
     if delassus < DELASSUS_RELATIVE_TOLERANCE * delassus0 {
-        data.chol = chol.unpack_dirty();
         return Err(PredictError::FrictionFlipsDelassus {
             value: delassus,
             frictionless: delassus0,
@@ -178,10 +174,9 @@ pub fn predict<'a>(
             vt_plus.norm() >= settings.tangential_speed_threshold
         };
         if reversed {
-            try_sticking(data, &chol, qdot_minus, n_vec, t1, t2, v_n, v_t, settings);
+            try_sticking(data, qdot_minus, t1, t2, v_n, v_t, settings);
         }
     }
-    data.chol = chol.unpack_dirty();
     Ok(&data.prediction)
 }
 
@@ -189,9 +184,7 @@ pub fn predict<'a>(
 #[allow(clippy::too_many_arguments)]
 fn try_sticking(
     data: &mut PredictorData,
-    chol: &nalgebra::Cholesky<f64, nalgebra::Dyn>,
     qdot_minus: &DVector<f64>,
-    n: Vector3<f64>,
     t1: Vector3<f64>,
     t2: Vector3<f64>,
     v_n: f64,
@@ -206,7 +199,12 @@ fn try_sticking(
         data.g3[(2, j)] = out.jacobian_tangential[(1, j)];
     }
     data.y3.tr_copy_from(&data.g3);
-    chol.solve_mut(&mut data.y3); // Y3 = M⁻¹ Gᵀ (n × 3)
+    for c in 0..3 {
+        // Y3 = M⁻¹ Gᵀ (n × 3), column by column
+        let col = &mut data.y3.as_mut_slice()[c * nv..(c + 1) * nv];
+        cholesky::forward_substitute(&data.chol, col);
+        cholesky::backward_substitute(&data.chol, col);
+    }
     let mut w = Matrix3::zeros();
     for r in 0..3 {
         for c in 0..3 {
@@ -241,7 +239,6 @@ fn try_sticking(
     out.jacobian_tilde.copy_from(&out.jacobian_normal);
     out.delassus = w[(0, 0)];
     out.contact_velocity_plus = jac_times(&data.jac, &out.qdot_plus);
-    let _ = n;
 }
 
 /// Linear rows of a 6 × n Jacobian times a joint vector.

@@ -341,6 +341,7 @@ pub struct PredictorData {
     pub(crate) jac: DMatrix<f64>,
     pub(crate) chol: DMatrix<f64>,
     pub(crate) y: DVector<f64>,
+    pub(crate) z: DVector<f64>,
     pub(crate) y3: DMatrix<f64>,
     pub(crate) g3: DMatrix<f64>,
 }
@@ -388,6 +389,7 @@ impl PredictorData {
             jac: DMatrix::zeros(6, n),
             chol: DMatrix::zeros(n, n),
             y: DVector::zeros(n),
+            z: DVector::zeros(n),
             y3: DMatrix::zeros(n, 3),
             g3: DMatrix::zeros(3, n),
         })
