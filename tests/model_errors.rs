@@ -286,38 +286,38 @@ fn embedded_assets_load_and_missing_files_are_errors() {
     assert_eq!(from_disk.model.nv(), 7);
 }
 
+/// Apply byte edits `(position, byte, op)` to `text`: op 0 replaces, 1 deletes, 2 inserts.
+fn garble(text: &str, edits: &[(usize, u8, u8)]) -> String {
+    let mut bytes = text.as_bytes().to_vec();
+    for &(pos, b, op) in edits {
+        if bytes.is_empty() {
+            break;
+        }
+        let p = pos % bytes.len();
+        match op {
+            0 => bytes[p] = b,
+            1 => {
+                bytes.remove(p);
+            }
+            _ => bytes.insert(p, b),
+        }
+    }
+    String::from_utf8_lossy(&bytes).into_owned()
+}
+
 proptest! {
     #![proptest_config(ProptestConfig { cases: 256, .. ProptestConfig::default() })]
 
     /// Garbled URDF text (random byte edits of a valid file) never panics the loader.
     #[test]
     fn garbled_urdf_never_panics(edits in proptest::collection::vec((0usize..2000, any::<u8>(), 0u8..3), 1..12)) {
-        let mut bytes = assets::PLANAR_RRR_URDF.as_bytes().to_vec();
-        for (pos, b, op) in edits {
-            let p = pos % bytes.len();
-            match op {
-                0 => bytes[p] = b,
-                1 => { bytes.remove(p); }
-                _ => bytes.insert(p, b),
-            }
-        }
-        let text = String::from_utf8_lossy(&bytes);
-        let _ = load(&text);
+        let _ = load(&garble(assets::PLANAR_RRR_URDF, &edits));
     }
 
     /// Garbled robot-file text never panics.
     #[test]
     fn garbled_toml_never_panics(edits in proptest::collection::vec((0usize..600, any::<u8>(), 0u8..3), 1..12)) {
-        let mut bytes = GOOD_TOML.as_bytes().to_vec();
-        for (pos, b, op) in edits {
-            let p = pos % bytes.len();
-            match op {
-                0 => bytes[p] = b,
-                1 => { bytes.remove(p); }
-                _ => bytes.insert(p, b),
-            }
-        }
-        let _ = robot_file(&String::from_utf8_lossy(&bytes));
+        let _ = robot_file(&garble(GOOD_TOML, &edits));
     }
 
     /// Arbitrary text never panics either loader.

@@ -56,16 +56,12 @@ pub fn predict<'a>(
     let out = &mut data.prediction;
     out.contact_point = p;
     out.mass_matrix.copy_from(&data.dynamics.mass_matrix);
-    let added = match settings.inertia {
-        InertiaVariant::Link => None,
-        InertiaVariant::MotorRho => Some(&data.b_rho),
-        InertiaVariant::MotorTheta => Some(&data.b_theta),
-    };
-    if let Some(b) = added {
-        for i in 0..nv {
-            out.mass_matrix[(i, i)] += b[i];
-        }
-    }
+    add_motor_inertia(
+        &mut out.mass_matrix,
+        settings.inertia,
+        &data.b_rho,
+        &data.b_theta,
+    );
     let mut v = Vector3::zeros();
     for j in 0..nv {
         let col = Vector3::new(data.jac[(0, j)], data.jac[(1, j)], data.jac[(2, j)]);
@@ -248,6 +244,23 @@ fn jac_times(jac: &DMatrix<f64>, qd: &DVector<f64>) -> Vector3<f64> {
         v += Vector3::new(jac[(0, j)], jac[(1, j)], jac[(2, j)]) * qd[j];
     }
     v
+}
+
+/// `M_θ = M + B` for the chosen variant (B = 0, `B_ρ` or `B_θ`, diagonal), in place.
+pub(crate) fn add_motor_inertia(
+    m: &mut DMatrix<f64>,
+    variant: InertiaVariant,
+    b_rho: &DVector<f64>,
+    b_theta: &DVector<f64>,
+) {
+    let added = match variant {
+        InertiaVariant::Link => return,
+        InertiaVariant::MotorRho => b_rho,
+        InertiaVariant::MotorTheta => b_theta,
+    };
+    for i in 0..added.len() {
+        m[(i, i)] += added[i];
+    }
 }
 
 pub(crate) fn validate_settings(s: &PredictorSettings) -> Result<(), PredictError> {

@@ -10,10 +10,10 @@
 //! positive definite `A`); with one contact the answer is the single-contact map of [`predict`](super::predict)
 //! computed the same way. Allocates (small m × m systems).
 
-use super::impact_map::{resolve_point, validate_settings};
+use super::impact_map::{add_motor_inertia, resolve_point, validate_settings};
 use super::{
-    Contact, DELASSUS_RELATIVE_TOLERANCE, FrictionLaw, FrictionMode, InertiaVariant, Outcome,
-    PredictError, PredictorData, PredictorSettings, SINGULAR_INVERSE_MASS,
+    Contact, DELASSUS_RELATIVE_TOLERANCE, FrictionLaw, FrictionMode, Outcome, PredictError,
+    PredictorData, PredictorSettings, SINGULAR_INVERSE_MASS,
 };
 use crate::dynamics::{
     check_vector, crba::crba_after_kinematics, kinematics::forward_kinematics_unchecked,
@@ -77,16 +77,7 @@ pub fn predict_multi(
     forward_kinematics_unchecked(model, &mut data.dynamics, q);
     crba_after_kinematics(model, &mut data.dynamics);
     let mut mass = data.dynamics.mass_matrix.clone();
-    let added = match settings.inertia {
-        InertiaVariant::Link => None,
-        InertiaVariant::MotorRho => Some(&data.b_rho),
-        InertiaVariant::MotorTheta => Some(&data.b_theta),
-    };
-    if let Some(b) = added {
-        for i in 0..nv {
-            mass[(i, i)] += b[i];
-        }
-    }
+    add_motor_inertia(&mut mass, settings.inertia, &data.b_rho, &data.b_theta);
     let chol =
         nalgebra::Cholesky::new(mass).expect("M_theta is positive definite for a validated model");
 
