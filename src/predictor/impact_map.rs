@@ -40,12 +40,7 @@ pub fn predict<'a>(
     validate_settings(settings)?;
     check_vector(model, "q", q)?;
     check_vector(model, "qdot", qdot_minus)?;
-    let n_vec = contact.normal.into_inner();
-    if !n_vec.iter().all(|x| x.is_finite()) || (n_vec.norm() - 1.0).abs() > 1e-9 {
-        return Err(PredictError::BadNormal {
-            normal: [n_vec.x, n_vec.y, n_vec.z],
-        });
-    }
+    let n_vec = checked_normal(contact)?;
     let nv = model.nv();
     forward_kinematics_unchecked(model, &mut data.dynamics, q);
     let (body, p) = resolve_point(model, data, contact)?;
@@ -110,13 +105,8 @@ pub fn predict<'a>(
         });
     }
 
-    let slip = v_t.norm();
-    let sliding = settings.mu > 0.0 && slip >= settings.tangential_speed_threshold;
-    let u_t = if sliding {
-        v_t / slip
-    } else {
-        Vector3::zeros()
-    };
+    let u_t = slip_direction(&v_t, settings);
+    let sliding = u_t != Vector3::zeros();
     // J̃_μ = J_N − μ u_Tᵀ J_T, with u_T in tangent coordinates (u_T·t₁, u_T·t₂)
     let (u1, u2) = (u_t.dot(&t1), u_t.dot(&t2));
     for j in 0..nv {
@@ -150,13 +140,7 @@ pub fn predict<'a>(
     out.impulse_normal = lambda_n;
     out.impulse_tangential = -u_t * (settings.mu * lambda_n);
     out.u_t = u_t;
-    out.friction_mode = if settings.mu == 0.0 {
-        FrictionMode::Frictionless
-    } else if sliding {
-        FrictionMode::Sliding
-    } else {
-        FrictionMode::NoTangentialMotion
-    };
+    out.friction_mode = friction_mode(settings, sliding);
     for j in 0..nv {
         out.qdot_plus[j] = qdot_minus[j] + data.y[j] * lambda_n;
     }
@@ -244,6 +228,39 @@ fn jac_times(jac: &DMatrix<f64>, qd: &DVector<f64>) -> Vector3<f64> {
         v += Vector3::new(jac[(0, j)], jac[(1, j)], jac[(2, j)]) * qd[j];
     }
     v
+}
+
+/// `u_T` of eq (11): the unit direction of the ante-impact tangential contact velocity `v_t`, or zero
+/// when friction is off (`μ = 0`) or the slip is below the threshold (friction term dropped).
+pub(crate) fn slip_direction(v_t: &Vector3<f64>, settings: &PredictorSettings) -> Vector3<f64> {
+    let slip = v_t.norm();
+    if settings.mu > 0.0 && slip >= settings.tangential_speed_threshold {
+        v_t / slip
+    } else {
+        Vector3::zeros()
+    }
+}
+
+/// The friction mode of an impact solved with the sliding law (`sliding`: `u_T` defined).
+pub(crate) fn friction_mode(settings: &PredictorSettings, sliding: bool) -> FrictionMode {
+    if settings.mu == 0.0 {
+        FrictionMode::Frictionless
+    } else if sliding {
+        FrictionMode::Sliding
+    } else {
+        FrictionMode::NoTangentialMotion
+    }
+}
+
+/// The contact normal, checked to be a finite unit vector.
+pub(crate) fn checked_normal(contact: &Contact) -> Result<Vector3<f64>, PredictError> {
+    let n = contact.normal.into_inner();
+    if !n.iter().all(|x| x.is_finite()) || (n.norm() - 1.0).abs() > 1e-9 {
+        return Err(PredictError::BadNormal {
+            normal: [n.x, n.y, n.z],
+        });
+    }
+    Ok(n)
 }
 
 /// `M_θ = M + B` for the chosen variant (B = 0, `B_ρ` or `B_θ`, diagonal), in place.

@@ -10,7 +10,10 @@
 //! positive definite `A`); with one contact the answer is the single-contact map of [`predict`](super::predict)
 //! computed the same way. Allocates (small m × m systems).
 
-use super::impact_map::{add_motor_inertia, resolve_point, validate_settings};
+use super::impact_map::{
+    add_motor_inertia, checked_normal, friction_mode, resolve_point, slip_direction,
+    validate_settings,
+};
 use super::{
     Contact, DELASSUS_RELATIVE_TOLERANCE, FrictionLaw, FrictionMode, Outcome, PredictError,
     PredictorData, PredictorSettings, SINGULAR_INVERSE_MASS,
@@ -89,12 +92,7 @@ pub fn predict_multi(
     let mut modes = Vec::with_capacity(m);
     let mut u_ts = Vec::with_capacity(m);
     for (k, c) in contacts.iter().enumerate() {
-        let n = c.normal.into_inner();
-        if !n.iter().all(|x| x.is_finite()) || (n.norm() - 1.0).abs() > 1e-9 {
-            return Err(PredictError::BadNormal {
-                normal: [n.x, n.y, n.z],
-            });
-        }
+        let n = checked_normal(c)?;
         let (body, p) = resolve_point(model, data, c)?;
         let mut jac = DMatrix::zeros(6, nv);
         point_jacobian(model, &data.dynamics, Some(body), &p, &mut jac);
@@ -102,13 +100,7 @@ pub fn predict_multi(
         let v = &jl * qdot_minus;
         let v = Vector3::new(v[0], v[1], v[2]);
         let v_t = v - n * n.dot(&v);
-        let slip = v_t.norm();
-        let sliding = settings.mu > 0.0 && slip >= settings.tangential_speed_threshold;
-        let u_t = if sliding {
-            v_t / slip
-        } else {
-            Vector3::zeros()
-        };
+        let u_t = slip_direction(&v_t, settings);
         let (t1, t2) = c.tangent_basis();
         let (u1, u2) = (u_t.dot(&t1), u_t.dot(&t2));
         for j in 0..nv {
@@ -116,13 +108,7 @@ pub fn predict_multi(
             jn[(k, j)] = n.dot(&col);
             jtilde[(k, j)] = jn[(k, j)] - settings.mu * (u1 * t1.dot(&col) + u2 * t2.dot(&col));
         }
-        modes.push(if settings.mu == 0.0 {
-            FrictionMode::Frictionless
-        } else if sliding {
-            FrictionMode::Sliding
-        } else {
-            FrictionMode::NoTangentialMotion
-        });
+        modes.push(friction_mode(settings, u_t != Vector3::zeros()));
         u_ts.push(u_t);
         jacs.push(jl);
         points.push(p);
