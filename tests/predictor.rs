@@ -185,6 +185,10 @@ const POINT_MASS: &str = r#"<robot name="point_mass">
   <joint name="z" type="prismatic"><parent link="cy"/><child link="ball"/><axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
 </robot>"#;
 
+/// Point-mass inertias along x and z: M = diag(1 + 0.5 + 2, 0.5 + 2, 2).
+const MX: f64 = 3.5;
+const MZ: f64 = 2.0;
+
 fn point_mass() -> (Model, PredictorData, Contact) {
     let model = from_urdf_str(POINT_MASS, Path::new("point_mass.urdf")).unwrap();
     let data =
@@ -199,7 +203,7 @@ fn point_mass() -> (Model, PredictorData, Contact) {
 #[test]
 fn point_mass_oblique_sliding_closed_form() {
     let (model, mut data, contact) = point_mass();
-    let (mx, mz) = (3.5, 2.0);
+    let (mx, mz) = (MX, MZ);
     let (vx, vz, mu) = (1.0, -0.8, 0.3);
     let q = DVector::zeros(3);
     let qd = DVector::from_vec(vec![vx, 0.0, vz]);
@@ -220,7 +224,7 @@ fn point_mass_oblique_sliding_closed_form() {
 #[test]
 fn coulomb_returns_sticking_where_paper_sliding_reverses_the_slip() {
     let (model, mut data, contact) = point_mass();
-    let (mx, mz) = (3.5, 2.0);
+    let (mx, mz) = (MX, MZ);
     // μ |v_z| m_z / m_x = 0.8 · 1.0 · 2 / 3.5 = 0.457 > v_x = 0.2: sliding would reverse the slip
     let (vx, vz, mu) = (0.2, -1.0, 0.8);
     let q = DVector::zeros(3);

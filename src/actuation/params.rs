@@ -35,6 +35,19 @@ pub struct JointActuator {
 }
 
 impl JointActuator {
+    /// Spring torque `τ = k (θ − q)` [N·m], eq (1).
+    #[inline]
+    pub fn spring_torque(&self, theta: f64, q: f64) -> f64 {
+        self.stiffness * (theta - q)
+    }
+
+    /// Rate of the measured torque through the first-order sensor low-pass,
+    /// `τ̇_m = 2π f_c (τ − τ_m)` [N·m/s].
+    #[inline]
+    pub fn sensor_rate(&self, tau: f64, tau_measured: f64) -> f64 {
+        2.0 * std::f64::consts::PI * self.sensor_cutoff_hz * (tau - tau_measured)
+    }
+
     /// Derivative torque gain `k_S = k_T d / k` [s], eq (4).
     pub fn derivative_gain(&self) -> f64 {
         self.torque_gain * self.damping / self.stiffness

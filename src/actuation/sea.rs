@@ -56,7 +56,7 @@ pub fn link_torque(
     out: &mut DVector<f64>,
 ) {
     for (i, a) in params.joints.iter().enumerate() {
-        out[i] = a.stiffness * (s.theta[i] - q[i]) + a.damping * (s.theta_dot[i] - qdot[i]);
+        out[i] = a.spring_torque(s.theta[i], q[i]) + a.damping * (s.theta_dot[i] - qdot[i]);
     }
 }
 
@@ -69,8 +69,7 @@ pub fn torque_loop_update(
     s: &mut ActuatorState,
 ) {
     for (i, a) in params.joints.iter().enumerate() {
-        let tau = a.stiffness * (s.theta[i] - q[i]);
-        let tau_m_dot = 2.0 * std::f64::consts::PI * a.sensor_cutoff_hz * (tau - s.tau_measured[i]);
+        let tau_m_dot = a.sensor_rate(a.spring_torque(s.theta[i], q[i]), s.tau_measured[i]);
         s.tau_act[i] =
             u[i] + a.torque_gain * (u[i] - s.tau_measured[i]) - a.derivative_gain() * tau_m_dot;
     }
@@ -87,10 +86,9 @@ pub fn motor_derivatives(
     tau_measured_dot: &mut DVector<f64>,
 ) {
     for (i, a) in params.joints.iter().enumerate() {
-        let tau = a.stiffness * (s.theta[i] - q[i]);
+        let tau = a.spring_torque(s.theta[i], q[i]);
         let tau_j = tau + a.damping * (s.theta_dot[i] - qdot[i]);
         theta_ddot[i] = (s.tau_act[i] - tau_j) / a.motor_inertia;
-        tau_measured_dot[i] =
-            2.0 * std::f64::consts::PI * a.sensor_cutoff_hz * (tau - s.tau_measured[i]);
+        tau_measured_dot[i] = a.sensor_rate(tau, s.tau_measured[i]);
     }
 }
