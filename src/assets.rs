@@ -16,13 +16,43 @@ pub const PLANAR_RRR_URDF: &str = include_str!("../assets/planar_rrr.urdf");
 /// `assets/planar_rrr.toml`.
 pub const PLANAR_RRR_TOML: &str = include_str!("../assets/planar_rrr.toml");
 
-/// The embedded files, by their name in `assets/`.
+/// The embedded files, by their path in `assets/`.
 pub const FILES: &[(&str, &str)] = &[
     ("panda.urdf", PANDA_URDF),
     ("panda.toml", PANDA_TOML),
     ("planar_rrr.urdf", PLANAR_RRR_URDF),
     ("planar_rrr.toml", PLANAR_RRR_TOML),
+    (
+        "scenarios/planar_rrr_30deg.toml",
+        include_str!("../assets/scenarios/planar_rrr_30deg.toml"),
+    ),
 ];
+
+/// Load an embedded scenario by name (e.g. `"planar_rrr_30deg"`), its robot from the embedded assets.
+pub fn embedded_scenario(name: &str) -> Result<crate::sim::Scenario, crate::sim::ScenarioError> {
+    let path = format!("scenarios/{name}.toml");
+    let label = PathBuf::from(format!("<embedded assets/{path}>"));
+    let text = embedded(&path).ok_or_else(|| crate::sim::ScenarioError::Io {
+        file: label.clone(),
+        source: std::io::Error::new(std::io::ErrorKind::NotFound, "no such embedded scenario"),
+    })?;
+    crate::sim::Scenario::from_toml_str(text, &label, |robot| {
+        embedded_robot(
+            Path::new(robot)
+                .file_name()
+                .and_then(|s| s.to_str())
+                .unwrap_or(robot),
+        )
+    })
+}
+
+/// Names of the embedded scenarios.
+pub fn scenario_names() -> Vec<&'static str> {
+    FILES
+        .iter()
+        .filter_map(|(n, _)| n.strip_prefix("scenarios/")?.strip_suffix(".toml"))
+        .collect()
+}
 
 /// Look up an embedded file by its name in `assets/` (e.g. `"panda.urdf"`).
 pub fn embedded(name: &str) -> Option<&'static str> {

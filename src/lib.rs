@@ -26,9 +26,12 @@ pub mod actuation;
 pub mod analysis;
 pub mod assets;
 pub mod contact;
+pub mod control;
+pub mod convert;
 pub mod dynamics;
 pub mod model;
 pub mod predictor;
+pub mod sim;
 pub mod util;
 
 pub use model::{Model, Robot};

@@ -41,3 +41,27 @@ pub fn frame_jacobian<'a>(model: &Model, data: &'a mut Data, frame: usize) -> &'
     data.jacobian = jac;
     &data.jacobian
 }
+
+/// The velocity-product ("bias") acceleration `J̇ q̇` of frame `frame`'s origin: classical linear
+/// acceleration and angular acceleration [m/s², rad/s²] at `q̈ = 0`, world frame. Runs forward kinematics
+/// and the RNEA forward pass without gravity (Featherstone 2008, §2.11: the classical acceleration of a
+/// point is `a_lin + a_ang × p + ω × v_p` for the spatial acceleration `(a_ang, a_lin)`).
+pub fn frame_bias_acceleration(
+    model: &Model,
+    data: &mut Data,
+    q: &nalgebra::DVector<f64>,
+    qdot: &nalgebra::DVector<f64>,
+    frame: usize,
+) -> Result<(Vector3<f64>, Vector3<f64>), super::InputError> {
+    super::check_vector(model, "q", q)?;
+    super::check_vector(model, "qdot", qdot)?;
+    super::kinematics::forward_kinematics_unchecked(model, data, q);
+    super::rnea::rnea_after_kinematics(model, data, qdot, None, false);
+    let Some(b) = model.frames[frame].body else {
+        return Ok((Vector3::zeros(), Vector3::zeros()));
+    };
+    let p = frame_pose(model, data, frame).translation.vector;
+    let (v, a) = (data.velocity[b], data.acceleration[b]);
+    let vp = v.point_velocity(&p);
+    Ok((a.lin + a.ang.cross(&p) + v.ang.cross(&vp), a.ang))
+}

@@ -21,14 +21,14 @@ mod energy;
 mod forward_dynamics;
 pub mod jacobian;
 pub mod kinematics;
-mod rnea;
+pub(crate) mod rnea;
 pub mod spatial;
 
 pub use crba::crba;
 pub use data::Data;
 pub use energy::{kinetic_energy, potential_energy};
 pub use forward_dynamics::forward_dynamics;
-pub use jacobian::{frame_jacobian, point_jacobian};
+pub use jacobian::{frame_bias_acceleration, frame_jacobian, point_jacobian};
 pub use kinematics::{forward_kinematics, frame_pose};
 pub use rnea::{bias_forces, gravity_torques, rnea};
 

@@ -1,0 +1,51 @@
+//! High-level controllers, evaluated at the control rate (default 1 kHz) and held in between
+//! (zero-order hold). They output the desired link-side torque `u` of eq (4).
+//!
+//! * [`VirtualForce`]: the experiments' controller of Sec. IV, `u = g(q) + J_EEᵀ F` while the push
+//!   lasts, then `u = g(q)` (gravity compensation throughout, as the Franka does).
+//! * [`LineApproach`]: the planar study's controller of Sec. III, task-space inverse dynamics tracking a
+//!   straight line into the surface. The paper uses a task-based QP; inverse dynamics on the rigid model
+//!   `M + B_θ` is our stand-in. The internal model matters: built on `M + B_ρ` it reacts to the impact
+//!   within the 100 ms fit window and shifts the fitted gross velocity by about a third, so it uses
+//!   `M + B_θ`.
+
+mod line_approach;
+mod virtual_force;
+
+pub use line_approach::{AfterImpact, LineApproach};
+pub use virtual_force::VirtualForce;
+
+use crate::dynamics::InputError;
+use crate::model::Robot;
+use nalgebra::DVector;
+
+/// Default control rate [Hz] (the Franka control interface runs at 1 kHz).
+pub const DEFAULT_CONTROL_HZ: f64 = 1000.0;
+
+/// A configured high-level controller.
+#[derive(Clone, Debug)]
+pub enum Controller {
+    /// Virtual end-effector force + gravity compensation (Sec. IV).
+    VirtualForce(VirtualForce),
+    /// Straight-line approach by task-space inverse dynamics (Sec. III).
+    LineApproach(LineApproach),
+}
+
+impl Controller {
+    /// Desired link-side torques `u` [N·m] at time `t` [s] from the measured link state;
+    /// `impact_time` is the first contact time once the simulator has seen it.
+    pub fn torque(
+        &mut self,
+        robot: &Robot,
+        t: f64,
+        q: &DVector<f64>,
+        qdot: &DVector<f64>,
+        impact_time: Option<f64>,
+        u: &mut DVector<f64>,
+    ) -> Result<(), InputError> {
+        match self {
+            Controller::VirtualForce(c) => c.torque(robot, t, q, u),
+            Controller::LineApproach(c) => c.torque(robot, t, q, qdot, impact_time, u),
+        }
+    }
+}

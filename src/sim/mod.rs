@@ -1,0 +1,25 @@
+//! The flexible-joint simulator (the paper's Model A extended to a manipulator, Sec. II-A/B): link
+//! dynamics (2), series-elastic joints (1)–(3) with the low-level torque loop (4b) at its rate and the
+//! torque-sensor low-pass, the high-level controller at its rate (zero-order holds), and the
+//! exponentially-extended Hunt–Crossley contact (6) plus regularised Coulomb friction between the
+//! end-effector sphere and the plate.
+//!
+//! ## Integration
+//! Classical RK4 on `y = (q, q̇, θ, θ̇, τ_m)` with a fixed base step `dt` (default 5e-5 s, 5 per
+//! torque-loop period) that is split into `contact_substeps` (default 4, i.e. 12.5 µs) while the
+//! sphere is in contact or about to touch. The impact transient lasts ≈ 0.5 ms, so it is resolved by
+//! ≈ 40 steps; the convergence test (`tests/simulator.rs`) halves both steps and checks that the gross
+//! post-impact velocity changes by < 1 %. Holds (torque loop, controller, recorder) fall on base-step
+//! boundaries, so runs are deterministic (bit-identical).
+//!
+//! Stepping reports why it stopped ([`Stop`]): the end time was reached, or a contact started or ended.
+
+mod recording;
+mod scenario;
+mod simulator;
+mod summary;
+
+pub use recording::Recording;
+pub use scenario::{ControllerSpec, PlateSpec, Scenario, ScenarioError, SimulationSpec};
+pub use simulator::{Environment, JointFriction, SimError, SimSettings, Simulator, Stop};
+pub use summary::{ImpactSummary, Predicted, SummaryError, summarize};
