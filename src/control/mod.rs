@@ -29,6 +29,8 @@ pub enum Controller {
     VirtualForce(VirtualForce),
     /// Straight-line approach by task-space inverse dynamics (Sec. III).
     LineApproach(LineApproach),
+    /// No command, `u = 0` (passive robot; for tests of the open-loop physics).
+    Passive,
 }
 
 impl Controller {
@@ -46,6 +48,10 @@ impl Controller {
         match self {
             Controller::VirtualForce(c) => c.torque(robot, t, q, u),
             Controller::LineApproach(c) => c.torque(robot, t, q, qdot, impact_time, u),
+            Controller::Passive => {
+                u.fill(0.0);
+                Ok(())
+            }
         }
     }
 }

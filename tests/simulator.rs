@@ -1,0 +1,266 @@
+//! The flexible-joint simulator: the paper's Section III reproduced, convergence, determinism, the
+//! stiff-spring limit (8), energy conservation of the undamped passive SEA arm.
+
+use impact_map::actuation::ActuatorParams;
+use impact_map::assets;
+use impact_map::contact::{HuntCrossley, Plate, RegularizedCoulomb};
+use impact_map::control::{AfterImpact, Controller};
+use impact_map::dynamics::{self, Data};
+use impact_map::sim::{
+    ControllerSpec, Environment, Scenario, SimSettings, Simulator, Stop, summarize,
+};
+use nalgebra::{DVector, Vector3};
+
+fn planar(after: AfterImpact) -> Scenario {
+    let mut s = assets::embedded_scenario("planar_rrr_30deg").unwrap();
+    if let ControllerSpec::LineApproach { after_impact, .. } = &mut s.controller {
+        *after_impact = after;
+    }
+    s
+}
+
+/// Sec. III: with the tracking controller the gross post-impact velocity of the flexible-joint robot is
+/// predicted by the rigid map with `M + B_θ`, not `M` or `M + B_ρ`.
+#[test]
+fn planar_rrr_30deg_reproduces_section_three() {
+    let sc = planar(AfterImpact::Track);
+    let mut sim = sc.simulator().unwrap();
+    let events = sim.run(sc.duration).unwrap();
+    assert_eq!(
+        events.len(),
+        1,
+        "the tip stays on the plate through the window: {events:?}"
+    );
+    let s = summarize(&sim, 0.0).unwrap();
+    let [e_link, e_rho, e_theta] = s.relative_error;
+    println!(
+        "30 deg, 0.1 m/s: relative errors M {e_link:.4}, M+B_rho {e_rho:.4}, M+B_theta {e_theta:.4}; peak penetration {:.2} um",
+        s.peak_penetration * 1e6
+    );
+    println!(
+        "abs errors [deg/s]: M {:?}, rho {:?}, theta {:?}",
+        s.abs_error_deg_s.link, s.abs_error_deg_s.rho, s.abs_error_deg_s.theta
+    );
+    assert!(e_theta < e_link && e_theta < e_rho);
+    assert!(e_theta < 0.05, "M + B_theta error {e_theta} of the jump");
+    assert!(
+        e_link > 0.3 && e_rho > 0.2,
+        "the other variants are far off ({e_link}, {e_rho})"
+    );
+    assert!(
+        s.peak_penetration > 3e-6 && s.peak_penetration < 3e-5,
+        "peak penetration {} m",
+        s.peak_penetration
+    );
+}
+
+/// The experiments' controller after the impact (gravity only): the tip bounces off and the rigid map
+/// fits less well, but M + B_θ remains the best of the three.
+#[test]
+fn planar_rrr_with_gravity_only_after_impact_bounces() {
+    let sc = planar(AfterImpact::Gravity);
+    let mut sim = sc.simulator().unwrap();
+    let events = sim.run(sc.duration).unwrap();
+    let Some(Stop::ContactEnded(t_off)) = events.get(1).copied() else {
+        panic!("no bounce: {events:?}")
+    };
+    let t_on = sim.impact_time().unwrap();
+    let s = summarize(&sim, 0.0).unwrap();
+    println!(
+        "gravity after impact: contact {:.2} ms, relative errors {:?}",
+        (t_off - t_on) * 1e3,
+        s.relative_error
+    );
+    assert!(
+        t_off - t_on < 0.01,
+        "bounces off within a few ms ({} s)",
+        t_off - t_on
+    );
+    assert!(s.relative_error[2] < s.relative_error[0] && s.relative_error[2] < s.relative_error[1]);
+    assert!(s.relative_error[2] < 0.15);
+}
+
+fn gross_theta_error(settings: SimSettings) -> (DVector<f64>, f64) {
+    let mut sc = planar(AfterImpact::Track);
+    sc.settings = settings;
+    let mut sim = sc.simulator().unwrap();
+    sim.run(sc.duration).unwrap();
+    let s = summarize(&sim, 0.0).unwrap();
+    (
+        DVector::from_vec(s.gross_qdot_plus.clone()),
+        (DVector::from_vec(s.gross_qdot_plus) - DVector::from_vec(s.qdot_minus)).norm(),
+    )
+}
+
+#[test]
+fn halving_the_step_changes_the_gross_velocity_by_less_than_one_percent() {
+    let base = SimSettings::default();
+    let half = SimSettings {
+        dt: base.dt / 2.0,
+        ..base
+    };
+    let (g1, jump) = gross_theta_error(base);
+    let (g2, _) = gross_theta_error(half);
+    let change = (&g1 - &g2).norm() / jump;
+    println!(
+        "step halving changes the gross velocity by {:.4} % of the jump",
+        100.0 * change
+    );
+    assert!(change < 0.01, "{change}");
+}
+
+#[test]
+fn same_scenario_twice_gives_bit_identical_recordings() {
+    let sc = planar(AfterImpact::Track);
+    let run = || {
+        let mut sim = sc.simulator().unwrap();
+        sim.run(sc.duration).unwrap();
+        sim.into_recording()
+    };
+    let (a, b) = (run(), run());
+    assert_eq!(a, b);
+    assert_eq!(a.to_csv(), b.to_csv());
+}
+
+/// A plate far below the workspace: no contact.
+fn far_plate() -> Environment {
+    Environment {
+        plate: Plate::new(
+            Vector3::new(0.0, 0.0, -10.0),
+            Vector3::new(1.0, 1.0, 0.1),
+            Vector3::zeros(),
+        ),
+        contact_law: HuntCrossley::default(),
+        friction: RegularizedCoulomb::default(),
+        joint_friction: None,
+    }
+}
+
+/// With K × 1000 the flexible-joint model follows the rigid model (8) `(M + B_θ) q̈ + h = u` closely.
+/// The limit (8) assumes the torque loop reduces (3) to (5); a 4 kHz loop on a 300 Hz-filtered torque
+/// cannot hold a 1000× stiffer joint (the motor speed diverges within 11 ms), so this test runs the
+/// loop at 100 kHz with a 10 kHz sensor for both stiffnesses, and scales D by √1000 with K so that the
+/// joint mode keeps its damping ratio (with D fixed it is undamped in the limit, and any sensor lag makes
+/// the torque loop unstable).
+#[test]
+fn stiff_spring_limit_approaches_the_rigid_model() {
+    let sc = planar(AfterImpact::Track);
+    let t_end = 0.25; // before the impact
+    let flexible = |scale: f64| {
+        let mut robot = sc.robot.clone();
+        for a in &mut robot.actuators.joints {
+            a.stiffness *= scale;
+            a.damping *= scale.sqrt(); // same damping ratio of the joint mode
+            a.torque_loop_hz = 100_000.0;
+            a.sensor_cutoff_hz = 10_000.0;
+        }
+        let settings = SimSettings {
+            dt: 1e-5,
+            ..SimSettings::default()
+        };
+        let mut sim = Simulator::new(
+            robot,
+            far_plate(),
+            sc.build_controller().unwrap(),
+            sc.q0.clone(),
+            sc.qdot0.clone(),
+            settings,
+        )
+        .unwrap();
+        sim.run(t_end).unwrap();
+        sim.q()
+    };
+    // rigid model (8), same controller at 1 kHz, RK4 at 1e-5 s
+    let robot = &sc.robot;
+    let model = &robot.model;
+    let mut ctl: Controller = sc.build_controller().unwrap();
+    let mut data = Data::new(model);
+    let (mut q, mut qd) = (sc.q0.clone(), sc.qdot0.clone());
+    let mut u = DVector::zeros(3);
+    let bt = robot.actuators.b_theta();
+    let mut acc = |q: &DVector<f64>, qd: &DVector<f64>, u: &DVector<f64>| {
+        let mut m = dynamics::crba(model, &mut data, q).unwrap().clone();
+        for i in 0..3 {
+            m[(i, i)] += bt[i];
+        }
+        let h = dynamics::bias_forces(model, &mut data, q, qd)
+            .unwrap()
+            .clone();
+        m.cholesky().unwrap().solve(&(u - h))
+    };
+    let dt = 1e-5;
+    for k in 0..(t_end / dt).round() as usize {
+        if k % 100 == 0 {
+            ctl.torque(robot, k as f64 * dt, &q, &qd, None, &mut u)
+                .unwrap();
+        }
+        let a1 = acc(&q, &qd, &u);
+        let (q2, v2) = (&q + &qd * (dt / 2.0), &qd + &a1 * (dt / 2.0));
+        let a2 = acc(&q2, &v2, &u);
+        let (q3, v3) = (&q + &v2 * (dt / 2.0), &qd + &a2 * (dt / 2.0));
+        let a3 = acc(&q3, &v3, &u);
+        let (q4, v4) = (&q + &v3 * dt, &qd + &a3 * dt);
+        let a4 = acc(&q4, &v4, &u);
+        q += (&qd + &v2 * 2.0 + &v3 * 2.0 + &v4) * (dt / 6.0);
+        qd += (&a1 + &a2 * 2.0 + &a3 * 2.0 + &a4) * (dt / 6.0);
+    }
+    let travel = (&q - &sc.q0).norm();
+    let e1 = (flexible(1.0) - &q).norm() / travel;
+    let e1000 = (flexible(1000.0) - &q).norm() / travel;
+    println!(
+        "|q_flex - q_rigid| / |q travel| at t = {t_end} s: K x1 {e1:.3e}, K x1000 {e1000:.3e}"
+    );
+    assert!(e1000 < 1e-3, "K x1000: {e1000}");
+    assert!(
+        e1000 < e1,
+        "stiffer springs approach the rigid model ({e1000} vs {e1})"
+    );
+}
+
+/// Undamped series-elastic arm, no contact, no torque loop (k_T = 0) and no command: link kinetic +
+/// motor kinetic + spring + gravity energy is conserved.
+#[test]
+fn undamped_passive_sea_arm_conserves_energy() {
+    let mut robot = assets::planar_rrr().unwrap();
+    for a in &mut robot.actuators.joints {
+        a.damping = 0.0;
+        a.torque_gain = 0.0;
+        a.apparent_inertia = a.motor_inertia;
+    }
+    let params: ActuatorParams = robot.actuators.clone();
+    let q0 = DVector::from_vec(vec![0.3, -1.2, -0.8]);
+    let mut sim = Simulator::new(
+        robot.clone(),
+        far_plate(),
+        Controller::Passive,
+        q0.clone(),
+        DVector::zeros(3),
+        SimSettings::default(),
+    )
+    .unwrap();
+    let model = &robot.model;
+    let mut data = Data::new(model);
+    let mut energy = |sim: &Simulator| {
+        let (q, qd, th, thd) = (sim.q(), sim.qdot(), sim.theta(), sim.theta_dot());
+        let mut e = dynamics::kinetic_energy(model, &mut data, &q, &qd).unwrap()
+            + dynamics::potential_energy(model, &mut data, &q).unwrap();
+        for (i, a) in params.joints.iter().enumerate() {
+            e += 0.5 * a.motor_inertia * thd[i] * thd[i]
+                + 0.5 * a.stiffness * (th[i] - q[i]).powi(2);
+        }
+        e
+    };
+    let e0 = energy(&sim);
+    let mut max_drift: f64 = 0.0;
+    let mut swing: f64 = 0.0;
+    for k in 1..=100 {
+        sim.run(k as f64 * 0.01).unwrap();
+        max_drift = max_drift.max((energy(&sim) - e0).abs());
+        swing = swing.max((sim.q() - &q0).norm());
+    }
+    println!(
+        "undamped SEA arm: max |dE| = {max_drift:.3e} J over 1 s (E0 = {e0:.3} J), swing {swing:.3} rad"
+    );
+    assert!(swing > 0.5, "the arm falls and swings");
+    assert!(max_drift < 1e-6 * e0.abs().max(1.0), "drift {max_drift} J");
+}
