@@ -18,8 +18,10 @@ mod recording;
 mod scenario;
 mod simulator;
 mod summary;
+mod sweep;
 
 pub use recording::Recording;
 pub use scenario::{ControllerSpec, PlateSpec, Scenario, ScenarioError, SimulationSpec};
 pub use simulator::{Environment, JointFriction, SimError, SimSettings, Simulator, Stop};
 pub use summary::{ImpactSummary, Predicted, SummaryError, summarize};
+pub use sweep::{SweepRow, planar_sweep};

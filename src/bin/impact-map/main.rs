@@ -6,6 +6,7 @@
 mod common;
 mod model_cmd;
 mod predict_cmd;
+mod simulate_cmd;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -29,6 +30,11 @@ enum Command {
     /// Predict post-impact joint velocities with the refined impact map (eq 16) for a JSON array of
     /// cases; prints a JSON array, one object (or {"error": ...}) per case.
     Predict(predict_cmd::Args),
+    /// Simulate a scenario with the flexible-joint model (eqs 1-6); print the impact summary (or JSON) and
+    /// optionally write the recording as CSV.
+    Simulate(simulate_cmd::SimArgs),
+    /// The planar study over approach angles x speeds: errors of the three predictions (parallel).
+    Sweep(simulate_cmd::SweepArgs),
 }
 
 fn main() -> ExitCode {
@@ -36,6 +42,8 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Model(a) => model_cmd::run(&a),
         Command::Predict(a) => predict_cmd::run(&a),
+        Command::Simulate(a) => simulate_cmd::run_simulate(&a),
+        Command::Sweep(a) => simulate_cmd::run_sweep(&a),
     };
     match result {
         Ok(code) => code,

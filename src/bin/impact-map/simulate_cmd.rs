@@ -1,0 +1,191 @@
+//! `impact-map simulate` and `impact-map sweep`: the flexible-joint simulator.
+
+use impact_map::assets;
+use impact_map::sim::{Scenario, Stop, planar_sweep, summarize};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use serde_json::json;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::{Duration, Instant};
+
+/// Arguments of `impact-map simulate`.
+#[derive(clap::Args)]
+pub struct SimArgs {
+    /// Scenario file (TOML), or the name of an embedded scenario (e.g. planar_rrr_30deg).
+    scenario: String,
+    /// Write the recording as CSV (atomically).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Print the summary as one JSON object.
+    #[arg(long)]
+    json: bool,
+}
+
+/// Arguments of `impact-map sweep`.
+#[derive(clap::Args)]
+pub struct SweepArgs {
+    /// Study: `planar_rrr` (the embedded planar_rrr_30deg scenario re-aimed), or a line_approach scenario file.
+    study: String,
+    /// Approach angles below the horizontal [deg], comma-separated.
+    #[arg(long, default_value = "15,30,45,60,75")]
+    angles: String,
+    /// Approach speeds [m/s], comma-separated.
+    #[arg(long, default_value = "0.05,0.1,0.2,0.3,0.5")]
+    speeds: String,
+    /// Print JSON instead of a table.
+    #[arg(long)]
+    json: bool,
+}
+
+/// A scenario file, or an embedded scenario by name.
+pub fn load_scenario(arg: &str) -> Result<Scenario, String> {
+    if Path::new(arg).exists() {
+        return Scenario::from_file(Path::new(arg)).map_err(|e| e.to_string());
+    }
+    if assets::scenario_names().contains(&arg) {
+        return assets::embedded_scenario(arg).map_err(|e| e.to_string());
+    }
+    Err(format!(
+        "{arg}: no such scenario file, and not an embedded scenario ({})",
+        assets::scenario_names().join(", ")
+    ))
+}
+
+pub fn run_simulate(a: &SimArgs) -> Result<ExitCode, String> {
+    let sc = load_scenario(&a.scenario)?;
+    let mut sim = sc.simulator().map_err(|e| format!("{}: {e}", sc.name))?;
+    let bar = ProgressBar::with_draw_target(Some(1000), ProgressDrawTarget::hidden());
+    bar.set_style(
+        ProgressStyle::with_template("{msg} [{bar:40}] {percent}% ({elapsed})")
+            .expect("valid template"),
+    );
+    bar.set_message(format!("simulating {} s", sc.duration));
+    let start = Instant::now();
+    let chunk = sc.duration / 1000.0;
+    for k in 1..=1000 {
+        loop {
+            match sim
+                .advance(k as f64 * chunk)
+                .map_err(|e| format!("{}: {e}", sc.name))?
+            {
+                Stop::Reached => break,
+                Stop::ContactStarted(_) | Stop::ContactEnded(_) => {}
+            }
+        }
+        if bar.is_hidden() && start.elapsed() > Duration::from_secs(1) {
+            bar.set_draw_target(ProgressDrawTarget::stderr());
+        }
+        bar.set_position(k);
+    }
+    sim.run(sc.duration).map_err(|e| e.to_string())?;
+    bar.finish_and_clear();
+    if let Some(out) = &a.out {
+        impact_map::util::write_atomic(out, sim.recording().to_csv().as_bytes())
+            .map_err(|e| format!("--out {}: {e}", out.display()))?;
+    }
+    let summary = summarize(&sim, sc.environment.friction.mu);
+    if a.json {
+        let v = match &summary {
+            Ok(s) => serde_json::to_value(s).expect("finite numbers"),
+            Err(e) => {
+                json!({ "duration": sim.time(), "contact_time": null, "note": e.to_string() })
+            }
+        };
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&v).expect("finite numbers")
+        );
+    } else {
+        println!(
+            "scenario {} ({}), {} s simulated in {:.2} s",
+            sc.name,
+            sc.robot.name,
+            sim.time(),
+            start.elapsed().as_secs_f64()
+        );
+        match &summary {
+            Ok(s) => {
+                let deg = |v: &[f64]| {
+                    v.iter()
+                        .map(|x| format!("{:8.2}", x.to_degrees()))
+                        .collect::<String>()
+                };
+                println!(
+                    "first contact at {:.5} s; peak penetration {:.2} um, peak normal force {:.1} N",
+                    s.contact_time,
+                    s.peak_penetration * 1e6,
+                    s.peak_normal_force
+                );
+                println!("                 [deg/s per joint]                      error / |jump|");
+                println!("qdot-         {}", deg(&s.qdot_minus));
+                println!("gross qdot+   {}", deg(&s.gross_qdot_plus));
+                println!(
+                    "M             {}   {:6.2} %",
+                    deg(&s.predicted_qdot_plus.link),
+                    100.0 * s.relative_error[0]
+                );
+                println!(
+                    "M + B_rho     {}   {:6.2} %",
+                    deg(&s.predicted_qdot_plus.rho),
+                    100.0 * s.relative_error[1]
+                );
+                println!(
+                    "M + B_theta   {}   {:6.2} %",
+                    deg(&s.predicted_qdot_plus.theta),
+                    100.0 * s.relative_error[2]
+                );
+            }
+            Err(e) => println!("no impact summary: {e}"),
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+pub fn run_sweep(a: &SweepArgs) -> Result<ExitCode, String> {
+    let base = if a.study == "planar_rrr" {
+        load_scenario("planar_rrr_30deg")?
+    } else {
+        load_scenario(&a.study)?
+    };
+    let angles = impact_map::util::parse_list(&a.angles).map_err(|e| format!("--angles: {e}"))?;
+    let speeds = impact_map::util::parse_list(&a.speeds).map_err(|e| format!("--speeds: {e}"))?;
+    let rows = planar_sweep(&base, &angles, &speeds);
+    if a.json {
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&rows).expect("finite numbers")
+        );
+    } else {
+        println!(
+            "| angle [deg] | speed [m/s] | contacts | M [% of jump] | M + B_rho [%] | M + B_theta [%] | max abs error M / B_rho / B_theta [deg/s] |"
+        );
+        println!("|---|---|---|---|---|---|---|");
+        for r in &rows {
+            match (&r.relative_error, &r.max_abs_error_deg_s) {
+                (Some(e), Some(m)) => println!(
+                    "| {} | {} | {} | {:.2} | {:.2} | {:.2} | {:.2} / {:.2} / {:.2} |",
+                    r.approach_angle_deg,
+                    r.speed,
+                    r.contact_starts,
+                    100.0 * e[0],
+                    100.0 * e[1],
+                    100.0 * e[2],
+                    m[0],
+                    m[1],
+                    m[2]
+                ),
+                _ => println!(
+                    "| {} | {} | {} | failed: {} | | | |",
+                    r.approach_angle_deg,
+                    r.speed,
+                    r.contact_starts,
+                    r.error.as_deref().unwrap_or("?")
+                ),
+            }
+        }
+    }
+    if rows.iter().any(|r| r.error.is_some()) {
+        return Ok(ExitCode::from(2));
+    }
+    Ok(ExitCode::SUCCESS)
+}
