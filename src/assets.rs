@@ -3,6 +3,7 @@
 //! * [`panda()`]: `assets/panda.toml` + `assets/panda.urdf` (Franka Emika Panda, Gaz et al. 2019 inertias,
 //!   spherical aluminium end effector; actuator values consistent with the paper's Table I).
 //! * [`planar_rrr()`]: `assets/planar_rrr.toml` + `assets/planar_rrr.urdf` (the paper's Table I robot).
+//! * [`embedded_scenario()`]: `assets/scenarios/*.toml` (`planar_rrr_30deg`, `panda_type01` … `panda_type10`).
 
 use crate::model::{Robot, RobotFileError};
 use std::path::{Path, PathBuf};
@@ -25,6 +26,46 @@ pub const FILES: &[(&str, &str)] = &[
     (
         "scenarios/planar_rrr_30deg.toml",
         include_str!("../assets/scenarios/planar_rrr_30deg.toml"),
+    ),
+    (
+        "scenarios/panda_type01.toml",
+        include_str!("../assets/scenarios/panda_type01.toml"),
+    ),
+    (
+        "scenarios/panda_type02.toml",
+        include_str!("../assets/scenarios/panda_type02.toml"),
+    ),
+    (
+        "scenarios/panda_type03.toml",
+        include_str!("../assets/scenarios/panda_type03.toml"),
+    ),
+    (
+        "scenarios/panda_type04.toml",
+        include_str!("../assets/scenarios/panda_type04.toml"),
+    ),
+    (
+        "scenarios/panda_type05.toml",
+        include_str!("../assets/scenarios/panda_type05.toml"),
+    ),
+    (
+        "scenarios/panda_type06.toml",
+        include_str!("../assets/scenarios/panda_type06.toml"),
+    ),
+    (
+        "scenarios/panda_type07.toml",
+        include_str!("../assets/scenarios/panda_type07.toml"),
+    ),
+    (
+        "scenarios/panda_type08.toml",
+        include_str!("../assets/scenarios/panda_type08.toml"),
+    ),
+    (
+        "scenarios/panda_type09.toml",
+        include_str!("../assets/scenarios/panda_type09.toml"),
+    ),
+    (
+        "scenarios/panda_type10.toml",
+        include_str!("../assets/scenarios/panda_type10.toml"),
     ),
 ];
 

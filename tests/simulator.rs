@@ -264,3 +264,132 @@ fn undamped_passive_sea_arm_conserves_energy() {
     assert!(swing > 0.5, "the arm falls and swings");
     assert!(max_drift < 1e-6 * e0.abs().max(1.0), "drift {max_drift} J");
 }
+
+#[test]
+fn every_embedded_panda_scenario_hits_the_plate_after_the_push() {
+    for k in 1..=10 {
+        let sc = assets::embedded_scenario(&format!("panda_type{k:02}")).unwrap();
+        let mut sim = sc.simulator().unwrap();
+        sim.run(sc.duration).unwrap();
+        let s = summarize(&sim, sc.environment.friction.mu).unwrap();
+        let ControllerSpec::VirtualForce { duration, .. } = sc.controller else {
+            panic!()
+        };
+        assert!(
+            s.contact_time > duration + 0.02,
+            "type {k}: the push ends before the impact ({} s)",
+            s.contact_time
+        );
+        let big = s
+            .qdot_minus
+            .iter()
+            .map(|v| v.abs().to_degrees())
+            .fold(0.0, f64::max);
+        assert!(
+            big > 10.0 && big < 100.0,
+            "type {k}: ante-impact speeds of tens of deg/s ({big})"
+        );
+        assert!(
+            s.abs_error_deg_s
+                .theta
+                .iter()
+                .chain(&s.abs_error_deg_s.rho)
+                .all(|e| e.is_finite())
+        );
+    }
+}
+
+#[test]
+fn viscous_joint_friction_dissipates() {
+    let robot = assets::planar_rrr().unwrap();
+    let mut env = far_plate();
+    env.joint_friction = Some(impact_map::sim::JointFriction {
+        viscous: vec![2.0; 3],
+        coulomb: vec![0.0; 3],
+        coulomb_speed: 0.01,
+    });
+    let q0 = DVector::from_vec(vec![0.3, -1.2, -0.8]);
+    // gravity-compensating virtual force of zero: the arm is held; give it an initial spin instead
+    let ctl = Controller::VirtualForce(impact_map::control::VirtualForce::new(
+        &robot,
+        Vector3::zeros(),
+        0.0,
+    ));
+    let mut sim = Simulator::new(
+        robot,
+        env,
+        ctl,
+        q0,
+        DVector::from_vec(vec![1.0, -1.0, 0.5]),
+        SimSettings::default(),
+    )
+    .unwrap();
+    let v0 = sim.qdot().norm();
+    sim.run(0.5).unwrap();
+    assert!(
+        sim.qdot().norm() < 0.5 * v0,
+        "friction slows the arm: {} -> {}",
+        v0,
+        sim.qdot().norm()
+    );
+}
+
+#[test]
+fn a_blow_up_is_an_error_with_time_and_quantity() {
+    let mut sc = planar(AfterImpact::Track);
+    // a 100x stiffer and more damped contact than Table I, stepped at 250 us without sub-steps
+    sc.environment.contact_law.stiffness *= 100.0;
+    sc.environment.contact_law.damping *= 100.0;
+    sc.settings = SimSettings {
+        dt: 2.5e-4,
+        contact_substeps: 1,
+        ..SimSettings::default()
+    };
+    let mut sim = sc.simulator().unwrap();
+    match sim.run(sc.duration) {
+        Err(e @ impact_map::sim::SimError::Diverged { .. })
+        | Err(e @ impact_map::sim::SimError::NonFinite { .. }) => {
+            let msg = e.to_string();
+            assert!(
+                msg.starts_with("t = ") && (msg.contains("qdot[") || msg.contains("theta")),
+                "{msg}"
+            );
+        }
+        other => panic!("a 250 us step through the stiff contact must blow up: {other:?}"),
+    }
+}
+
+#[test]
+fn scenario_errors_are_clear() {
+    let base = assets::embedded("scenarios/planar_rrr_30deg.toml").unwrap();
+    let load = |text: &str| {
+        Scenario::from_toml_str(text, std::path::Path::new("s.toml"), |r| {
+            assert_eq!(r, "../planar_rrr.toml");
+            assets::planar_rrr()
+        })
+    };
+    assert!(load(base).is_ok());
+    let e = load(&base.replace("duration = 0.45", "duration = 0.45\nbogus = 1"))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("bogus") && e.starts_with("s.toml"), "{e}");
+    let e = load(&base.replace("centre = [0.6, 0.0, -0.399]", "centre = [0.6, 0.0, -0.3]"))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("not below the end effector"), "{e}");
+    let e = load(&base.replace("centre = [0.6, 0.0, -0.399]", "centre = [3.0, 0.0, -0.399]"))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("not below the end effector"), "{e}");
+    let missing = Scenario::from_toml_str(base, std::path::Path::new("s.toml"), |_| {
+        impact_map::Robot::from_file(std::path::Path::new("/nope/robot.toml"))
+    });
+    assert!(matches!(
+        missing,
+        Err(impact_map::sim::ScenarioError::Robot { .. })
+    ));
+    let e = load(&base.replace("q = [0.3, -1.2, -0.8]", "q = [0.3, -1.2]"))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("initial.q"), "{e}");
+}
