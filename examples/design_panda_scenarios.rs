@@ -17,15 +17,17 @@ const PUSH_S: f64 = 0.12;
 const GAP_M: f64 = 0.025;
 const PLATE_TOP_Z: f64 = 0.20;
 
+/// (type, motion direction, tilt axis, tilt angle [deg], description), Table II.
+type ExperimentType = (u32, Vector3<f64>, Vector3<f64>, f64, &'static str);
+
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let dir = std::env::args()
         .nth(1)
         .unwrap_or_else(|| "assets/scenarios".into());
     let robot = assets::panda()?;
-    let model = &robot.model;
     let r = robot.contact.radius;
     // (type, motion direction in the plane, rotation axis, angle [deg], description)
-    let types: [(u32, Vector3<f64>, Vector3<f64>, f64, &str); 10] = [
+    let types: [ExperimentType; 10] = [
         (
             1,
             Vector3::x(),
@@ -142,7 +144,6 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         std::fs::write(&path, toml)?;
         println!("wrote {path}: q = {:.3}", q.transpose());
     }
-    let _ = model;
     Ok(())
 }
 

@@ -133,6 +133,7 @@ struct ContactEval {
 }
 
 /// A flexible-joint robot simulation against one plate.
+#[derive(Clone)]
 pub struct Simulator {
     robot: Robot,
     env: Environment,
@@ -151,6 +152,8 @@ pub struct Simulator {
     impact_time: Option<f64>,
     pre_impact: Option<(DVector<f64>, DVector<f64>)>,
     last_contact: ContactEval,
+    /// Gap [m] and closing speed [m/s] at the current state (None: more than 5 cm away).
+    gap: Option<(f64, f64)>,
     peak_penetration: f64,
     peak_normal_force: f64,
     ws: Workspace,
@@ -236,7 +239,7 @@ impl Simulator {
             y0: DVector::zeros(5 * n),
             ytmp: DVector::zeros(5 * n),
         };
-        Ok(Self {
+        let mut sim = Self {
             env,
             settings,
             controller,
@@ -251,12 +254,17 @@ impl Simulator {
             impact_time: None,
             pre_impact: None,
             last_contact: ContactEval::default(),
+            gap: None,
             peak_penetration: f64::NEG_INFINITY,
             peak_normal_force: 0.0,
             ws,
             recording: Recording::new(n),
             robot,
-        })
+        };
+        sim.load_actuator_state();
+        sim.last_contact = sim.measure_contact();
+        sim.in_contact = sim.last_contact.penetration > 0.0;
+        Ok(sim)
     }
 
     /// The robot.
@@ -361,9 +369,10 @@ impl Simulator {
         if self.step.is_multiple_of(self.record_every) {
             self.record_sample();
         }
-        // fine steps while in contact or about to touch (the gap closes within two base steps)
+        // fine steps while in contact or about to touch (the gap closes within two base steps);
+        // `self.gap` was measured at the end of the previous step, i.e. at this state
         let fine = self.in_contact
-            || self.contact_geometry().is_some_and(|(gap, closing)| {
+            || self.gap.is_some_and(|(gap, closing)| {
                 gap < 2.0 * closing.max(0.0) * self.settings.dt + 1e-7
             });
         let subs = if fine {
@@ -380,7 +389,8 @@ impl Simulator {
         }
         self.step += 1;
         self.check_state()?;
-        let ce = self.eval_contact_at_current();
+        self.load_actuator_state();
+        let ce = self.measure_contact();
         self.last_contact = ce;
         self.peak_penetration = self.peak_penetration.max(ce.penetration);
         self.peak_normal_force = self.peak_normal_force.max(ce.normal_force);
@@ -410,9 +420,10 @@ impl Simulator {
         self.ws.act.tau_measured.copy_from(&self.y.rows(4 * n, n));
     }
 
-    /// Gap [m] and closing speed [m/s] of the sphere to the plate at the state in `ws.q`, `ws.qd`
-    /// (within 5 cm).
-    fn contact_geometry(&mut self) -> Option<(f64, f64)> {
+    /// Contact state at `ws.q`, `ws.qd` (from `load_actuator_state`): penetration and normal force
+    /// (eq 6) for the recording and the events, and the gap and closing speed within 5 cm (stored in
+    /// `self.gap`) for the choice of the next step size. One forward kinematics, one parry query.
+    fn measure_contact(&mut self) -> ContactEval {
         let n = self.robot.model.nv();
         dynamics::kinematics::forward_kinematics_unchecked(
             &self.robot.model,
@@ -420,10 +431,17 @@ impl Simulator {
             &self.ws.q,
         );
         let (centre, body) = self.sphere_centre();
-        let c = self
+        let Some(c) = self
             .env
             .plate
-            .sphere_contact(&centre, self.robot.contact.radius, 0.05)?;
+            .sphere_contact(&centre, self.robot.contact.radius, 0.05)
+        else {
+            self.gap = None;
+            return ContactEval {
+                penetration: -1.0,
+                normal_force: 0.0,
+            };
+        };
         point_jacobian(
             &self.robot.model,
             &self.ws.data,
@@ -435,7 +453,12 @@ impl Simulator {
         let v: Vector3<f64> = (0..n).fold(Vector3::zeros(), |acc, j| {
             acc + Vector3::new(ws.jac[(0, j)], ws.jac[(1, j)], ws.jac[(2, j)]) * ws.qd[j]
         });
-        Some((-c.penetration, -c.normal.dot(&v)))
+        let closing = -c.normal.dot(&v);
+        self.gap = Some((-c.penetration, closing));
+        ContactEval {
+            penetration: c.penetration,
+            normal_force: self.env.contact_law.normal_force(c.penetration, closing),
+        }
     }
 
     fn sphere_centre(&self) -> (Vector3<f64>, usize) {
@@ -448,16 +471,6 @@ impl Simulator {
             pose.translation.vector - pose.rotation * Vector3::z() * self.robot.contact.radius,
             body,
         )
-    }
-
-    fn eval_contact_at_current(&mut self) -> ContactEval {
-        let mut y = std::mem::take(&mut self.ws.y0);
-        let mut dy = std::mem::take(&mut self.ws.ytmp);
-        y.copy_from(&self.y);
-        let ce = self.derivative(&y, &mut dy);
-        self.ws.y0 = y;
-        self.ws.ytmp = dy;
-        ce
     }
 
     fn rk4(&mut self, h: f64) {

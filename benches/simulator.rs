@@ -1,0 +1,57 @@
+//! Criterion benchmarks of the flexible-joint simulator on the Panda (`panda_type01`).
+//! Run: `cargo bench --bench simulator`.
+//!
+//! * `sim_step_panda/contact`: one base step in contact = 4 RK4 sub-steps of 12.5 µs (16 derivative
+//!   evaluations with the Hunt–Crossley contact).
+//! * `sim_step_panda/free`: one base step of 50 µs without contact (4 derivative evaluations).
+//! * `panda_impact_1s`: one simulated second of `panda_type01` (push, impact, rebound).
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use impact_map::assets;
+use impact_map::sim::Stop;
+
+fn bench(c: &mut Criterion) {
+    let sc = assets::embedded_scenario("panda_type01").unwrap();
+    let mut sim = sc.simulator().unwrap();
+    let dt = sc.settings.dt;
+    let mut free = sim.clone();
+    free.advance(0.05).unwrap();
+    while !matches!(sim.advance(sc.duration).unwrap(), Stop::ContactStarted(_)) {}
+    let contact = sim.clone();
+    c.bench_function("sim_step_panda/contact", |b| {
+        b.iter_batched(
+            || contact.clone(),
+            |mut s| {
+                let t = s.time();
+                s.advance(t + dt).unwrap()
+            },
+            criterion::BatchSize::SmallInput,
+        )
+    });
+    c.bench_function("sim_step_panda/free", |b| {
+        b.iter_batched(
+            || free.clone(),
+            |mut s| {
+                let t = s.time();
+                s.advance(t + dt).unwrap()
+            },
+            criterion::BatchSize::SmallInput,
+        )
+    });
+    let mut g = c.benchmark_group("panda_impact_1s");
+    g.sample_size(10);
+    g.bench_function("panda_type01", |b| {
+        b.iter(|| {
+            let mut s = sc.simulator().unwrap();
+            s.run(1.0).unwrap().len()
+        })
+    });
+    g.finish();
+}
+
+criterion_group! {
+    name = benches;
+    config = Criterion::default().warm_up_time(std::time::Duration::from_millis(500)).measurement_time(std::time::Duration::from_secs(3));
+    targets = bench
+}
+criterion_main!(benches);

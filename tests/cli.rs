@@ -1,0 +1,122 @@
+//! The command-line tool: JSON keys, exit codes, atomic output.
+
+use std::process::Command;
+
+fn cli(args: &[&str], stdin: Option<&str>) -> (i32, String, String) {
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_impact-map"));
+    cmd.args(args).current_dir(std::env::temp_dir());
+    let out = if let Some(input) = stdin {
+        use std::io::Write;
+        let mut child = cmd
+            .stdin(std::process::Stdio::piped())
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        child
+            .stdin
+            .take()
+            .unwrap()
+            .write_all(input.as_bytes())
+            .unwrap();
+        child.wait_with_output().unwrap()
+    } else {
+        cmd.output().unwrap()
+    };
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn model_prints_the_documented_keys_from_any_directory() {
+    let (code, out, _) = cli(&["model", "--q", "0,0,0,-1.571,0,1.571,0.785"], None);
+    assert_eq!(code, 0);
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    for k in [
+        "joints",
+        "q",
+        "mass_matrix",
+        "gravity_torque",
+        "motor_inertia_rho",
+        "motor_inertia_theta",
+        "contact",
+    ] {
+        assert!(v.get(k).is_some(), "missing {k}");
+    }
+    assert_eq!(v["mass_matrix"].as_array().unwrap().len(), 7);
+    assert_eq!(v["contact"]["jacobian_linear"].as_array().unwrap().len(), 3);
+    assert_eq!(v["motor_inertia_theta"][0].as_f64().unwrap(), 0.15);
+}
+
+#[test]
+fn bad_input_exits_with_two_and_one_line() {
+    for args in [
+        vec!["model", "--q", "0,0,0"],
+        vec!["model", "--q", "0,0,0,nan,0,0,0"],
+        vec!["model", "--robot", "/nope.toml", "--q", "0"],
+    ] {
+        let (code, out, err) = cli(&args, None);
+        assert_eq!(code, 2, "{args:?}");
+        assert!(out.is_empty());
+        assert_eq!(err.trim().lines().count(), 1, "{err}");
+    }
+}
+
+#[test]
+fn predict_reports_each_case_and_fails_only_the_bad_one() {
+    let cases = r#"[{"q":[0.0,0.2,0.0,-2.0,0.0,2.2,0.785],"qdot":[0.0,0.5,0.0,0.3,0.0,-0.3,0.0]},{"q":[1,2],"qdot":[0]}]"#;
+    let (code, out, _) = cli(&["predict", "--cases", "-"], Some(cases));
+    assert_eq!(code, 2);
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let ok = &v[0];
+    for k in [
+        "qdot_plus",
+        "impulse_normal",
+        "impulse_tangential",
+        "contact_velocity_minus",
+        "contact_velocity_plus",
+        "friction_mode",
+        "inertia",
+        "mass_matrix_used",
+        "jacobian_normal",
+        "jacobian_tangential",
+    ] {
+        assert!(ok.get(k).is_some(), "missing {k}");
+    }
+    assert_eq!(ok["inertia"], "theta");
+    assert_eq!(ok["friction_mode"], "sliding");
+    assert!(v[1]["error"].as_str().unwrap().contains("\"q\""));
+}
+
+#[test]
+fn simulate_writes_csv_atomically_and_prints_json() {
+    let out_path = std::env::temp_dir().join(format!("impact_map_cli_{}.csv", std::process::id()));
+    let (code, out, err) = cli(
+        &[
+            "simulate",
+            "planar_rrr_30deg",
+            "--json",
+            "--out",
+            out_path.to_str().unwrap(),
+        ],
+        None,
+    );
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    for k in ["duration", "contact_time", "qdot_minus", "gross_qdot_plus"] {
+        assert!(v.get(k).is_some(), "missing {k}");
+    }
+    for k in ["link", "rho", "theta"] {
+        assert_eq!(v["predicted_qdot_plus"][k].as_array().unwrap().len(), 3);
+    }
+    let csv = std::fs::read_to_string(&out_path).unwrap();
+    assert!(csv.starts_with("t,q1,q2,q3,dq1,dq2,dq3,theta1"));
+    assert_eq!(csv.lines().count(), 1 + 451);
+    std::fs::remove_file(&out_path).unwrap();
+    let (code, _, err) = cli(&["simulate", "no_such_scenario"], None);
+    assert_eq!(code, 2);
+    assert!(err.contains("no_such_scenario"));
+}
