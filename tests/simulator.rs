@@ -393,3 +393,39 @@ fn scenario_errors_are_clear() {
         .to_string();
     assert!(e.contains("initial.q"), "{e}");
 }
+
+/// The controller's internal model matters (control/mod.rs): built on `M + B_ρ` the tracking controller
+/// reacts to the impact inside the fit window and shifts the fitted gross velocity.
+#[test]
+fn controller_on_b_rho_shifts_the_fitted_gross_velocity() {
+    let sc = planar(AfterImpact::Track);
+    let gross = |variant: impact_map::predictor::InertiaVariant| {
+        let mut ctl = sc.build_controller().unwrap();
+        if let Controller::LineApproach(c) = &mut ctl {
+            c.model_inertia = variant;
+        }
+        let mut sim = Simulator::new(
+            sc.robot.clone(),
+            sc.environment.clone(),
+            ctl,
+            sc.q0.clone(),
+            sc.qdot0.clone(),
+            sc.settings,
+        )
+        .unwrap();
+        sim.run(sc.duration).unwrap();
+        let s = summarize(&sim, 0.0).unwrap();
+        (
+            DVector::from_vec(s.gross_qdot_plus),
+            DVector::from_vec(s.qdot_minus),
+        )
+    };
+    let (g_theta, qm) = gross(impact_map::predictor::InertiaVariant::MotorTheta);
+    let (g_rho, _) = gross(impact_map::predictor::InertiaVariant::MotorRho);
+    let shift = (&g_rho - &g_theta).norm() / (&g_theta - &qm).norm();
+    println!(
+        "controller on M + B_rho shifts the gross post-impact velocity by {:.1} % of the jump",
+        100.0 * shift
+    );
+    assert!(shift > 0.1, "{shift}");
+}

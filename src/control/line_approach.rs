@@ -9,6 +9,7 @@
 
 use crate::dynamics::{self, Data, InputError};
 use crate::model::Robot;
+use crate::predictor::InertiaVariant;
 use nalgebra::{DVector, Matrix3, Vector3};
 
 /// What the controller does once the tip has hit the surface.
@@ -43,6 +44,8 @@ pub struct LineApproach {
     pub kd: f64,
     /// Behaviour after the impact.
     pub after_impact: AfterImpact,
+    /// Motor inertia added to `M` in the controller's internal model; default `M + B_θ`.
+    pub model_inertia: InertiaVariant,
     data: Data,
 }
 
@@ -76,6 +79,7 @@ impl LineApproach {
             kp,
             kd,
             after_impact,
+            model_inertia: InertiaVariant::MotorTheta,
             data,
         })
     }
@@ -152,13 +156,17 @@ impl LineApproach {
         );
         let rhs = Vector3::new(a_cmd.x - bias_lin.x, a_cmd.z - bias_lin.z, phi_cmd);
         let qdd = jt.lu().solve(&rhs).unwrap_or_else(Vector3::zeros);
-        // u = (M + B_θ) q̈_c + h(q, q̇)
+        // u = (M + B) q̈_c + h(q, q̇), B = B_θ by default
         let h = dynamics::bias_forces(model, &mut self.data, q, qdot)?.clone_owned();
         let m = dynamics::crba(model, &mut self.data, q)?;
         for i in 0..3 {
-            u[i] = h[i]
-                + robot.actuators.joints[i].apparent_inertia * qdd[i]
-                + (0..3).map(|j| m[(i, j)] * qdd[j]).sum::<f64>();
+            let a = &robot.actuators.joints[i];
+            let b = match self.model_inertia {
+                InertiaVariant::Link => 0.0,
+                InertiaVariant::MotorRho => a.motor_inertia,
+                InertiaVariant::MotorTheta => a.apparent_inertia,
+            };
+            u[i] = h[i] + b * qdd[i] + (0..3).map(|j| m[(i, j)] * qdd[j]).sum::<f64>();
         }
         Ok(())
     }

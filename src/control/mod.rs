@@ -6,8 +6,9 @@
 //! * [`LineApproach`]: the planar study's controller of Sec. III, task-space inverse dynamics tracking a
 //!   straight line into the surface. The paper uses a task-based QP; inverse dynamics on the rigid model
 //!   `M + B_θ` is our stand-in. The internal model matters: built on `M + B_ρ` it reacts to the impact
-//!   within the 100 ms fit window and shifts the fitted gross velocity by about a third, so it uses
-//!   `M + B_θ`.
+//!   within the 100 ms fit window and shifts the fitted gross velocity (by 23.8 % of the jump on
+//!   `planar_rrr_30deg`, `tests/simulator.rs`), so it uses `M + B_θ` by default
+//!   ([`LineApproach::model_inertia`]).
 
 mod line_approach;
 mod virtual_force;
