@@ -1,7 +1,34 @@
-//! Analysis of recorded (or simulated) motion around an impact, the paper's Section IV.
+//! Analysis of recorded (or simulated) motion around an impact, the paper's Section IV: recordings and
+//! their CSV reader, the impact-time detector, the ground truth (polynomial fit; the nonlinear velocity fit
+//! of ref. [1] for comparison), the comparison procedure with the error of eq (17), Tables III/IV,
+//! friction identification and plots.
 
+mod compare;
+mod detector;
+mod friction_id;
 mod gross_velocity;
+mod ground_truth;
 mod polyfit;
+mod record;
+mod tables;
+mod velocity_fit;
 
+pub use compare::{
+    AnalysisError, AnalysisSettings, ImpactAnalysis, VariantResult, abs_error_deg_s, analyze,
+    predict_variant,
+};
+pub use detector::{
+    DetectError, DetectedImpact, DetectorSettings, central_accelerations, detect_impact,
+};
+pub use friction_id::{FrictionIdentification, identify_friction, mean_error_at};
 pub use gross_velocity::{DEFAULT_FIT_DEGREE, DEFAULT_FIT_WINDOW, gross_velocity};
+pub use ground_truth::{
+    AnteMethod, GroundTruth, GroundTruthError, GroundTruthSettings, ground_truth,
+};
 pub use polyfit::{FitError, PolynomialFit, fit_polynomial};
+pub use record::{JointRecording, MIN_SAMPLES, RecordingError, TIME_STEP_TOLERANCE};
+pub use tables::{
+    Better, ComparisonTable, ExperimentType, HIGHLIGHT_DEG_S, TableRow, Variant, compare,
+    mean_abs_error, table_iii, table_iv,
+};
+pub use velocity_fit::{VelocityFitError, nonlinear_velocity_fit};

@@ -69,11 +69,10 @@ pub fn summarize(sim: &Simulator, mu: f64) -> Result<ImpactSummary, SummaryError
     let (Some(t_imp), Some((q, qd))) = (sim.impact_time(), sim.pre_impact_state()) else {
         return Err(SummaryError::NoContact(sim.time()));
     };
-    let n = robot.model.nv();
+    let joints = crate::analysis::JointRecording::from_simulation(rec);
     let gross = gross_velocity(
-        &rec.t,
-        &rec.q,
-        n,
+        &joints.t,
+        &joints.q,
         t_imp,
         DEFAULT_FIT_WINDOW,
         DEFAULT_FIT_DEGREE,

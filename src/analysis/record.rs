@@ -1,0 +1,298 @@
+//! Recorded joint motion (real robot logs or simulator output) and its CSV reader.
+//!
+//! Columns are found by name, in any order: `t` [s] and `q1..qn` [rad] are required, `dq1..dqn`
+//! [rad/s] and `tau1..taun` [N·m] optional; every other column is kept in [`JointRecording::extra`].
+//! Checks, each an error naming row and column: unparsable or non-finite numbers, a row with the wrong
+//! number of fields, time not strictly increasing, time steps deviating from the median step by more than
+//! [`TIME_STEP_TOLERANCE`] of it, missing joints, fewer than [`MIN_SAMPLES`] rows.
+
+use crate::sim::Recording;
+use std::path::{Path, PathBuf};
+
+/// Largest relative deviation of a time step from the median step (5 %: 1 kHz logs jitter by a few µs).
+pub const TIME_STEP_TOLERANCE: f64 = 0.05;
+/// Fewest rows a recording may have (the detector needs 15 samples before and 100 ms after the impact).
+pub const MIN_SAMPLES: usize = 30;
+
+/// Joint-space samples at a uniform rate.
+#[derive(Clone, Debug, PartialEq)]
+pub struct JointRecording {
+    /// Time stamps [s], strictly increasing, uniform.
+    pub t: Vec<f64>,
+    /// Joint positions per joint: `q[j][i]` [rad].
+    pub q: Vec<Vec<f64>>,
+    /// Measured joint velocities per joint [rad/s], if recorded.
+    pub qdot: Option<Vec<Vec<f64>>>,
+    /// Measured joint torques per joint [N·m], if recorded.
+    pub tau: Option<Vec<Vec<f64>>>,
+    /// Other columns, kept by name.
+    pub extra: Vec<(String, Vec<f64>)>,
+}
+
+/// A recording that cannot be used.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum RecordingError {
+    /// The file could not be read.
+    #[error("{file}: cannot read: {message}")]
+    Io {
+        /// The file.
+        file: PathBuf,
+        /// The error.
+        message: String,
+    },
+    /// A required column is absent.
+    #[error("{file}: missing column '{column}' (need t, q1..qN; found {found})")]
+    MissingColumn {
+        /// The file.
+        file: PathBuf,
+        /// The column.
+        column: String,
+        /// The header found.
+        found: String,
+    },
+    /// A field that is not a finite number.
+    #[error("{file}: row {row}, column '{column}': {value:?} is not a finite number")]
+    BadNumber {
+        /// The file.
+        file: PathBuf,
+        /// 1-based data row (the header is row 0).
+        row: usize,
+        /// Column name.
+        column: String,
+        /// The text.
+        value: String,
+    },
+    /// A row with too few or too many fields.
+    #[error("{file}: row {row} has {got} fields, the header has {expected}")]
+    RowLength {
+        /// The file.
+        file: PathBuf,
+        /// 1-based data row.
+        row: usize,
+        /// Fields found.
+        got: usize,
+        /// Header fields.
+        expected: usize,
+    },
+    /// Time not strictly increasing.
+    #[error("{file}: row {row}, column 't': time {t} does not increase (previous {previous})")]
+    TimeNotIncreasing {
+        /// The file.
+        file: PathBuf,
+        /// 1-based data row.
+        row: usize,
+        /// Its time.
+        t: f64,
+        /// The previous time.
+        previous: f64,
+    },
+    /// Non-uniform sampling.
+    #[error(
+        "{file}: row {row}, column 't': step {step:.6} s deviates from the median step {median:.6} s by more than {tolerance_percent} %"
+    )]
+    NonUniformTime {
+        /// The file.
+        file: PathBuf,
+        /// 1-based data row.
+        row: usize,
+        /// The step ending at this row.
+        step: f64,
+        /// The median step.
+        median: f64,
+        /// The tolerance [%].
+        tolerance_percent: f64,
+    },
+    /// Too few rows.
+    #[error("{file}: {got} samples, at least {need} are needed")]
+    TooFewSamples {
+        /// The file.
+        file: PathBuf,
+        /// Rows.
+        got: usize,
+        /// Needed.
+        need: usize,
+    },
+}
+
+impl JointRecording {
+    /// Number of joints.
+    pub fn joints(&self) -> usize {
+        self.q.len()
+    }
+    /// Number of samples.
+    pub fn len(&self) -> usize {
+        self.t.len()
+    }
+    /// Whether there are no samples.
+    pub fn is_empty(&self) -> bool {
+        self.t.is_empty()
+    }
+    /// Sample period [s] (median step).
+    pub fn dt(&self) -> f64 {
+        let mut d: Vec<f64> = self.t.windows(2).map(|w| w[1] - w[0]).collect();
+        d.sort_by(|a, b| a.total_cmp(b));
+        d.get(d.len() / 2).copied().unwrap_or(0.0)
+    }
+    /// Joint positions at sample `i`.
+    pub fn q_at(&self, i: usize) -> Vec<f64> {
+        self.q.iter().map(|c| c[i]).collect()
+    }
+
+    /// Read a CSV file.
+    pub fn from_csv_file(path: &Path) -> Result<Self, RecordingError> {
+        let text = std::fs::read_to_string(path).map_err(|e| RecordingError::Io {
+            file: path.to_path_buf(),
+            message: e.to_string(),
+        })?;
+        Self::from_csv_str(&text, path)
+    }
+
+    /// Parse CSV text; `file` labels errors.
+    pub fn from_csv_str(text: &str, file: &Path) -> Result<Self, RecordingError> {
+        let f = || file.to_path_buf();
+        let mut lines = text.lines().filter(|l| !l.trim().is_empty());
+        let header: Vec<String> = lines
+            .next()
+            .unwrap_or("")
+            .split(',')
+            .map(|s| s.trim().to_string())
+            .collect();
+        let col = |name: &str| header.iter().position(|h| h == name);
+        let found = header.join(",");
+        let t_col = col("t").ok_or_else(|| RecordingError::MissingColumn {
+            file: f(),
+            column: "t".into(),
+            found: found.clone(),
+        })?;
+        let n = (1..)
+            .take_while(|j| col(&format!("q{j}")).is_some())
+            .count();
+        if n == 0 {
+            return Err(RecordingError::MissingColumn {
+                file: f(),
+                column: "q1".into(),
+                found,
+            });
+        }
+        let group = |prefix: &str| -> Result<Option<Vec<usize>>, RecordingError> {
+            let cols: Vec<Option<usize>> = (1..=n).map(|j| col(&format!("{prefix}{j}"))).collect();
+            if cols.iter().all(Option::is_none) {
+                return Ok(None);
+            }
+            match cols.iter().position(Option::is_none) {
+                Some(j) => Err(RecordingError::MissingColumn {
+                    file: f(),
+                    column: format!("{prefix}{}", j + 1),
+                    found: found.clone(),
+                }),
+                None => Ok(Some(
+                    cols.into_iter().map(|c| c.expect("checked")).collect(),
+                )),
+            }
+        };
+        let q_cols: Vec<usize> = (1..=n)
+            .map(|j| col(&format!("q{j}")).expect("counted"))
+            .collect();
+        let dq_cols = group("dq")?;
+        let tau_cols = group("tau")?;
+        // a (n+1)-th q column would have been counted; check that no q-index gap hides a joint
+        let used: Vec<usize> = std::iter::once(t_col)
+            .chain(q_cols.iter().copied())
+            .chain(dq_cols.iter().flatten().copied())
+            .chain(tau_cols.iter().flatten().copied())
+            .collect();
+        let mut columns: Vec<Vec<f64>> = vec![Vec::new(); header.len()];
+        for (r, line) in lines.enumerate() {
+            let row = r + 1;
+            let fields: Vec<&str> = line.split(',').collect();
+            if fields.len() != header.len() {
+                return Err(RecordingError::RowLength {
+                    file: f(),
+                    row,
+                    got: fields.len(),
+                    expected: header.len(),
+                });
+            }
+            for (c, text) in fields.iter().enumerate() {
+                let v: f64 = text
+                    .trim()
+                    .parse()
+                    .ok()
+                    .filter(|v: &f64| v.is_finite())
+                    .ok_or_else(|| RecordingError::BadNumber {
+                        file: f(),
+                        row,
+                        column: header[c].clone(),
+                        value: text.trim().to_string(),
+                    })?;
+                columns[c].push(v);
+            }
+        }
+        let t = columns[t_col].clone();
+        if t.len() < MIN_SAMPLES {
+            return Err(RecordingError::TooFewSamples {
+                file: f(),
+                got: t.len(),
+                need: MIN_SAMPLES,
+            });
+        }
+        for i in 1..t.len() {
+            if t[i] <= t[i - 1] {
+                return Err(RecordingError::TimeNotIncreasing {
+                    file: f(),
+                    row: i + 1,
+                    t: t[i],
+                    previous: t[i - 1],
+                });
+            }
+        }
+        let rec = JointRecording {
+            q: q_cols.iter().map(|&c| columns[c].clone()).collect(),
+            qdot: dq_cols.map(|cs| cs.iter().map(|&c| columns[c].clone()).collect()),
+            tau: tau_cols.map(|cs| cs.iter().map(|&c| columns[c].clone()).collect()),
+            extra: (0..header.len())
+                .filter(|c| !used.contains(c))
+                .map(|c| (header[c].clone(), columns[c].clone()))
+                .collect(),
+            t,
+        };
+        let median = rec.dt();
+        for i in 1..rec.t.len() {
+            let step = rec.t[i] - rec.t[i - 1];
+            if (step - median).abs() > TIME_STEP_TOLERANCE * median {
+                return Err(RecordingError::NonUniformTime {
+                    file: f(),
+                    row: i + 1,
+                    step,
+                    median,
+                    tolerance_percent: TIME_STEP_TOLERANCE * 100.0,
+                });
+            }
+        }
+        Ok(rec)
+    }
+
+    /// The joint positions and velocities of a simulator [`Recording`].
+    pub fn from_simulation(r: &Recording) -> Self {
+        let n = r.n;
+        JointRecording {
+            t: r.t.clone(),
+            q: (0..n).map(|j| r.column(&r.q, j)).collect(),
+            qdot: Some((0..n).map(|j| r.column(&r.qdot, j)).collect()),
+            tau: Some((0..n).map(|j| r.column(&r.tau, j)).collect()),
+            extra: Vec::new(),
+        }
+    }
+
+    /// A copy with only `t` and the positions, as a real robot's position log.
+    pub fn positions_only(&self) -> Self {
+        Self {
+            t: self.t.clone(),
+            q: self.q.clone(),
+            qdot: None,
+            tau: None,
+            extra: Vec::new(),
+        }
+    }
+}
