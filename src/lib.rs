@@ -25,6 +25,7 @@
 pub mod actuation;
 pub mod analysis;
 pub mod assets;
+pub mod campaign;
 pub mod contact;
 pub mod control;
 pub mod convert;

@@ -8,6 +8,7 @@ mod detector;
 mod friction_id;
 mod gross_velocity;
 mod ground_truth;
+mod plots;
 mod polyfit;
 mod record;
 mod tables;
@@ -25,6 +26,7 @@ pub use gross_velocity::{DEFAULT_FIT_DEGREE, DEFAULT_FIT_WINDOW, gross_velocity}
 pub use ground_truth::{
     AnteMethod, GroundTruth, GroundTruthError, GroundTruthSettings, ground_truth,
 };
+pub use plots::{PlotError, plot_impact, plot_type_means};
 pub use polyfit::{FitError, PolynomialFit, fit_polynomial};
 pub use record::{JointRecording, MIN_SAMPLES, RecordingError, TIME_STEP_TOLERANCE};
 pub use tables::{

@@ -3,6 +3,7 @@
 //! Every command prints JSON (or a table) on stdout; on bad input it prints one line on stderr and
 //! exits with code 2.
 
+mod analysis_cmd;
 mod common;
 mod model_cmd;
 mod predict_cmd;
@@ -35,6 +36,12 @@ enum Command {
     Simulate(simulate_cmd::SimArgs),
     /// The planar study over approach angles x speeds: errors of the three predictions (parallel).
     Sweep(simulate_cmd::SweepArgs),
+    /// Analyse a recorded impact (Sec. IV): detect the impact, fit the gross post-impact velocity and
+    /// compare every predictor variant (error of eq 17).
+    Analyze(analysis_cmd::AnalyzeArgs),
+    /// Simulate the Panda experiment types of Table II with repetitions, analyse them and write the
+    /// Table III/IV analogs, figures and a JSON summary.
+    Campaign(analysis_cmd::CampaignArgs),
 }
 
 fn main() -> ExitCode {
@@ -44,6 +51,8 @@ fn main() -> ExitCode {
         Command::Predict(a) => predict_cmd::run(&a),
         Command::Simulate(a) => simulate_cmd::run_simulate(&a),
         Command::Sweep(a) => simulate_cmd::run_sweep(&a),
+        Command::Analyze(a) => analysis_cmd::run_analyze(&a),
+        Command::Campaign(a) => analysis_cmd::run_campaign(&a),
     };
     match result {
         Ok(code) => code,
