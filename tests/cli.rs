@@ -120,3 +120,57 @@ fn simulate_writes_csv_atomically_and_prints_json() {
     assert_eq!(code, 2);
     assert!(err.contains("no_such_scenario"));
 }
+
+#[test]
+fn analyze_reads_a_recording_and_prints_json() {
+    let dir = std::env::temp_dir().join(format!("impact_map_cli_an_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let csv = dir.join("rec.csv");
+    let (code, _, err) = cli(
+        &[
+            "simulate",
+            "planar_rrr_30deg",
+            "--out",
+            csv.to_str().unwrap(),
+        ],
+        None,
+    );
+    assert_eq!(code, 0, "{err}");
+    let robot = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/planar_rrr.toml");
+    let (code, out, err) = cli(
+        &[
+            "analyze",
+            csv.to_str().unwrap(),
+            "--robot",
+            robot,
+            "--mu",
+            "0",
+            "--json",
+            "--plot",
+            dir.to_str().unwrap(),
+        ],
+        None,
+    );
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    for k in [
+        "impact_index",
+        "impact_time",
+        "qdot_minus",
+        "fitted_qdot_plus",
+        "predictions",
+    ] {
+        assert!(v.get(k).is_some(), "missing {k}");
+    }
+    let preds = v["predictions"].as_array().unwrap();
+    assert_eq!(preds.len(), 3);
+    assert!(preds.iter().all(|p| p.get("inertia").is_some()
+        && p.get("mu").is_some()
+        && p.get("qdot_plus").is_some()
+        && p.get("abs_error_deg_s").is_some()));
+    assert!(dir.join("velocities.png").exists() && dir.join("velocities.svg").exists());
+    let (code, _, err) = cli(&["analyze", "/nope.csv"], None);
+    assert_eq!(code, 2);
+    assert!(err.contains("/nope.csv"));
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -1,0 +1,81 @@
+//! Simulated campaigns: 2 types × 2 repetitions end to end, determinism, shards + merge.
+
+use impact_map::campaign::{self, CampaignSettings};
+
+#[test]
+fn small_campaign_runs_and_shards_merge_to_the_same_tables() {
+    let s = CampaignSettings {
+        types: vec![1, 4],
+        reps: 2,
+        seed: 7,
+    };
+    let whole = campaign::run_shard(&s, 1, 1, &|| {});
+    assert_eq!(whole.runs.len(), 4);
+    for r in &whole.runs {
+        assert!(
+            r.analysis.is_some(),
+            "type {} rep {}: {:?}",
+            r.experiment_type,
+            r.rep,
+            r.error
+        );
+    }
+    let parts = [
+        campaign::run_shard(&s, 1, 3, &|| {}),
+        campaign::run_shard(&s, 2, 3, &|| {}),
+        campaign::run_shard(&s, 3, 3, &|| {}),
+    ];
+    assert_eq!(parts.iter().map(|p| p.runs.len()).sum::<usize>(), 4);
+    let merged = campaign::merge(&parts).unwrap();
+    assert_eq!(
+        serde_json::to_string(&merged.runs).unwrap(),
+        serde_json::to_string(&whole.runs).unwrap(),
+        "deterministic for a seed, whatever the sharding"
+    );
+    assert!(
+        campaign::merge(&parts[..2])
+            .unwrap_err()
+            .contains("missing")
+    );
+    let other = campaign::run_shard(
+        &CampaignSettings {
+            seed: 8,
+            ..s.clone()
+        },
+        3,
+        3,
+        &|| {},
+    );
+    assert!(campaign::merge(&[parts[0].clone(), parts[1].clone(), other]).is_err());
+
+    let dir = std::env::temp_dir().join(format!("impact_map_campaign_{}", std::process::id()));
+    let report = campaign::write_report(&dir, &merged).unwrap();
+    for f in [
+        "table_iii.md",
+        "table_iv.md",
+        "summary.json",
+        "fig_type01_velocities.png",
+        "fig_type01_velocities.svg",
+        "fig_type04_means_friction.png",
+    ] {
+        let p = dir.join(f);
+        assert!(
+            std::fs::metadata(&p)
+                .map(|m| m.len() > 300)
+                .unwrap_or(false),
+            "{f} written"
+        );
+    }
+    let t3 = std::fs::read_to_string(dir.join("table_iii.md")).unwrap();
+    assert!(t3.contains("| type 1 |") && t3.contains("| type 4 |"));
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["runs"].as_array().unwrap().len(), 4);
+    let fr = report.friction.unwrap();
+    assert!(
+        (fr.mu - 0.3).abs() < 0.1,
+        "the simulated plate has mu = 0.3; identified {}",
+        fr.mu
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
