@@ -126,30 +126,35 @@ impl LineApproach {
         let x = dynamics::frame_pose(model, &self.data, frame)
             .translation
             .vector;
-        let jac = dynamics::frame_jacobian(model, &mut self.data, frame).clone_owned();
+        let jac = dynamics::frame_jacobian(model, &mut self.data, frame);
+        // tip x, tip z rows and the tip velocity, copied to the stack (no allocation at 1 kHz)
+        let jt_xz = [
+            [jac[(0, 0)], jac[(0, 1)], jac[(0, 2)]],
+            [jac[(2, 0)], jac[(2, 1)], jac[(2, 2)]],
+        ];
+        let v = Vector3::new(
+            (0..3).map(|j| jac[(0, j)] * qdot[j]).sum::<f64>(),
+            (0..3).map(|j| jac[(1, j)] * qdot[j]).sum::<f64>(),
+            (0..3).map(|j| jac[(2, j)] * qdot[j]).sum::<f64>(),
+        );
         let (s, sd, sdd) = self.reference(t);
         let (xd, vd, ad) = (
             self.start + self.direction * s,
             self.direction * sd,
             self.direction * sdd,
         );
-        let v = DVector::from_iterator(
-            3,
-            (0..3).map(|r| (0..3).map(|j| jac[(r, j)] * qdot[j]).sum::<f64>()),
-        );
-        let v = Vector3::new(v[0], v[1], v[2]);
         let a_cmd = ad + (vd - v) * self.kd + (xd - x) * self.kp;
         let phi: f64 = q.iter().sum();
         let phid: f64 = qdot.iter().sum();
         let phi_cmd = -self.kd * phid + self.kp * (self.orientation - phi);
         // tasks: tip x, tip z, orientation φ
         let jt = Matrix3::new(
-            jac[(0, 0)],
-            jac[(0, 1)],
-            jac[(0, 2)],
-            jac[(2, 0)],
-            jac[(2, 1)],
-            jac[(2, 2)],
+            jt_xz[0][0],
+            jt_xz[0][1],
+            jt_xz[0][2],
+            jt_xz[1][0],
+            jt_xz[1][1],
+            jt_xz[1][2],
             1.0,
             1.0,
             1.0,
@@ -157,7 +162,8 @@ impl LineApproach {
         let rhs = Vector3::new(a_cmd.x - bias_lin.x, a_cmd.z - bias_lin.z, phi_cmd);
         let qdd = jt.lu().solve(&rhs).unwrap_or_else(Vector3::zeros);
         // u = (M + B) q̈_c + h(q, q̇), B = B_θ by default
-        let h = dynamics::bias_forces(model, &mut self.data, q, qdot)?.clone_owned();
+        let h = dynamics::bias_forces(model, &mut self.data, q, qdot)?;
+        let h = Vector3::new(h[0], h[1], h[2]);
         let m = dynamics::crba(model, &mut self.data, q)?;
         for i in 0..3 {
             let a = &robot.actuators.joints[i];
