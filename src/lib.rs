@@ -32,6 +32,8 @@ pub mod convert;
 pub mod dynamics;
 pub mod model;
 pub mod predictor;
+#[cfg(feature = "rapier")]
+pub mod rapier;
 pub mod sim;
 pub mod util;
 

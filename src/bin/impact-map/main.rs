@@ -7,6 +7,8 @@ mod analysis_cmd;
 mod common;
 mod model_cmd;
 mod predict_cmd;
+#[cfg(feature = "rapier")]
+mod rapier_cmd;
 mod simulate_cmd;
 
 use clap::{Parser, Subcommand};
@@ -42,6 +44,10 @@ enum Command {
     /// Simulate the Panda experiment types of Table II with repetitions, analyse them and write the
     /// Table III/IV analogs, figures and a JSON summary.
     Campaign(analysis_cmd::CampaignArgs),
+    /// Run a scenario in the Rapier world (the robot as a multibody with series-elastic joints) and
+    /// print one impact report per impact: predictions vs the engine's velocity jump.
+    #[cfg(feature = "rapier")]
+    Rapier(rapier_cmd::RapierArgs),
 }
 
 fn main() -> ExitCode {
@@ -53,6 +59,8 @@ fn main() -> ExitCode {
         Command::Sweep(a) => simulate_cmd::run_sweep(&a),
         Command::Analyze(a) => analysis_cmd::run_analyze(&a),
         Command::Campaign(a) => analysis_cmd::run_campaign(&a),
+        #[cfg(feature = "rapier")]
+        Command::Rapier(a) => rapier_cmd::run(&a),
     };
     match result {
         Ok(code) => code,

@@ -1,0 +1,106 @@
+//! `impact-map rapier`: a scenario in the Rapier world, with impact reports.
+
+use crate::simulate_cmd::load_scenario;
+use impact_map::rapier::{ContactMode, RapierSettings, RapierWorld};
+use serde_json::json;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// Arguments of `impact-map rapier`.
+#[derive(clap::Args)]
+pub struct RapierArgs {
+    /// Scenario file or embedded scenario name; default the embedded panda_type01.
+    #[arg(default_value = "panda_type01")]
+    scenario: String,
+    /// Contact law between the sphere and the plate.
+    #[arg(long, default_value = "rapier", value_parser = ["rapier", "hunt-crossley"])]
+    contact: String,
+    /// Simulated duration [s]; default the scenario's.
+    #[arg(long)]
+    duration: Option<f64>,
+    /// Print {"duration": s, "reports": [...]} as JSON.
+    #[arg(long)]
+    json: bool,
+    /// Write the recording as CSV (the simulator's format).
+    #[arg(long)]
+    out: Option<PathBuf>,
+}
+
+pub fn run(a: &RapierArgs) -> Result<ExitCode, String> {
+    let sc = load_scenario(&a.scenario)?;
+    let contact = if a.contact == "hunt-crossley" {
+        ContactMode::HuntCrossley
+    } else {
+        ContactMode::Rapier
+    };
+    let duration = a.duration.unwrap_or(sc.duration);
+    if !(duration.is_finite() && duration > 0.0) {
+        return Err(format!(
+            "--duration {duration}: must be a positive number of seconds"
+        ));
+    }
+    let mut world = RapierWorld::from_scenario(
+        &sc,
+        RapierSettings {
+            contact,
+            ..Default::default()
+        },
+    )
+    .map_err(|e| format!("{}: {e}", sc.name))?;
+    let start = std::time::Instant::now();
+    let reports = world
+        .run(duration)
+        .map_err(|e| format!("{}: {e}", sc.name))?;
+    let wall = start.elapsed().as_secs_f64();
+    if let Some(out) = &a.out {
+        impact_map::util::write_atomic(out, world.recording().to_csv().as_bytes())
+            .map_err(|e| format!("--out {}: {e}", out.display()))?;
+    }
+    if a.json {
+        println!(
+            "{}",
+            serde_json::to_string_pretty(
+                &json!({ "duration": duration, "contact": a.contact, "reports": reports })
+            )
+            .expect("finite")
+        );
+    } else {
+        println!(
+            "scenario {} in Rapier ({} contact), {duration} s simulated in {wall:.2} s; {} contact starts, {} impact reports",
+            sc.name,
+            a.contact,
+            world.contact_starts(),
+            reports.len()
+        );
+        let deg = |v: &[f64]| {
+            v.iter()
+                .map(|x| format!("{:8.2}", x.to_degrees()))
+                .collect::<String>()
+        };
+        let err = |v: &[f64]| v.iter().map(|x| format!("{x:8.2}")).collect::<String>();
+        for r in &reports {
+            println!(
+                "impact at {:.5} s, contact point {:.4?} m, normal {:.3?}",
+                r.time, r.contact_point, r.normal
+            );
+            println!("  qdot-              [deg/s] {}", deg(&r.qdot_minus));
+            println!(
+                "  Rapier gross qdot+ [deg/s] {}",
+                deg(&r.simulated_qdot_plus)
+            );
+            println!(
+                "  M           |error| [deg/s] {}",
+                err(&r.abs_error_deg_s.link)
+            );
+            println!(
+                "  M + B_rho   |error| [deg/s] {}",
+                err(&r.abs_error_deg_s.rho)
+            );
+            println!(
+                "  M + B_theta |error| [deg/s] {}",
+                err(&r.abs_error_deg_s.theta)
+            );
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}

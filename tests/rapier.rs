@@ -1,0 +1,269 @@
+//! The Rapier world: the multibody's mass matrix equals CRBA, free motion matches the simulator, the
+//! Hunt–Crossley contact matches the simulator's impact, Rapier's rigid contact gives jumps closest to
+//! `M + B_θ`, one report per contact start, and the explicit series-elastic coupling conserves energy.
+#![cfg(feature = "rapier")]
+
+mod common;
+
+use common::Rng;
+use impact_map::assets;
+use impact_map::contact::Plate;
+use impact_map::control::Controller;
+use impact_map::dynamics::{self, Data};
+use impact_map::rapier::{ContactMode, RapierSettings, RapierWorld};
+use impact_map::sim::{SimSettings, Simulator, summarize};
+use nalgebra::{DVector, Vector3};
+
+#[test]
+fn multibody_mass_matrix_equals_crba() {
+    let sc = assets::embedded_scenario("panda_type01").unwrap();
+    let mut world = RapierWorld::from_scenario(&sc, RapierSettings::default()).unwrap();
+    let model = &sc.robot.model;
+    let mut data = Data::new(model);
+    let mut rng = Rng(21);
+    let mut worst: f64 = 0.0;
+    for _ in 0..20 {
+        let q = rng.q(model);
+        world.set_configuration(&q);
+        assert!((world.q() - &q).abs().max() < 1e-12);
+        let m = dynamics::crba(model, &mut data, &q).unwrap();
+        worst = worst.max((world.mass_matrix_from_jacobians() - m).abs().max());
+    }
+    println!("max |M_rapier - M_crba| = {worst:.3e} kg m^2");
+    assert!(worst < 1e-9, "{worst}");
+}
+
+fn far_plate(sc: &impact_map::sim::Scenario) -> impact_map::sim::Environment {
+    let mut env = sc.environment.clone();
+    env.plate = Plate::new(
+        Vector3::new(0.0, 0.0, -5.0),
+        Vector3::new(1.0, 1.0, 0.1),
+        Vector3::zeros(),
+    );
+    env
+}
+
+/// Free motion (no contact, the push of panda_type01, then gravity compensation) for 0.2 s: Rapier's
+/// semi-implicit Euler (4 × 62.5 µs per 250 µs period) against the simulator's RK4 (50 µs). The
+/// coupling converges: halving Rapier's step divides the difference by ≈ 2.7 (6.8e-4 → 2.5e-4 rad),
+/// so the tolerance (2e-3 rad, 0.1°) bounds the integration error of the coarser scheme, not a model mismatch.
+#[test]
+fn free_motion_matches_the_simulator() {
+    let sc = assets::embedded_scenario("panda_type01").unwrap();
+    let env = far_plate(&sc);
+    let mut sim = Simulator::new(
+        sc.robot.clone(),
+        env.clone(),
+        sc.build_controller().unwrap(),
+        sc.q0.clone(),
+        sc.qdot0.clone(),
+        SimSettings::default(),
+    )
+    .unwrap();
+    sim.run(0.2).unwrap();
+    let diff = |subs: usize| {
+        let s = RapierSettings {
+            coupling_substeps: subs,
+            ..Default::default()
+        };
+        let mut w = RapierWorld::new(
+            sc.robot.clone(),
+            env.clone(),
+            sc.build_controller().unwrap(),
+            &sc.q0,
+            &sc.qdot0,
+            s,
+        )
+        .unwrap();
+        w.run(0.2).unwrap();
+        (w.q() - sim.q()).abs().max()
+    };
+    let (d4, d8) = (diff(4), diff(8));
+    let travel = (sim.q() - &sc.q0).abs().max();
+    println!(
+        "free motion over 0.2 s (travel {travel:.4} rad): max |q_rapier - q_sim| = {d4:.3e} rad (4 sub-steps), {d8:.3e} (8)"
+    );
+    assert!(d4 < 2e-3, "{d4}");
+    assert!(d8 < 0.5 * d4, "convergence: {d8} vs {d4}");
+}
+
+/// An undamped passive SEA arm (no torque loop, no command, no contact) in Rapier: link, motor, spring
+/// and gravity energy stays within 0.1 % over 1 s — the explicit joint-torque coupling is stable and
+/// conservative (the reason torques are used instead of Rapier's implicit, dissipative motors).
+#[test]
+fn explicit_sea_coupling_conserves_energy() {
+    let sc = assets::embedded_scenario("panda_type01").unwrap();
+    let mut robot = sc.robot.clone();
+    for a in &mut robot.actuators.joints {
+        a.damping = 0.0;
+        a.torque_gain = 0.0;
+        a.apparent_inertia = a.motor_inertia;
+    }
+    let mut w = RapierWorld::new(
+        robot.clone(),
+        far_plate(&sc),
+        Controller::Passive,
+        &sc.q0,
+        &sc.qdot0,
+        RapierSettings::default(),
+    )
+    .unwrap();
+    let model = &robot.model;
+    let mut data = Data::new(model);
+    let mut data2 = Data::new(model);
+    let mut energy = |w: &RapierWorld| {
+        let (q, qd, a) = (w.q().clone(), w.qdot().clone(), w.actuators());
+        let mut e = dynamics::kinetic_energy(model, &mut data, &q, &qd).unwrap()
+            + dynamics::potential_energy(model, &mut data, &q).unwrap();
+        for (i, p) in robot.actuators.joints.iter().enumerate() {
+            e += 0.5 * p.motor_inertia * a.theta_dot[i].powi(2)
+                + 0.5 * p.stiffness * (a.theta[i] - q[i]).powi(2);
+        }
+        e
+    };
+    let e0 = energy(&w);
+    let (mut worst, mut kin): (f64, f64) = (0.0, 0.0);
+    for _ in 0..100 {
+        w.run(0.01).unwrap();
+        worst = worst.max((energy(&w) - e0).abs());
+        kin = kin.max(dynamics::kinetic_energy(model, &mut data2, w.q(), w.qdot()).unwrap());
+    }
+    println!(
+        "passive SEA arm in Rapier: max |dE| = {worst:.3e} J over 1 s, max kinetic {kin:.3} J"
+    );
+    assert!(kin > 1.0, "the arm falls");
+    assert!(worst < 1e-3 * kin, "{worst}");
+}
+
+fn rapier_report(mode: ContactMode) -> (impact_map::rapier::ImpactReport, usize) {
+    let sc = assets::embedded_scenario("panda_type01").unwrap();
+    let mut w = RapierWorld::from_scenario(
+        &sc,
+        RapierSettings {
+            contact: mode,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let reports = w.run(sc.duration).unwrap();
+    assert_eq!(
+        reports.len(),
+        1,
+        "{mode:?}: one report per impact ({} contact starts)",
+        w.contact_starts()
+    );
+    let r = reports.into_iter().next().unwrap();
+    for v in [
+        &r.qdot_minus,
+        &r.simulated_qdot_plus,
+        &r.predicted_qdot_plus.link,
+        &r.predicted_qdot_plus.rho,
+        &r.predicted_qdot_plus.theta,
+        &r.abs_error_deg_s.theta,
+    ] {
+        assert!(v.iter().all(|x| x.is_finite()));
+    }
+    (r, w.contact_starts())
+}
+
+#[test]
+fn hunt_crossley_in_rapier_matches_the_simulator_within_one_degree_per_second() {
+    let (r, _) = rapier_report(ContactMode::HuntCrossley);
+    let sc = assets::embedded_scenario("panda_type01").unwrap();
+    let mut sim = sc.simulator().unwrap();
+    sim.run(sc.duration).unwrap();
+    let s = summarize(&sim, sc.environment.friction.mu).unwrap();
+    let d: Vec<f64> = r
+        .simulated_qdot_plus
+        .iter()
+        .zip(&s.gross_qdot_plus)
+        .map(|(a, b)| (a - b).abs().to_degrees())
+        .collect();
+    println!(
+        "HC gross qdot+ Rapier vs simulator [deg/s]: {d:.3?}; contact time {:.5} vs {:.5}",
+        r.time, s.contact_time
+    );
+    assert!(d.iter().all(|&x| x < 1.0), "{d:?}");
+    assert!((r.time - s.contact_time).abs() < 1e-3);
+}
+
+#[test]
+fn rigid_contact_jump_is_closest_to_m_plus_b_theta() {
+    let (r, starts) = rapier_report(ContactMode::Rapier);
+    let norm = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
+    let (l, rho, th) = (
+        norm(&r.abs_error_deg_s.link),
+        norm(&r.abs_error_deg_s.rho),
+        norm(&r.abs_error_deg_s.theta),
+    );
+    println!(
+        "Rapier rigid contact ({starts} contact starts): error norms [deg/s] M {l:.2}, M+B_rho {rho:.2}, M+B_theta {th:.2}"
+    );
+    println!(
+        "per joint theta {:.2?}\n          rho {:.2?}\n         link {:.2?}",
+        r.abs_error_deg_s.theta, r.abs_error_deg_s.rho, r.abs_error_deg_s.link
+    );
+    assert!(th < rho && th < l);
+    let json = serde_json::to_value(&r).unwrap();
+    for k in ["time", "qdot_minus", "simulated_qdot_plus"] {
+        assert!(json.get(k).is_some());
+    }
+    for k in ["link", "rho", "theta"] {
+        assert!(json["predicted_qdot_plus"][k].is_array() && json["abs_error_deg_s"][k].is_array());
+    }
+}
+
+#[test]
+fn contact_chatter_gives_no_duplicate_reports() {
+    // a sphere resting on the plate after the impact touches it again and again; only the first start is an impact
+    let sc = assets::embedded_scenario("panda_type05").unwrap();
+    let mut w = RapierWorld::from_scenario(&sc, RapierSettings::default()).unwrap();
+    let reports = w.run(sc.duration).unwrap();
+    println!(
+        "type 5: {} contact starts, {} reports",
+        w.contact_starts(),
+        reports.len()
+    );
+    assert!(!reports.is_empty() && reports.len() <= w.contact_starts());
+    for pair in reports.windows(2) {
+        assert!(
+            pair[1].time - pair[0].time >= 0.1,
+            "reports at least a fit window apart"
+        );
+    }
+}
+
+/// The monitor's debouncing, driven directly: starts while sampling and starts within 10 ms of the end
+/// of the previous contact are chatter; a start after a longer separation is a new impact.
+#[test]
+fn monitor_reports_once_per_impact() {
+    use impact_map::rapier::ImpactMonitor;
+    let robot = assets::panda().unwrap();
+    let mut m = ImpactMonitor::new(&robot);
+    let q = DVector::from_vec(vec![0.0, 0.2, 0.0, -2.0, 0.0, 2.2, 0.785]);
+    let qd = DVector::from_vec(vec![0.0, 0.5, 0.0, 0.3, 0.0, -0.3, 0.0]);
+    let (p, n) = (Vector3::new(0.5, 0.0, 0.2), Vector3::z());
+    assert!(m.contact_started(&robot, 0.100, &q, &qd, p, n, 0.3));
+    m.contact_ended(0.101);
+    assert!(
+        !m.contact_started(&robot, 0.102, &q, &qd, p, n, 0.3),
+        "while sampling"
+    );
+    let mut reports = 0;
+    let mut t = 0.100;
+    while t < 0.2005 {
+        t += 2.5e-4;
+        reports += usize::from(m.sample(t, &q).is_some());
+    }
+    assert_eq!(reports, 1);
+    m.contact_ended(0.2010);
+    assert!(
+        !m.contact_started(&robot, 0.2050, &q, &qd, p, n, 0.3),
+        "4 ms after the end: chatter"
+    );
+    m.contact_ended(0.2060);
+    assert!(
+        m.contact_started(&robot, 0.2500, &q, &qd, p, n, 0.3),
+        "44 ms after: a new impact"
+    );
+}
