@@ -44,6 +44,8 @@ pub struct RapierSettings {
     pub contact_substeps: usize,
     /// Contact law; default Rapier's.
     pub contact: ContactMode,
+    /// Restitution of the sphere and the plate in Rapier's contact [-]; default 0 (inelastic, eq 14).
+    pub restitution: f64,
 }
 
 impl Default for RapierSettings {
@@ -54,6 +56,7 @@ impl Default for RapierSettings {
             coupling_substeps: 4,
             contact_substeps: 20,
             contact: ContactMode::Rapier,
+            restitution: 0.0,
         }
     }
 }
@@ -201,7 +204,7 @@ impl RapierWorld {
             || settings.contact_substeps == 0
             || settings.coupling_substeps == 0
         {
-            return Err(RapierError::Settings("physics_hz, solver_iterations, coupling_substeps and contact_substeps must be positive".into()));
+            return Err(RapierError::Settings("physics_hz, solver_iterations, coupling_substeps and contact_substeps must be positive, restitution in [0, 1]".into()));
         }
         let loop_hz = robot.actuators.joints[0].torque_loop_hz;
         let loop_every = period(loop_hz, settings.physics_hz, "torque-loop")?;
@@ -272,7 +275,7 @@ impl RapierWorld {
                 .translation(to_glam_vec(&centre_in_body.coords))
                 .density(0.0)
                 .friction(env.friction.mu)
-                .restitution(0.0),
+                .restitution(settings.restitution),
             links[cbody],
             &mut bodies,
         );
@@ -323,7 +326,7 @@ impl RapierWorld {
         let hx = env.plate.half_extents;
         let mut plate_builder = ColliderBuilder::cuboid(hx.x, hx.y, hx.z)
             .friction(env.friction.mu)
-            .restitution(0.0);
+            .restitution(settings.restitution);
         if settings.contact == ContactMode::HuntCrossley {
             plate_builder = plate_builder.active_hooks(ActiveHooks::FILTER_CONTACT_PAIRS);
         }
