@@ -1,0 +1,270 @@
+//! # bevy_impact_map
+//!
+//! A thin Bevy adapter over [`impact_map::rapier::RapierWorld`]: the f64 Rapier world of a scenario
+//! (a torque-controlled flexible-joint robot hitting a plate) held as a resource and stepped in Bevy's
+//! fixed schedule, one entity per robot link whose `Transform` follows the simulation, the plate as an
+//! entity, and every [`ImpactReport`] delivered as a Bevy message and kept in [`ImpactHistory`].
+//!
+//! Systems run in `FixedUpdate` in the public, chained sets [`ImpactMapSystems`]: `Prepare` (read
+//! [`ImpactMapControl`]: pause, single step), `Step` (advance the world by [`ImpactMapTimestep`]'s
+//! physics steps per fixed step) and `Writeback` (link transforms, messages, history).
+//!
+//! This crate is headless (Bevy's `std` + `multi_threaded` only): rendering, HUD and the teaching scenes
+//! are not part of it yet.
+//!
+//! ```no_run
+//! use bevy::prelude::*;
+//! use bevy_impact_map::{ImpactMapPlugin, ImpactReportMessage};
+//!
+//! fn print_reports(mut reports: MessageReader<ImpactReportMessage>) {
+//!     for r in reports.read() {
+//!         println!("impact at {:.4} s: M + B_theta error {:?} deg/s", r.0.time, r.0.abs_error_deg_s.theta);
+//!     }
+//! }
+//!
+//! App::new()
+//!     .add_plugins(MinimalPlugins)
+//!     .add_plugins(ImpactMapPlugin::embedded("panda_type01"))
+//!     .add_systems(Update, print_reports)
+//!     .run();
+//! ```
+#![warn(missing_docs)]
+
+use bevy::prelude::*;
+use impact_map::dynamics::{self, Data};
+use impact_map::rapier::{RapierSettings, RapierWorld};
+use impact_map::sim::Scenario;
+use std::path::PathBuf;
+
+pub use impact_map::rapier::ImpactReport;
+
+/// Where the plugin's scenario comes from.
+#[derive(Clone, Debug)]
+pub enum ScenarioSource {
+    /// An embedded scenario by name (e.g. `panda_type01`).
+    Embedded(String),
+    /// A scenario file.
+    File(PathBuf),
+}
+
+/// The plugin: builds the Rapier world of a scenario and steps it in `FixedUpdate`.
+#[derive(Clone, Debug)]
+pub struct ImpactMapPlugin {
+    /// The scenario.
+    pub scenario: ScenarioSource,
+    /// Rapier-world settings (contact law, physics rate, sub-steps).
+    pub settings: RapierSettings,
+    /// Fixed-step rate and physics steps per fixed step.
+    pub timestep: ImpactMapTimestep,
+}
+
+impl ImpactMapPlugin {
+    /// The plugin for an embedded scenario with default settings.
+    pub fn embedded(name: &str) -> Self {
+        Self {
+            scenario: ScenarioSource::Embedded(name.to_string()),
+            settings: RapierSettings::default(),
+            timestep: ImpactMapTimestep::default(),
+        }
+    }
+}
+
+/// Bevy's fixed-step rate and how many physics periods each fixed step advances. `Default`: 250 Hz × 16 =
+/// the world's 4 kHz physics rate.
+#[derive(Resource, Clone, Copy, Debug, PartialEq)]
+pub struct ImpactMapTimestep {
+    /// `FixedUpdate` rate [Hz]; default 250.
+    pub fixed_hz: f64,
+    /// Physics periods per fixed step; default 16.
+    pub physics_steps: u32,
+}
+
+impl Default for ImpactMapTimestep {
+    fn default() -> Self {
+        Self {
+            fixed_hz: 250.0,
+            physics_steps: 16,
+        }
+    }
+}
+
+/// Run control read in `Prepare`.
+#[derive(Resource, Clone, Copy, Debug, Default, PartialEq)]
+pub struct ImpactMapControl {
+    /// Do not advance the world.
+    pub paused: bool,
+    /// Advance one fixed step while paused, then clear.
+    pub single_step: bool,
+}
+
+/// The Rapier world and its scenario.
+#[derive(Resource)]
+pub struct ImpactMapWorld {
+    /// The world.
+    pub world: RapierWorld,
+    /// The scenario it was built from.
+    pub scenario: Scenario,
+    /// Reports of the last `Step`, delivered in `Writeback`.
+    pending: Vec<ImpactReport>,
+    /// Whether `Step` may advance in this fixed step.
+    run_this_step: bool,
+    data: Data,
+}
+
+/// An impact report, as a Bevy message.
+#[derive(Message, Clone, Debug)]
+pub struct ImpactReportMessage(pub ImpactReport);
+
+/// Every report so far.
+#[derive(Resource, Clone, Debug, Default)]
+pub struct ImpactHistory(pub Vec<ImpactReport>);
+
+/// A robot link (one per URDF link frame); its `Transform` follows the simulation.
+#[derive(Component, Clone, Debug)]
+pub struct RobotLink {
+    /// Frame index in the model.
+    pub frame: usize,
+    /// Frame (link) name.
+    pub name: String,
+}
+
+/// The plate; its `Transform` is the plate's pose, `half_extents` its half side lengths [m].
+#[derive(Component, Clone, Copy, Debug)]
+pub struct PlateEntity {
+    /// Half side lengths [m].
+    pub half_extents: Vec3,
+}
+
+/// The plugin's system sets, chained in `FixedUpdate`.
+#[derive(SystemSet, Debug, Clone, PartialEq, Eq, Hash)]
+pub enum ImpactMapSystems {
+    /// Read inputs and settings.
+    Prepare,
+    /// Advance the Rapier world.
+    Step,
+    /// Link transforms, report messages and history.
+    Writeback,
+}
+
+impl Plugin for ImpactMapPlugin {
+    fn build(&self, app: &mut App) {
+        let scenario = match &self.scenario {
+            ScenarioSource::Embedded(n) => {
+                impact_map::assets::embedded_scenario(n).map_err(|e| e.to_string())
+            }
+            ScenarioSource::File(p) => Scenario::from_file(p).map_err(|e| e.to_string()),
+        };
+        let scenario = match scenario {
+            Ok(s) => s,
+            Err(e) => panic!("bevy_impact_map: cannot load the scenario: {e}"),
+        };
+        let world = match RapierWorld::from_scenario(&scenario, self.settings) {
+            Ok(w) => w,
+            Err(e) => panic!("bevy_impact_map: cannot build the Rapier world: {e}"),
+        };
+        let data = Data::new(&scenario.robot.model);
+        app.insert_resource(ImpactMapWorld {
+            world,
+            scenario,
+            pending: Vec::new(),
+            run_this_step: true,
+            data,
+        })
+        .insert_resource(self.timestep)
+        .insert_resource(Time::<Fixed>::from_hz(self.timestep.fixed_hz))
+        .init_resource::<ImpactMapControl>()
+        .init_resource::<ImpactHistory>()
+        .add_message::<ImpactReportMessage>()
+        .configure_sets(
+            FixedUpdate,
+            (
+                ImpactMapSystems::Prepare,
+                ImpactMapSystems::Step,
+                ImpactMapSystems::Writeback,
+            )
+                .chain(),
+        )
+        .add_systems(Startup, spawn_entities)
+        .add_systems(FixedUpdate, prepare.in_set(ImpactMapSystems::Prepare))
+        .add_systems(FixedUpdate, step.in_set(ImpactMapSystems::Step))
+        .add_systems(FixedUpdate, writeback.in_set(ImpactMapSystems::Writeback));
+    }
+}
+
+/// nalgebra f64 isometry → Bevy `Transform` (f32, component-wise: bevy's glam differs from rapier's).
+pub fn to_transform(iso: &nalgebra::IsometryMatrix3<f64>) -> Transform {
+    let t = iso.translation.vector;
+    let q = nalgebra::UnitQuaternion::from_rotation_matrix(&iso.rotation);
+    Transform::from_translation(Vec3::new(t.x as f32, t.y as f32, t.z as f32)).with_rotation(
+        Quat::from_xyzw(q.i as f32, q.j as f32, q.k as f32, q.w as f32),
+    )
+}
+
+fn spawn_entities(mut commands: Commands, mut w: ResMut<ImpactMapWorld>) {
+    let w = &mut *w;
+    let model = &w.scenario.robot.model;
+    let q = w.world.q().clone();
+    if dynamics::forward_kinematics(model, &mut w.data, &q).is_err() {
+        return;
+    }
+    for (i, f) in model.frames().iter().enumerate() {
+        commands.spawn((
+            RobotLink {
+                frame: i,
+                name: f.name.clone(),
+            },
+            to_transform(&dynamics::frame_pose(model, &w.data, i)),
+        ));
+    }
+    let plate = &w.scenario.environment.plate;
+    let h = plate.half_extents;
+    commands.spawn((
+        PlateEntity {
+            half_extents: Vec3::new(h.x as f32, h.y as f32, h.z as f32),
+        },
+        to_transform(&plate.pose),
+    ));
+}
+
+fn prepare(mut control: ResMut<ImpactMapControl>, mut w: ResMut<ImpactMapWorld>) {
+    w.run_this_step = !control.paused || control.single_step;
+    control.single_step = false;
+}
+
+fn step(mut w: ResMut<ImpactMapWorld>, timestep: Res<ImpactMapTimestep>) {
+    if !w.run_this_step {
+        return;
+    }
+    for _ in 0..timestep.physics_steps {
+        match w.world.step() {
+            Ok(reports) => w.pending.extend(reports),
+            Err(e) => {
+                // a diverged world stops; the error is reported once and the world stays paused
+                eprintln!("bevy_impact_map: {e}");
+                w.run_this_step = false;
+                break;
+            }
+        }
+    }
+}
+
+fn writeback(
+    mut w: ResMut<ImpactMapWorld>,
+    mut links: Query<(&RobotLink, &mut Transform)>,
+    mut out: MessageWriter<ImpactReportMessage>,
+    mut history: ResMut<ImpactHistory>,
+) {
+    let w = &mut *w;
+    for r in w.pending.drain(..) {
+        history.0.push(r.clone());
+        out.write(ImpactReportMessage(r));
+    }
+    let model = &w.scenario.robot.model;
+    let q = w.world.q().clone();
+    if dynamics::forward_kinematics(model, &mut w.data, &q).is_err() {
+        return;
+    }
+    for (link, mut t) in &mut links {
+        *t = to_transform(&dynamics::frame_pose(model, &w.data, link.frame));
+    }
+}
