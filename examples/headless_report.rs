@@ -8,7 +8,7 @@ use bevy_impact_map::{ImpactHistory, ImpactMapPlugin, ImpactMapTimestep};
 fn main() {
     let mut app = App::new();
     app.add_plugins(MinimalPlugins)
-        .add_plugins(ImpactMapPlugin::embedded("panda_type01"))
+        .add_plugins(ImpactMapPlugin::embedded("panda_type01").expect("embedded scenario"))
         // every app.update() runs exactly one fixed step (16 physics periods of 250 µs)
         .insert_resource(bevy::time::TimeUpdateStrategy::FixedTimesteps(1));
     app.update(); // the first update has zero delta

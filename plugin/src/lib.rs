@@ -22,9 +22,10 @@
 //!     }
 //! }
 //!
+//! let plugin = ImpactMapPlugin::embedded("panda_type01").expect("the embedded scenario loads");
 //! App::new()
 //!     .add_plugins(MinimalPlugins)
-//!     .add_plugins(ImpactMapPlugin::embedded("panda_type01"))
+//!     .add_plugins(plugin)
 //!     .add_systems(Update, print_reports)
 //!     .run();
 //! ```
@@ -34,38 +35,64 @@ use bevy::prelude::*;
 use impact_map::dynamics::{self, Data};
 use impact_map::rapier::{RapierSettings, RapierWorld};
 use impact_map::sim::Scenario;
-use std::path::PathBuf;
 
 pub use impact_map::rapier::ImpactReport;
 
-/// Where the plugin's scenario comes from.
-#[derive(Clone, Debug)]
-pub enum ScenarioSource {
-    /// An embedded scenario by name (e.g. `panda_type01`).
-    Embedded(String),
-    /// A scenario file.
-    File(PathBuf),
-}
-
-/// The plugin: builds the Rapier world of a scenario and steps it in `FixedUpdate`.
-#[derive(Clone, Debug)]
+/// The plugin: holds the Rapier world of a scenario (built, and checked, when the plugin is made) and
+/// steps it in `FixedUpdate`.
 pub struct ImpactMapPlugin {
-    /// The scenario.
-    pub scenario: ScenarioSource,
-    /// Rapier-world settings (contact law, physics rate, sub-steps).
-    pub settings: RapierSettings,
+    scenario: Scenario,
+    world: std::sync::Mutex<Option<RapierWorld>>,
     /// Fixed-step rate and physics steps per fixed step.
     pub timestep: ImpactMapTimestep,
 }
 
+impl std::fmt::Debug for ImpactMapPlugin {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("ImpactMapPlugin")
+            .field("scenario", &self.scenario.name)
+            .field("timestep", &self.timestep)
+            .finish()
+    }
+}
+
 impl ImpactMapPlugin {
-    /// The plugin for an embedded scenario with default settings.
-    pub fn embedded(name: &str) -> Self {
-        Self {
-            scenario: ScenarioSource::Embedded(name.to_string()),
-            settings: RapierSettings::default(),
+    /// The plugin for `scenario` with the given Rapier settings; errors (bad settings) are returned here,
+    /// so adding the plugin cannot fail.
+    pub fn new(scenario: Scenario, settings: RapierSettings) -> Result<Self, String> {
+        let world = RapierWorld::from_scenario(&scenario, settings)
+            .map_err(|e| format!("{}: {e}", scenario.name))?;
+        Ok(Self {
+            scenario,
+            world: std::sync::Mutex::new(Some(world)),
             timestep: ImpactMapTimestep::default(),
+        })
+    }
+
+    /// The plugin for an embedded scenario (e.g. `panda_type01`) with default settings.
+    pub fn embedded(name: &str) -> Result<Self, String> {
+        let scenario = impact_map::assets::embedded_scenario(name).map_err(|e| e.to_string())?;
+        Self::new(scenario, RapierSettings::default())
+    }
+
+    /// The plugin for a scenario file with default settings.
+    pub fn from_file(path: &std::path::Path) -> Result<Self, String> {
+        let scenario = Scenario::from_file(path).map_err(|e| e.to_string())?;
+        Self::new(scenario, RapierSettings::default())
+    }
+
+    /// The same plugin with another fixed-step configuration (`fixed_hz` finite and > 0,
+    /// `physics_steps` ≥ 1).
+    pub fn with_timestep(mut self, timestep: ImpactMapTimestep) -> Result<Self, String> {
+        if !(timestep.fixed_hz.is_finite() && timestep.fixed_hz > 0.0)
+            || timestep.physics_steps == 0
+        {
+            return Err(format!(
+                "timestep {timestep:?}: fixed_hz must be finite and > 0, physics_steps >= 1"
+            ));
         }
+        self.timestep = timestep;
+        Ok(self)
     }
 }
 
@@ -148,20 +175,14 @@ pub enum ImpactMapSystems {
 
 impl Plugin for ImpactMapPlugin {
     fn build(&self, app: &mut App) {
-        let scenario = match &self.scenario {
-            ScenarioSource::Embedded(n) => {
-                impact_map::assets::embedded_scenario(n).map_err(|e| e.to_string())
-            }
-            ScenarioSource::File(p) => Scenario::from_file(p).map_err(|e| e.to_string()),
-        };
-        let scenario = match scenario {
-            Ok(s) => s,
-            Err(e) => panic!("bevy_impact_map: cannot load the scenario: {e}"),
-        };
-        let world = match RapierWorld::from_scenario(&scenario, self.settings) {
-            Ok(w) => w,
-            Err(e) => panic!("bevy_impact_map: cannot build the Rapier world: {e}"),
-        };
+        // the plugin is unique, so build runs once and the world is there
+        let world = self
+            .world
+            .lock()
+            .ok()
+            .and_then(|mut w| w.take())
+            .expect("ImpactMapPlugin is built once");
+        let scenario = self.scenario.clone();
         let data = Data::new(&scenario.robot.model);
         app.insert_resource(ImpactMapWorld {
             world,

@@ -19,7 +19,7 @@ fn collect(mut reader: MessageReader<ImpactReportMessage>, mut got: ResMut<Recei
 fn one_report_for_panda_type01_equal_to_the_rapier_integration() {
     let mut app = App::new();
     app.add_plugins(MinimalPlugins)
-        .add_plugins(ImpactMapPlugin::embedded("panda_type01"))
+        .add_plugins(ImpactMapPlugin::embedded("panda_type01").expect("embedded scenario"))
         .insert_resource(bevy::time::TimeUpdateStrategy::FixedTimesteps(1))
         .init_resource::<Received>()
         .add_systems(FixedUpdate, collect.after(ImpactMapSystems::Writeback));
@@ -72,7 +72,7 @@ fn one_report_for_panda_type01_equal_to_the_rapier_integration() {
 fn pause_and_single_step() {
     let mut app = App::new();
     app.add_plugins(MinimalPlugins)
-        .add_plugins(ImpactMapPlugin::embedded("panda_type01"))
+        .add_plugins(ImpactMapPlugin::embedded("panda_type01").expect("embedded scenario"))
         .insert_resource(bevy::time::TimeUpdateStrategy::FixedTimesteps(1));
     app.update();
     app.world_mut()
@@ -105,5 +105,25 @@ fn pause_and_single_step() {
     assert!(
         (t1 - t0 - 16.0 / 4000.0).abs() < 1e-12,
         "one fixed step = 16 physics periods ({t0} -> {t1})"
+    );
+}
+
+#[test]
+fn a_bad_scenario_is_an_error_not_a_panic() {
+    assert!(ImpactMapPlugin::embedded("no_such_scenario").is_err());
+    assert!(
+        ImpactMapPlugin::from_file(std::path::Path::new("/nope/scenario.toml"))
+            .unwrap_err()
+            .contains("/nope/scenario.toml")
+    );
+    let sc = impact_map::assets::embedded_scenario("panda_type01").unwrap();
+    let bad = RapierSettings {
+        physics_hz: 3000.0,
+        ..Default::default()
+    };
+    assert!(
+        ImpactMapPlugin::new(sc, bad)
+            .unwrap_err()
+            .contains("does not divide")
     );
 }
