@@ -1,11 +1,13 @@
 //! One impact without a window: the Bevy plugin in a headless app (MinimalPlugins, time stepped by
-//! hand) runs `panda_type01` and prints the impact report as JSON.
+//! hand) runs `panda_type01` for the scenario's duration, prints the first impact report as JSON, and
+//! prints the app's rate with physics alone (frames = app updates; each runs one fixed step of 16
+//! physics periods) to stderr.
 //! Run: `cargo run --release -p bevy_impact_map --example headless_report`
 
 use bevy::prelude::*;
-use bevy_impact_map::{ImpactHistory, ImpactMapPlugin, ImpactMapTimestep};
+use bevy_impact_map::{ImpactHistory, ImpactMapPlugin, ImpactMapStatus, ImpactMapTimestep};
 
-fn main() {
+fn main() -> AppExit {
     let mut app = App::new();
     app.add_plugins(MinimalPlugins)
         .add_plugins(ImpactMapPlugin::embedded("panda_type01").expect("embedded scenario"))
@@ -13,17 +15,35 @@ fn main() {
         .insert_resource(bevy::time::TimeUpdateStrategy::FixedTimesteps(1));
     app.update(); // the first update has zero delta
     let fixed_hz = app.world().resource::<ImpactMapTimestep>().fixed_hz;
-    for _ in 0..(0.8 * fixed_hz) as usize {
+    let duration = app
+        .world()
+        .resource::<bevy_impact_map::ImpactMapWorld>()
+        .scenario
+        .duration;
+    let frames = (duration * fixed_hz).round() as usize;
+    let start = std::time::Instant::now();
+    for _ in 0..frames {
         app.update();
-        if let Some(report) = app.world().resource::<ImpactHistory>().0.first() {
-            println!("{}", serde_json_string(report));
-            return;
+    }
+    let secs = start.elapsed().as_secs_f64();
+    let steps = app.world().resource::<ImpactMapStatus>().physics_steps;
+    eprintln!(
+        "physics alone: {frames} frames in {secs:.3} s = {:.0} frames/s, {:.0} physics steps/s ({:.2}x real time)",
+        frames as f64 / secs,
+        steps as f64 / secs,
+        duration / secs
+    );
+    match app.world().resource::<ImpactHistory>().0.first() {
+        Some(report) => {
+            println!(
+                "{}",
+                serde_json::to_string_pretty(report).expect("finite numbers")
+            );
+            AppExit::Success
+        }
+        None => {
+            eprintln!("no impact in {duration} s");
+            AppExit::error()
         }
     }
-    eprintln!("no impact in 0.8 s");
-    std::process::exit(1);
-}
-
-fn serde_json_string(r: &impact_map::rapier::ImpactReport) -> String {
-    serde_json::to_string_pretty(r).expect("finite numbers")
 }

@@ -30,6 +30,17 @@ pub fn write_atomic(path: &Path, contents: &[u8]) -> std::io::Result<()> {
     result
 }
 
+/// Encode an 8-bit RGB image (`width × height × 3` bytes, row major) as PNG and write it atomically.
+pub fn write_png_rgb(path: &Path, width: u32, height: u32, rgb: Vec<u8>) -> std::io::Result<()> {
+    let bad = |m: String| std::io::Error::new(std::io::ErrorKind::InvalidInput, m);
+    let img = image::RgbImage::from_raw(width, height, rgb)
+        .ok_or_else(|| bad(format!("{width}x{height} RGB image: wrong buffer length")))?;
+    let mut out = std::io::Cursor::new(Vec::new());
+    img.write_to(&mut out, image::ImageOutputFormat::Png)
+        .map_err(|e| bad(e.to_string()))?;
+    write_atomic(path, &out.into_inner())
+}
+
 /// Parse a comma-separated list of finite numbers such as `0,0.5,-1.571`.
 ///
 /// Errors name the offending item (1-based) and its text.

@@ -267,3 +267,70 @@ fn monitor_reports_once_per_impact() {
         "44 ms after: a new impact"
     );
 }
+
+/// The contact state's impulse `∫ f_n dt` of the first contact: Rapier's rigid solver and the
+/// Hunt–Crossley force law (6) agree on it within 10 %, it never decreases, and the contact has a start
+/// and an end. The history printed is the one the README quotes: an impulse near the rigid map's `Λ_N`
+/// within the first 0.5 ms, then the joint springs push for a few ms more.
+#[test]
+fn first_contact_impulse_agrees_between_rigid_and_hunt_crossley() {
+    let mut totals = Vec::new();
+    for mode in [ContactMode::Rapier, ContactMode::HuntCrossley] {
+        let sc = assets::embedded_scenario("panda_type01").unwrap();
+        let mut w = RapierWorld::from_scenario(
+            &sc,
+            RapierSettings {
+                contact: mode,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        let mut reports = Vec::new();
+        let mut last = 0.0;
+        let mut history = Vec::new();
+        let mut first = None;
+        while w.time() < sc.duration && first.is_none() {
+            assert!(
+                w.contact_starts() > 0 || w.contact().is_none(),
+                "no contact state before the first contact"
+            );
+            reports.extend(w.step().unwrap());
+            if let Some(c) = w.contact() {
+                assert!(c.impulse >= last - 1e-12, "the impulse never decreases");
+                last = c.impulse;
+                let dt = w.time() - c.start_time;
+                let marks = [0.5e-3, 1e-3, 2e-3, 3e-3];
+                if history.len() < marks.len() && dt >= marks[history.len()] {
+                    history.push(format!("{:.2} ms: {:.3}", dt * 1e3, c.impulse));
+                }
+                if let Some(end) = c.end_time {
+                    assert!(end > c.start_time && end - c.start_time < 0.02);
+                    first = Some(*c);
+                }
+            }
+        }
+        let c = first.expect("the first contact ends (the sphere bounces)");
+        while reports.is_empty() {
+            reports.extend(w.step().unwrap());
+        }
+        let pred = reports[0].predicted_normal_impulse;
+        assert!(pred.iter().all(|p| p.is_finite() && *p > 0.0));
+        println!(
+            "{mode:?}: first contact {:.2} ms, impulse {:.3} N s ({}); rigid map Lambda_N: M {:.3}, M+B_rho {:.3}, M+B_theta {:.3} N s",
+            (c.end_time.unwrap() - c.start_time) * 1e3,
+            c.impulse,
+            history.join(", "),
+            pred[0],
+            pred[1],
+            pred[2]
+        );
+        totals.push(c.impulse);
+    }
+    let rel = (totals[0] - totals[1]).abs() / totals[1];
+    assert!(
+        rel < 0.1,
+        "rigid {} vs Hunt-Crossley {}",
+        totals[0],
+        totals[1]
+    );
+}

@@ -9,8 +9,11 @@
 //! [`ImpactMapControl`]: pause, single step), `Step` (advance the world by [`ImpactMapTimestep`]'s
 //! physics steps per fixed step) and `Writeback` (link transforms, messages, history).
 //!
-//! This crate is headless (Bevy's `std` + `multi_threaded` only): rendering, HUD and the teaching scenes
-//! are not part of it yet.
+//! Without features the crate is headless (Bevy's `std` + `multi_threaded` only: no window, no GPU).
+//! The cargo feature `render` adds [`render`]: URDF-primitive meshes for the links and the plate,
+//! contact gizmos, the HUD comparing each velocity jump with the refined predictor, an orbit camera,
+//! the teaching-scene keys and a screenshot helper (examples `panda_plate` and `planar_rrr`).
+//! [`RestartWorld`] rebuilds the world with another scenario or settings at run time.
 //!
 //! ```no_run
 //! use bevy::prelude::*;
@@ -31,6 +34,9 @@
 //! ```
 #![warn(missing_docs)]
 
+#[cfg(feature = "render")]
+pub mod render;
+
 use bevy::prelude::*;
 use impact_map::dynamics::{self, Data};
 use impact_map::rapier::{RapierSettings, RapierWorld};
@@ -42,6 +48,7 @@ pub use impact_map::rapier::ImpactReport;
 /// steps it in `FixedUpdate`.
 pub struct ImpactMapPlugin {
     scenario: Scenario,
+    settings: RapierSettings,
     world: std::sync::Mutex<Option<RapierWorld>>,
     /// Fixed-step rate and physics steps per fixed step.
     pub timestep: ImpactMapTimestep,
@@ -64,6 +71,7 @@ impl ImpactMapPlugin {
             .map_err(|e| format!("{}: {e}", scenario.name))?;
         Ok(Self {
             scenario,
+            settings,
             world: std::sync::Mutex::new(Some(world)),
             timestep: ImpactMapTimestep::default(),
         })
@@ -131,6 +139,8 @@ pub struct ImpactMapWorld {
     pub world: RapierWorld,
     /// The scenario it was built from.
     pub scenario: Scenario,
+    /// The settings it was built with.
+    pub settings: RapierSettings,
     /// Reports of the last `Step`, delivered in `Writeback`.
     pending: Vec<ImpactReport>,
     /// Whether `Step` may advance in this fixed step.
@@ -142,9 +152,77 @@ pub struct ImpactMapWorld {
 #[derive(Message, Clone, Debug)]
 pub struct ImpactReportMessage(pub ImpactReport);
 
-/// Every report so far.
+/// Every report since the world was (re)built.
 #[derive(Resource, Clone, Debug, Default)]
 pub struct ImpactHistory(pub Vec<ImpactReport>);
+
+/// Rebuild the world (read in `Prepare`): another scenario and/or other settings, or the same again
+/// (`None` keeps the current one). The link and plate entities are respawned and the history and the
+/// trace cleared. A scenario or settings that do not build leave the running world as it is and set
+/// [`ImpactMapStatus::error`].
+#[derive(Message, Clone, Debug, Default)]
+pub struct RestartWorld {
+    /// The new scenario, or `None` for the current one.
+    pub scenario: Option<Scenario>,
+    /// The new settings, or `None` for the current ones.
+    pub settings: Option<RapierSettings>,
+}
+
+/// What the plugin has done: physics steps run, restarts, the last error.
+#[derive(Resource, Clone, Debug, Default, PartialEq)]
+pub struct ImpactMapStatus {
+    /// Physics periods advanced since the app started (over all restarts).
+    pub physics_steps: u64,
+    /// Worlds built by [`RestartWorld`].
+    pub restarts: u32,
+    /// The last error (a world that diverged, a restart that failed), or `None`.
+    pub error: Option<String>,
+}
+
+/// Joint velocities sampled at every fixed step, for plots: a window of the last `capacity` samples.
+#[derive(Resource, Clone, Debug, PartialEq)]
+pub struct ImpactMapTrace {
+    /// Sample times [s].
+    pub t: std::collections::VecDeque<f64>,
+    /// Joint velocities `q̇` per sample, model joint order [rad/s].
+    pub qdot: std::collections::VecDeque<Vec<f64>>,
+    /// Samples kept; default 500 (2 s at the default 250 Hz fixed rate).
+    pub capacity: usize,
+}
+
+impl Default for ImpactMapTrace {
+    fn default() -> Self {
+        Self {
+            t: Default::default(),
+            qdot: Default::default(),
+            capacity: 500,
+        }
+    }
+}
+
+impl ImpactMapTrace {
+    fn clear(&mut self) {
+        self.t.clear();
+        self.qdot.clear();
+    }
+    fn push(&mut self, t: f64, qdot: &[f64]) {
+        while self.t.len() > self.capacity.max(1) - 1 {
+            self.t.pop_front();
+            if let Some(mut v) = self.qdot.pop_front()
+                && self.t.len() < self.capacity.max(1)
+            {
+                // reuse the oldest buffer: no allocation once the window is full
+                v.clear();
+                v.extend_from_slice(qdot);
+                self.t.push_back(t);
+                self.qdot.push_back(v);
+                return;
+            }
+        }
+        self.t.push_back(t);
+        self.qdot.push_back(qdot.to_vec());
+    }
+}
 
 /// A robot link (one per URDF link frame); its `Transform` follows the simulation.
 #[derive(Component, Clone, Debug)]
@@ -187,6 +265,7 @@ impl Plugin for ImpactMapPlugin {
         app.insert_resource(ImpactMapWorld {
             world,
             scenario,
+            settings: self.settings,
             pending: Vec::new(),
             run_this_step: true,
             data,
@@ -195,7 +274,10 @@ impl Plugin for ImpactMapPlugin {
         .insert_resource(Time::<Fixed>::from_hz(self.timestep.fixed_hz))
         .init_resource::<ImpactMapControl>()
         .init_resource::<ImpactHistory>()
+        .init_resource::<ImpactMapStatus>()
+        .init_resource::<ImpactMapTrace>()
         .add_message::<ImpactReportMessage>()
+        .add_message::<RestartWorld>()
         .configure_sets(
             FixedUpdate,
             (
@@ -222,7 +304,10 @@ pub fn to_transform(iso: &nalgebra::IsometryMatrix3<f64>) -> Transform {
 }
 
 fn spawn_entities(mut commands: Commands, mut w: ResMut<ImpactMapWorld>) {
-    let w = &mut *w;
+    spawn_world_entities(&mut commands, &mut w);
+}
+
+fn spawn_world_entities(commands: &mut Commands, w: &mut ImpactMapWorld) {
     let model = &w.scenario.robot.model;
     let q = w.world.q().clone();
     if dynamics::forward_kinematics(model, &mut w.data, &q).is_err() {
@@ -247,21 +332,63 @@ fn spawn_entities(mut commands: Commands, mut w: ResMut<ImpactMapWorld>) {
     ));
 }
 
-fn prepare(mut control: ResMut<ImpactMapControl>, mut w: ResMut<ImpactMapWorld>) {
+#[allow(clippy::too_many_arguments)]
+fn prepare(
+    mut commands: Commands,
+    mut control: ResMut<ImpactMapControl>,
+    mut w: ResMut<ImpactMapWorld>,
+    mut restarts: MessageReader<RestartWorld>,
+    mut status: ResMut<ImpactMapStatus>,
+    mut history: ResMut<ImpactHistory>,
+    mut trace: ResMut<ImpactMapTrace>,
+    entities: Query<Entity, Or<(With<RobotLink>, With<PlateEntity>)>>,
+) {
+    if let Some(r) = restarts.read().last() {
+        let scenario = r.scenario.clone().unwrap_or_else(|| w.scenario.clone());
+        let settings = r.settings.unwrap_or(w.settings);
+        match RapierWorld::from_scenario(&scenario, settings) {
+            Ok(world) => {
+                for e in &entities {
+                    commands.entity(e).despawn();
+                }
+                let w = &mut *w;
+                w.data = Data::new(&scenario.robot.model);
+                w.world = world;
+                w.scenario = scenario;
+                w.settings = settings;
+                w.pending.clear();
+                history.0.clear();
+                trace.clear();
+                status.restarts += 1;
+                status.error = None;
+                spawn_world_entities(&mut commands, w);
+            }
+            Err(e) => status.error = Some(format!("restart with {}: {e}", scenario.name)),
+        }
+    }
     w.run_this_step = !control.paused || control.single_step;
     control.single_step = false;
 }
 
-fn step(mut w: ResMut<ImpactMapWorld>, timestep: Res<ImpactMapTimestep>) {
+fn step(
+    mut w: ResMut<ImpactMapWorld>,
+    timestep: Res<ImpactMapTimestep>,
+    mut status: ResMut<ImpactMapStatus>,
+    mut control: ResMut<ImpactMapControl>,
+) {
     if !w.run_this_step {
         return;
     }
     for _ in 0..timestep.physics_steps {
         match w.world.step() {
-            Ok(reports) => w.pending.extend(reports),
+            Ok(reports) => {
+                w.pending.extend(reports);
+                status.physics_steps += 1;
+            }
             Err(e) => {
-                // a diverged world stops; the error is reported once and the world stays paused
-                eprintln!("bevy_impact_map: {e}");
+                // a diverged world stops: the error is kept and the app is paused (a restart clears it)
+                status.error = Some(e.to_string());
+                control.paused = true;
                 w.run_this_step = false;
                 break;
             }
@@ -274,11 +401,15 @@ fn writeback(
     mut links: Query<(&RobotLink, &mut Transform)>,
     mut out: MessageWriter<ImpactReportMessage>,
     mut history: ResMut<ImpactHistory>,
+    mut trace: ResMut<ImpactMapTrace>,
 ) {
     let w = &mut *w;
     for r in w.pending.drain(..) {
         history.0.push(r.clone());
         out.write(ImpactReportMessage(r));
+    }
+    if w.run_this_step {
+        trace.push(w.world.time(), w.world.qdot().as_slice());
     }
     let model = &w.scenario.robot.model;
     let q = w.world.q().clone();

@@ -127,3 +127,129 @@ fn a_bad_scenario_is_an_error_not_a_panic() {
             .contains("does not divide")
     );
 }
+
+fn app_for(name: &str) -> App {
+    let mut app = App::new();
+    app.add_plugins(MinimalPlugins)
+        .add_plugins(ImpactMapPlugin::embedded(name).expect("embedded scenario"))
+        .insert_resource(bevy::time::TimeUpdateStrategy::FixedTimesteps(1));
+    app.update();
+    app
+}
+
+fn link_count(app: &mut App) -> usize {
+    let mut q = app.world_mut().query::<&RobotLink>();
+    q.iter(app.world()).count()
+}
+
+/// `RestartWorld` rebuilds the world with another scenario: time back to zero, history and trace cleared,
+/// the link entities respawned once (not duplicated); a scenario that does not build leaves the running
+/// world alone and sets the status error.
+#[test]
+fn restart_world_switches_scenarios_and_respawns_entities() {
+    use bevy_impact_map::{ImpactMapStatus, ImpactMapTrace, ImpactMapWorld, RestartWorld};
+    let mut app = app_for("panda_type01");
+    for _ in 0..250 {
+        app.update();
+    }
+    let frames = link_count(&mut app);
+    assert!(
+        !app.world().resource::<ImpactHistory>().0.is_empty(),
+        "an impact in the first second"
+    );
+    let trace = app.world().resource::<ImpactMapTrace>();
+    assert_eq!(trace.t.len(), 250, "one trace sample per fixed step");
+    assert!((trace.t[249] - 1.0).abs() < 1e-9);
+    let sc = impact_map::assets::embedded_scenario("panda_type04").unwrap();
+    app.world_mut().write_message(RestartWorld {
+        scenario: Some(sc),
+        settings: None,
+    });
+    app.update();
+    {
+        let w = app.world().resource::<ImpactMapWorld>();
+        assert_eq!(w.scenario.name, "panda_type04");
+        assert!(
+            (w.world.time() - 16.0 / 4000.0).abs() < 1e-12,
+            "restarted, then one fixed step"
+        );
+    }
+    assert!(app.world().resource::<ImpactHistory>().0.is_empty());
+    assert_eq!(app.world().resource::<ImpactMapTrace>().t.len(), 1);
+    assert_eq!(
+        link_count(&mut app),
+        frames,
+        "entities respawned, not duplicated"
+    );
+    assert_eq!(app.world().resource::<ImpactMapStatus>().restarts, 1);
+    // a controller rate that does not divide the physics rate: refused, the world keeps running
+    let bad = RapierSettings {
+        physics_hz: 3000.0,
+        ..Default::default()
+    };
+    app.world_mut().write_message(RestartWorld {
+        scenario: None,
+        settings: Some(bad),
+    });
+    app.update();
+    let status = app.world().resource::<ImpactMapStatus>().clone();
+    assert!(
+        status
+            .error
+            .as_deref()
+            .is_some_and(|e| e.contains("does not divide")),
+        "{status:?}"
+    );
+    assert_eq!(status.restarts, 1);
+    let w = app.world().resource::<ImpactMapWorld>();
+    assert_eq!(w.scenario.name, "panda_type04");
+    assert!(
+        (w.world.time() - 2.0 * 16.0 / 4000.0).abs() < 1e-12,
+        "still running"
+    );
+}
+
+/// The trace keeps a window of `capacity` samples, oldest first.
+#[test]
+fn trace_keeps_the_last_capacity_samples() {
+    use bevy_impact_map::ImpactMapTrace;
+    let mut app = app_for("panda_type01");
+    app.world_mut().resource_mut::<ImpactMapTrace>().capacity = 10;
+    for _ in 0..25 {
+        app.update();
+    }
+    let tr = app.world().resource::<ImpactMapTrace>();
+    assert_eq!((tr.t.len(), tr.qdot.len()), (10, 10));
+    assert!((tr.t[9] - 25.0 * 16.0 / 4000.0).abs() < 1e-12);
+    assert!(tr.t.iter().zip(tr.t.iter().skip(1)).all(|(a, b)| b > a));
+    let w = app.world().resource::<bevy_impact_map::ImpactMapWorld>();
+    assert_eq!(tr.qdot[9].as_slice(), w.world.qdot().as_slice());
+}
+
+/// Every torque-loop gain the teaching scenes' `K` key offers runs the type-1 impact in Rapier without
+/// divergence. With the loop off (×0) `B_θ = B_ρ`, so both predictions are the same; at the nominal and
+/// the doubled gain `M + B_θ` is the best predictor. At half the gain Rapier's rigid contact puts
+/// `M + B_ρ` ahead (`M + B_θ` 19.7, `M + B_ρ` 16.2 °/s), while the flexible-joint simulator puts `M + B_θ` ahead on
+/// type 1 (6.3 vs 11.6) but not on type 4 (1.14 vs 0.97): no claim is made there.
+#[test]
+fn every_teaching_torque_gain_runs_and_b_theta_follows_the_loop() {
+    for factor in [1.0, 0.5, 0.0, 2.0] {
+        let mut sc = impact_map::assets::embedded_scenario("panda_type01").unwrap();
+        sc.robot.actuators = sc.robot.actuators.with_torque_gain_scaled(factor).unwrap();
+        let mut w = RapierWorld::from_scenario(&sc, RapierSettings::default()).unwrap();
+        let r = w.run(sc.duration).unwrap();
+        let norm = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
+        let (l, rho, th) = (
+            norm(&r[0].abs_error_deg_s.link),
+            norm(&r[0].abs_error_deg_s.rho),
+            norm(&r[0].abs_error_deg_s.theta),
+        );
+        println!("K_T x{factor}: error norms M {l:.2}, M+B_rho {rho:.2}, M+B_theta {th:.2} deg/s");
+        assert!([l, rho, th].iter().all(|x| x.is_finite()));
+        if factor == 0.0 {
+            assert_eq!(r[0].predicted_qdot_plus.rho, r[0].predicted_qdot_plus.theta);
+        } else if factor >= 1.0 {
+            assert!(th < rho && th < l, "K_T x{factor}");
+        }
+    }
+}

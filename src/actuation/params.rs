@@ -88,4 +88,57 @@ impl ActuatorParams {
     pub fn torque_gain(&self) -> DVector<f64> {
         DVector::from_iterator(self.joints.len(), self.joints.iter().map(|j| j.torque_gain))
     }
+
+    /// The same actuators with every torque-loop gain scaled, `k_T ← factor · k_T`, and the apparent
+    /// inertia that follows from eq (5), `b_θ = b_ρ / (1 + k_T)`. `factor = 0` switches the torque loop
+    /// off (`b_θ = b_ρ`); `K_S = K_T D K⁻¹` follows `k_T`. Errors on a negative or non-finite factor.
+    pub fn with_torque_gain_scaled(&self, factor: f64) -> Result<ActuatorParams, String> {
+        if !(factor.is_finite() && factor >= 0.0) {
+            return Err(format!(
+                "torque-gain factor {factor}: must be finite and >= 0"
+            ));
+        }
+        let mut out = self.clone();
+        for j in &mut out.joints {
+            j.torque_gain *= factor;
+            j.apparent_inertia = j.motor_inertia / (1.0 + j.torque_gain);
+        }
+        Ok(out)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn one(kt: f64) -> ActuatorParams {
+        ActuatorParams {
+            joints: vec![JointActuator {
+                joint: "j".into(),
+                stiffness: 1.0e4,
+                damping: 10.0,
+                motor_inertia: 0.6,
+                torque_gain: kt,
+                apparent_inertia: 0.6 / (1.0 + kt),
+                sensor_cutoff_hz: DEFAULT_SENSOR_CUTOFF_HZ,
+                torque_loop_hz: DEFAULT_TORQUE_LOOP_HZ,
+            }],
+        }
+    }
+
+    #[test]
+    fn scaled_torque_gain_keeps_eq5() {
+        let a = one(3.0);
+        let off = a.with_torque_gain_scaled(0.0).unwrap();
+        assert_eq!(
+            off.joints[0].apparent_inertia, 0.6,
+            "no loop: b_theta = b_rho"
+        );
+        let half = a.with_torque_gain_scaled(0.5).unwrap();
+        assert!((half.joints[0].torque_gain - 1.5).abs() < 1e-15);
+        assert!((half.joints[0].apparent_inertia - 0.6 / 2.5).abs() < 1e-15);
+        assert!((half.joints[0].derivative_gain() - 1.5 * 10.0 / 1.0e4).abs() < 1e-15);
+        assert!(a.with_torque_gain_scaled(-1.0).is_err());
+        assert!(a.with_torque_gain_scaled(f64::NAN).is_err());
+    }
 }

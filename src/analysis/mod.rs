@@ -26,7 +26,9 @@ pub use gross_velocity::{DEFAULT_FIT_DEGREE, DEFAULT_FIT_WINDOW, gross_velocity}
 pub use ground_truth::{
     AnteMethod, GroundTruth, GroundTruthError, GroundTruthSettings, ground_truth,
 };
-pub use plots::{PlotError, plot_impact, plot_type_means};
+pub use plots::{
+    LiveImpact, PlotError, draw_live_velocities, joint_color, plot_impact, plot_type_means,
+};
 pub use polyfit::{FitError, PolynomialFit, fit_polynomial};
 pub use record::{JointRecording, MIN_SAMPLES, RecordingError, TIME_STEP_TOLERANCE};
 pub use tables::{

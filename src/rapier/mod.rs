@@ -29,4 +29,4 @@ mod monitor;
 mod world;
 
 pub use monitor::{ImpactMonitor, ImpactReport, PerVariant};
-pub use world::{ContactMode, RapierError, RapierSettings, RapierWorld};
+pub use world::{ContactMode, ContactState, RapierError, RapierSettings, RapierWorld};

@@ -49,6 +49,8 @@ pub struct ImpactReport {
     pub abs_error_deg_s: PerVariant,
     /// Friction coefficient of the pair, used in the predictions.
     pub mu: f64,
+    /// Predicted normal impulse `Λ_N` of the impact (eqs 12–13) per variant `[M, M + B_ρ, M + B_θ]` [N·s].
+    pub predicted_normal_impulse: [f64; 3],
 }
 
 struct Pending {
@@ -58,6 +60,7 @@ struct Pending {
     point: Vector3<f64>,
     normal: Vector3<f64>,
     predicted: Vec<DVector<f64>>,
+    impulse: [f64; 3],
     mu: f64,
     t: Vec<f64>,
     samples: Vec<Vec<f64>>,
@@ -107,14 +110,18 @@ impl ImpactMonitor {
         }
         let contact = Contact::end_effector(robot, Unit::new_normalize(normal));
         let mut predicted = Vec::with_capacity(3);
-        for inertia in InertiaVariant::ALL {
+        let mut impulse = [f64::NAN; 3];
+        for (k, inertia) in InertiaVariant::ALL.into_iter().enumerate() {
             let s = PredictorSettings {
                 inertia,
                 mu,
                 ..Default::default()
             };
             match predictor::predict(&robot.model, &mut self.data, q, qdot_minus, &contact, &s) {
-                Ok(p) => predicted.push(p.qdot_plus.clone()),
+                Ok(p) => {
+                    impulse[k] = p.impulse_normal;
+                    predicted.push(p.qdot_plus.clone())
+                }
                 Err(_) => predicted.push(DVector::from_element(q.len(), f64::NAN)),
             }
         }
@@ -125,6 +132,7 @@ impl ImpactMonitor {
             point,
             normal,
             predicted,
+            impulse,
             mu,
             t: vec![t],
             samples: q.iter().map(|&x| vec![x]).collect(),
@@ -188,6 +196,7 @@ impl ImpactMonitor {
                 theta: err(&p.predicted[2]),
             },
             mu: p.mu,
+            predicted_normal_impulse: p.impulse,
         })
     }
 }

@@ -97,6 +97,32 @@ struct SphereContact {
     body: usize,
 }
 
+/// The sphere–plate contact as the engine sees it, for display and for callers that react to contact:
+/// the current contact or, once it has ended, the last one.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ContactState {
+    /// Whether the sphere touches the plate now.
+    pub active: bool,
+    /// Time of the contact start [s].
+    pub start_time: f64,
+    /// Contact point on the plate surface, world frame [m].
+    pub point: Vector3<f64>,
+    /// Unit normal out of the plate, world frame.
+    pub normal: Vector3<f64>,
+    /// Penetration depth of the sphere into the plate [m] (positive in contact).
+    pub penetration: f64,
+    /// Normal contact force of the last pipeline step [N]: Hunt–Crossley (6), or Rapier's normal impulse
+    /// divided by the step.
+    pub normal_force: f64,
+    /// Normal impulse accumulated since the contact start [N·s] (`∫ f_n dt`). Beware comparing it with
+    /// the rigid map's `Λ_N` (eqs 12–13): on the Panda the contact first takes an impulse close to `Λ_N`
+    /// of `M + B_θ` within 0.5 ms, then the joint springs keep pushing the links onto the plate for a few
+    /// ms more (`tests/rapier.rs` prints the history).
+    pub impulse: f64,
+    /// End time of the contact [s], `None` while it lasts.
+    pub end_time: Option<f64>,
+}
+
 /// Drops Rapier's solver contact between the sphere and the plate (Hunt–Crossley mode).
 struct DropPlateContact {
     sphere: ColliderHandle,
@@ -156,6 +182,8 @@ pub struct RapierWorld {
     recording: Recording,
     last_force: f64,
     last_penetration: f64,
+    contact_state: Option<ContactState>,
+    touching_sub: bool,
 }
 
 fn period(rate: f64, physics: f64, what: &str) -> Result<u64, RapierError> {
@@ -415,6 +443,8 @@ impl RapierWorld {
             robot,
             last_force: 0.0,
             last_penetration: -1.0,
+            contact_state: None,
+            touching_sub: false,
         })
     }
 
@@ -441,6 +471,10 @@ impl RapierWorld {
     /// Contact starts so far (impacts and chatter).
     pub fn contact_starts(&self) -> usize {
         self.impact_count
+    }
+    /// The current sphere–plate contact, or the last one once it has ended; `None` before the first.
+    pub fn contact(&self) -> Option<&ContactState> {
+        self.contact_state.as_ref()
     }
     /// The recording (simulator format, 1 kHz).
     pub fn recording(&self) -> &Recording {
@@ -550,6 +584,67 @@ impl RapierWorld {
         })
     }
 
+    /// Normal impulse Rapier's solver applied between the sphere and the plate in the last pipeline step [N·s].
+    fn rapier_impulse(&self) -> f64 {
+        self.narrow_phase
+            .contact_pair(self.sphere, self.hooks.plate)
+            .map_or(0.0, |p| p.total_impulse_magnitude())
+    }
+
+    /// Update the contact state after a pipeline step of length `h`.
+    /// `t` is the start of the pipeline step [s].
+    fn update_contact_state(
+        &mut self,
+        t: f64,
+        now: bool,
+        hc: bool,
+        h: f64,
+        geom: Option<SphereContact>,
+    ) {
+        let impulse = if hc {
+            // the force of apply_forces acted over the whole step
+            self.last_force * h
+        } else {
+            self.rapier_impulse()
+        };
+        if now {
+            let start = !self.touching_sub;
+            let st = self.contact_state.get_or_insert(ContactState {
+                active: true,
+                start_time: t,
+                point: Vector3::zeros(),
+                normal: Vector3::z(),
+                penetration: 0.0,
+                normal_force: 0.0,
+                impulse: 0.0,
+                end_time: None,
+            });
+            if start {
+                st.start_time = t;
+                st.impulse = 0.0;
+            }
+            st.active = true;
+            st.end_time = None;
+            st.impulse += impulse;
+            st.normal_force = impulse / h;
+            if let Some(g) = geom {
+                st.point = g.point;
+                st.normal = g.normal;
+                st.penetration = g.penetration;
+            }
+        } else if let Some(st) = self.contact_state.as_mut() {
+            if st.active {
+                st.end_time = Some(t);
+            }
+            st.active = false;
+            st.normal_force = 0.0;
+            if let Some(g) = geom {
+                st.penetration = g.penetration;
+            }
+        }
+        self.touching_sub = now;
+    }
+
     fn rapier_touching(&self) -> bool {
         self.narrow_phase
             .contact_pair(self.sphere, self.hooks.plate)
@@ -593,7 +688,7 @@ impl RapierWorld {
         let (q_before, qd_before) = (self.q.clone(), self.qd.clone());
         let mut touching = false;
         let mut contact_info = None;
-        for _ in 0..subs {
+        for k in 0..subs {
             // coupling: the link feels the spring of the motor state at the start of the step; the motor
             // state is then integrated against the mid-step link state (q, q̇ averaged over the step).
             // Start-of-step and end-of-step link states give first-order errors of opposite sign; the
@@ -634,6 +729,7 @@ impl RapierWorld {
                 contact_info = geom.map(|g| (g.point, g.normal));
             }
             touching |= now;
+            self.update_contact_state(t + k as f64 * h, now, hc, h, geom);
             if let Some(SphereContact {
                 penetration: pen, ..
             }) = geom

@@ -1,0 +1,67 @@
+//! The main teaching scene: a torque-controlled Franka Panda (series-elastic joints, 4 kHz torque loop)
+//! is pushed by a virtual force onto a steel plate. At the impact the HUD shows, per joint, the
+//! ante-impact velocity, the predictions of the rigid impact map with `M`, `M + B_ρ` and `M + B_θ`
+//! (eqs 9–16 of Rey Arias et al.), the gross post-impact velocity the simulation produced (cubic fit over
+//! 100 ms, as in the paper's Sec. IV) and the error (17) of each prediction; the plot scrolls the joint
+//! velocities. Watch how `M + B_θ` lands on the simulated jump and `M` misses it.
+//!
+//! Keys: R restart · 1–0 experiment type 1–10 (Table II) · I inertia variant shown · F friction on/off ·
+//! K torque-loop gain K_T · Space pause · . single step · drag/wheel/arrows camera.
+//!
+//! Run: `cargo run --release --example panda_plate [-- --type 1..10] [--screenshot OUT.png]`
+//! (`--screenshot` captures the window after the first impact and exits; see scripts/screenshot.sh).
+
+use bevy::prelude::*;
+use bevy_impact_map::ImpactMapPlugin;
+use bevy_impact_map::render::{
+    ImpactMapRenderPlugins, OrbitCamera, SceneArgs, TeachingControlsPlugin, spawn_camera_and_lights,
+};
+
+fn main() -> AppExit {
+    let args = match SceneArgs::parse(std::env::args().skip(1), 10) {
+        Ok(a) => a,
+        Err(e) => {
+            eprintln!(
+                "panda_plate: {e}\nusage: panda_plate [--type 1..10] [--screenshot OUT.png] [--measure SECONDS]"
+            );
+            return AppExit::error();
+        }
+    };
+    // the ten experiment types of the paper's Table II, as embedded scenarios
+    let types: Vec<String> = (1..=10).map(|i| format!("panda_type{i:02}")).collect();
+    let physics = match ImpactMapPlugin::embedded(&types[args.experiment.unwrap_or(1) - 1]) {
+        Ok(p) => p,
+        Err(e) => {
+            eprintln!("panda_plate: {e}");
+            return AppExit::error();
+        }
+    };
+    let mut app = App::new();
+    app.add_plugins(DefaultPlugins.set(WindowPlugin {
+        primary_window: Some(Window {
+            title: "impact-map: a Panda hits a steel plate".into(),
+            resolution: (1280u32, 720u32).into(),
+            ..default()
+        }),
+        ..default()
+    }))
+    .add_plugins(physics) // the f64 Rapier world, stepped in FixedUpdate
+    .add_plugins(ImpactMapRenderPlugins) // meshes, contact gizmos, HUD, orbit camera
+    .add_plugins(TeachingControlsPlugin { types })
+    .add_systems(Startup, setup);
+    args.add_to(&mut app); // --screenshot, --measure
+    app.run()
+}
+
+fn setup(mut commands: Commands) {
+    // the robot stands at the origin (world z up); the plate is 0.5 m in front of it
+    spawn_camera_and_lights(
+        &mut commands,
+        OrbitCamera {
+            target: Vec3::new(0.55, -0.35, 0.35),
+            radius: 1.85,
+            yaw: -1.15,
+            pitch: 0.32,
+        },
+    );
+}

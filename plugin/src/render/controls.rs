@@ -1,0 +1,154 @@
+//! Keyboard controls of the teaching scenes: restart, experiment type, inertia variant, friction,
+//! torque-loop gain, pause and single step.
+
+use super::hud::HudSettings;
+use crate::{ImpactMapControl, ImpactMapWorld, RestartWorld};
+use bevy::prelude::*;
+use impact_map::sim::Scenario;
+
+/// Factors the `K` key cycles the robot file's torque-loop gains `K_T` through (eq 4b; `b_θ` follows
+/// from eq 5): nominal, half, off (`b_θ = b_ρ`), double.
+pub const KT_FACTORS: [f64; 4] = [1.0, 0.5, 0.0, 2.0];
+
+/// Keys: `R` restart, `1`–`9`, `0` the embedded scenarios in [`TeachingState::types`] (1–10), `I` cycle
+/// the inertia variant shown, `F` friction on/off, `K` next factor of [`KT_FACTORS`], `Space` pause,
+/// `.` single fixed step (pauses).
+pub struct TeachingControlsPlugin {
+    /// Embedded scenario names for the digit keys (`1` → first, …, `0` → tenth); may be empty.
+    pub types: Vec<String>,
+}
+
+/// State of the teaching controls.
+#[derive(Resource, Clone, Debug)]
+pub struct TeachingState {
+    /// Embedded scenario names for the digit keys.
+    pub types: Vec<String>,
+    /// The scenario as loaded, before the friction and `K_T` changes.
+    pub base: Option<Scenario>,
+    /// Plate friction as in the scenario (`true`) or μ = 0.
+    pub friction_on: bool,
+    /// Index into [`KT_FACTORS`].
+    pub kt_index: usize,
+}
+
+impl TeachingState {
+    /// The base scenario with the current friction and `K_T` choices applied.
+    pub fn scenario(&self) -> Result<Scenario, String> {
+        let mut sc = self.base.clone().ok_or("no scenario loaded")?;
+        if !self.friction_on {
+            sc.environment.friction.mu = 0.0;
+        }
+        sc.robot.actuators = sc
+            .robot
+            .actuators
+            .with_torque_gain_scaled(KT_FACTORS[self.kt_index % KT_FACTORS.len()])?;
+        Ok(sc)
+    }
+    /// One line for the HUD.
+    pub fn note(&self) -> String {
+        format!(
+            "friction {}   K_T x{} of the robot file (B_theta = B_rho/(1+K_T))",
+            if self.friction_on {
+                "as in the scenario"
+            } else {
+                "off (mu = 0)"
+            },
+            KT_FACTORS[self.kt_index % KT_FACTORS.len()]
+        )
+    }
+}
+
+impl Plugin for TeachingControlsPlugin {
+    fn build(&self, app: &mut App) {
+        app.insert_resource(TeachingState {
+            types: self.types.clone(),
+            base: None,
+            friction_on: true,
+            kt_index: 0,
+        })
+        .add_systems(Startup, remember_base)
+        .add_systems(Update, keys);
+    }
+}
+
+fn remember_base(
+    world: Res<ImpactMapWorld>,
+    mut state: ResMut<TeachingState>,
+    hud: Option<ResMut<HudSettings>>,
+) {
+    state.base = Some(world.scenario.clone());
+    if let Some(mut h) = hud {
+        h.note = state.note();
+    }
+}
+
+const DIGITS: [KeyCode; 10] = [
+    KeyCode::Digit1,
+    KeyCode::Digit2,
+    KeyCode::Digit3,
+    KeyCode::Digit4,
+    KeyCode::Digit5,
+    KeyCode::Digit6,
+    KeyCode::Digit7,
+    KeyCode::Digit8,
+    KeyCode::Digit9,
+    KeyCode::Digit0,
+];
+
+fn keys(
+    keys: Res<ButtonInput<KeyCode>>,
+    mut state: ResMut<TeachingState>,
+    mut control: ResMut<ImpactMapControl>,
+    mut hud: Option<ResMut<HudSettings>>,
+    mut restart: MessageWriter<RestartWorld>,
+) {
+    let mut rebuild = keys.just_pressed(KeyCode::KeyR);
+    for (i, k) in DIGITS.iter().enumerate() {
+        if keys.just_pressed(*k)
+            && let Some(name) = state.types.get(i).cloned()
+        {
+            match impact_map::assets::embedded_scenario(&name) {
+                Ok(sc) => {
+                    state.base = Some(sc);
+                    rebuild = true;
+                }
+                Err(e) => warn!("{name}: {e}"),
+            }
+        }
+    }
+    if keys.just_pressed(KeyCode::KeyF) {
+        state.friction_on = !state.friction_on;
+        rebuild = true;
+    }
+    if keys.just_pressed(KeyCode::KeyK) {
+        state.kt_index = (state.kt_index + 1) % KT_FACTORS.len();
+        rebuild = true;
+    }
+    if let Some(h) = hud.as_mut() {
+        if keys.just_pressed(KeyCode::KeyI) {
+            h.shown = h.shown.next();
+        }
+        let note = state.note();
+        if h.note != note {
+            h.note = note;
+        }
+    }
+    if keys.just_pressed(KeyCode::Space) {
+        control.paused = !control.paused;
+    }
+    if keys.just_pressed(KeyCode::Period) {
+        control.paused = true;
+        control.single_step = true;
+    }
+    if rebuild {
+        match state.scenario() {
+            Ok(sc) => {
+                restart.write(RestartWorld {
+                    scenario: Some(sc),
+                    settings: None,
+                });
+            }
+            Err(e) => warn!("restart: {e}"),
+        }
+    }
+}

@@ -1,0 +1,327 @@
+//! Rendering (cargo feature `render`): link and plate meshes, contact gizmos, the HUD with the
+//! predictor comparison, an orbit camera, the teaching-scene keys and a screenshot-and-exit helper.
+//!
+//! [`ImpactMapRenderPlugins`] adds the visuals, the HUD and the orbit camera; add
+//! [`TeachingControlsPlugin`] for the keys and [`ScreenshotPlugin`] for a checked window run.
+
+mod camera;
+mod controls;
+mod hud;
+mod visuals;
+
+pub use camera::{OrbitCamera, OrbitCameraPlugin};
+pub use controls::{KT_FACTORS, TeachingControlsPlugin, TeachingState};
+pub use hud::{FrameStats, HudSettings, ImpactMapHudPlugin, VariantShown};
+pub use visuals::{ImpactMapVisualsPlugin, VisualSettings};
+
+use crate::{ImpactHistory, ImpactMapStatus, ImpactMapWorld};
+use bevy::app::PluginGroupBuilder;
+use bevy::prelude::*;
+use bevy::render::view::screenshot::{Screenshot, ScreenshotCaptured};
+use std::path::PathBuf;
+
+/// Visuals + HUD + orbit camera (add `ImpactMapPlugin` and Bevy's `DefaultPlugins` yourself).
+pub struct ImpactMapRenderPlugins;
+
+impl PluginGroup for ImpactMapRenderPlugins {
+    fn build(self) -> PluginGroupBuilder {
+        PluginGroupBuilder::start::<Self>()
+            .add(ImpactMapVisualsPlugin)
+            .add(ImpactMapHudPlugin)
+            .add(OrbitCameraPlugin)
+    }
+}
+
+/// Spawn the orbit camera `cam` and the scene lights: a shadow-casting sun from the camera's side, a
+/// fill light and ambient light (world z up).
+pub fn spawn_camera_and_lights(commands: &mut Commands, cam: OrbitCamera) {
+    commands.spawn((Camera3d::default(), cam, cam.transform()));
+    commands.spawn((
+        DirectionalLight {
+            illuminance: 9_000.0,
+            shadow_maps_enabled: true,
+            ..default()
+        },
+        Transform::from_xyz(2.0, 1.0, 3.0).looking_at(cam.target, Vec3::Z),
+    ));
+    commands.spawn((
+        PointLight {
+            intensity: 400_000.0,
+            range: 12.0,
+            ..default()
+        },
+        Transform::from_xyz(-1.5, -1.5, 2.0),
+    ));
+    commands.insert_resource(GlobalAmbientLight {
+        brightness: 250.0,
+        ..default()
+    });
+    commands.insert_resource(ClearColor(Color::srgb(0.11, 0.12, 0.15)));
+}
+
+/// Run the scene until `after_report_s` of simulated time after the first impact report, then pause the
+/// simulation and wait until at least `min_frames` frames have been drawn (early frames are black while
+/// shaders compile under software rendering) and the HUD has caught up; save a PNG of the window
+/// atomically, print the frame and physics rates, and exit. Exits with an error if no report arrives
+/// within `timeout_s` of real time or the capture fails.
+#[derive(Resource, Clone, Debug)]
+pub struct ScreenshotPlugin {
+    /// Output file (`.png`).
+    pub path: PathBuf,
+    /// Minimum frames before the capture; default 150.
+    pub min_frames: u64,
+    /// Simulated time after the first report before the capture [s]; default 0.25.
+    pub after_report_s: f64,
+    /// Real-time limit [s]; default 600.
+    pub timeout_s: f64,
+}
+
+impl ScreenshotPlugin {
+    /// Capture into `path` with the default timing.
+    pub fn new(path: impl Into<PathBuf>) -> Self {
+        Self {
+            path: path.into(),
+            min_frames: 150,
+            after_report_s: 0.25,
+            timeout_s: 600.0,
+        }
+    }
+}
+
+#[derive(Resource, Default, Debug)]
+struct ShotState {
+    /// (frames, real seconds, physics steps) when warm (frame 30) and at the pause.
+    warm: Option<(u64, f64, u64)>,
+    at_pause: Option<(u64, f64, u64)>,
+    paused_at_frame: Option<u64>,
+    requested_frame: Option<u64>,
+    done: Option<Result<(), String>>,
+    exit_at_frame: Option<u64>,
+}
+
+impl Plugin for ScreenshotPlugin {
+    fn build(&self, app: &mut App) {
+        app.insert_resource(self.clone())
+            .init_resource::<ShotState>()
+            .add_systems(Last, screenshot_when_ready);
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn screenshot_when_ready(
+    mut commands: Commands,
+    cfg: Res<ScreenshotPlugin>,
+    mut state: ResMut<ShotState>,
+    stats: Option<Res<FrameStats>>,
+    history: Res<ImpactHistory>,
+    world: Res<ImpactMapWorld>,
+    status: Res<ImpactMapStatus>,
+    mut control: ResMut<crate::ImpactMapControl>,
+    time: Res<Time<Real>>,
+    mut exit: MessageWriter<AppExit>,
+) {
+    let frames = stats.as_ref().map_or(0, |s| s.frames);
+    let now = (frames, time.elapsed_secs_f64(), status.physics_steps);
+    if frames >= 30 && state.warm.is_none() {
+        state.warm = Some(now);
+    }
+    let summary = |state: &ShotState| match (state.warm, state.at_pause) {
+        (Some(a), Some(b)) if b.1 > a.1 => {
+            let dt = b.1 - a.1;
+            format!(
+                "while running (frames {}..{}, {dt:.1} s): {:.2} frames/s, {:.0} physics steps/s ({:.2}x real time)",
+                a.0,
+                b.0,
+                (b.0 - a.0) as f64 / dt,
+                (b.2 - a.2) as f64 / dt,
+                (b.2 - a.2) as f64 / dt / world.settings.physics_hz
+            )
+        }
+        _ => format!("{} frames in {:.1} s", now.0, now.1),
+    };
+    if let Some(at) = state.exit_at_frame {
+        if frames >= at {
+            match state.done.take() {
+                Some(Ok(())) => {
+                    println!(
+                        "screenshot {} written at frame {frames}",
+                        cfg.path.display()
+                    );
+                    println!("{}", summary(&state));
+                    exit.write(AppExit::Success);
+                }
+                Some(Err(e)) => {
+                    error!("screenshot failed: {e}");
+                    exit.write(AppExit::error());
+                }
+                None => {}
+            }
+        }
+        return;
+    }
+    if state.done.is_some() {
+        // captured: let a few frames pass so the log is flushed, then exit
+        state.exit_at_frame = Some(frames + 3);
+        return;
+    }
+    if time.elapsed_secs_f64() > cfg.timeout_s {
+        error!(
+            "no screenshot after {} s: {}",
+            cfg.timeout_s,
+            summary(&state)
+        );
+        exit.write(AppExit::error());
+        return;
+    }
+    if state.requested_frame.is_some() {
+        return;
+    }
+    let ready = history
+        .0
+        .first()
+        .is_some_and(|r| world.world.time() >= r.time + 0.1 + cfg.after_report_s);
+    if ready && state.paused_at_frame.is_none() {
+        control.paused = true;
+        state.paused_at_frame = Some(frames);
+        state.at_pause = Some(now);
+    }
+    // a few frames after pausing, so the plot (redrawn at most every 0.1 s) shows the paused state
+    if state
+        .paused_at_frame
+        .is_some_and(|p| frames >= cfg.min_frames.max(p + 5))
+    {
+        state.requested_frame = Some(frames);
+        let path = cfg.path.clone();
+        commands.spawn(Screenshot::primary_window()).observe(
+            move |shot: On<ScreenshotCaptured>, mut state: ResMut<ShotState>| {
+                let result = shot
+                    .image
+                    .clone()
+                    .try_into_dynamic()
+                    .map_err(|e| e.to_string())
+                    .and_then(|img| {
+                        let rgb = img.to_rgb8();
+                        let (w, h) = (rgb.width(), rgb.height());
+                        impact_map::util::write_png_rgb(&path, w, h, rgb.into_raw())
+                            .map_err(|e| format!("{}: {e}", path.display()))
+                    });
+                state.done = Some(result);
+            },
+        );
+    }
+}
+
+/// Measure the scene's frame rate and physics rate over `seconds` of real time after the first 30
+/// frames (shader compilation), print them and exit.
+#[derive(Resource, Clone, Copy, Debug)]
+pub struct MeasurePlugin {
+    /// Measuring time [s].
+    pub seconds: f64,
+}
+
+#[derive(Resource, Default)]
+struct MeasureState {
+    start: Option<(u64, f64, u64)>,
+}
+
+impl Plugin for MeasurePlugin {
+    fn build(&self, app: &mut App) {
+        app.insert_resource(*self)
+            .init_resource::<MeasureState>()
+            .add_systems(Last, measure);
+    }
+}
+
+fn measure(
+    cfg: Res<MeasurePlugin>,
+    mut state: ResMut<MeasureState>,
+    stats: Option<Res<FrameStats>>,
+    status: Res<ImpactMapStatus>,
+    world: Res<ImpactMapWorld>,
+    time: Res<Time<Real>>,
+    mut exit: MessageWriter<AppExit>,
+) {
+    let frames = stats.map_or(0, |s| s.frames);
+    let now = (frames, time.elapsed_secs_f64(), status.physics_steps);
+    match state.start {
+        None if frames >= 30 => state.start = Some(now),
+        Some(a) if now.1 - a.1 >= cfg.seconds => {
+            let dt = now.1 - a.1;
+            let steps = (now.2 - a.2) as f64 / dt;
+            println!(
+                "{}: {:.2} frames/s, {steps:.0} physics steps/s ({:.2}x real time) over {dt:.1} s (frames {}..{}), simulated t = {:.3} s",
+                world.scenario.name,
+                (now.0 - a.0) as f64 / dt,
+                steps / world.settings.physics_hz,
+                a.0,
+                now.0,
+                world.world.time()
+            );
+            exit.write(AppExit::Success);
+        }
+        _ => {}
+    }
+}
+
+/// Command-line options shared by the scenes: `--screenshot OUT.png`, `--measure SECONDS` and, for
+/// scenes with experiment types, `--type N`.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct SceneArgs {
+    /// `--type N`: experiment type, 1-based.
+    pub experiment: Option<usize>,
+    /// `--screenshot PATH`: capture after the first impact and exit.
+    pub screenshot: Option<PathBuf>,
+    /// `--measure SECONDS`: print the frame and physics rates after that long and exit.
+    pub measure: Option<f64>,
+}
+
+impl SceneArgs {
+    /// Parse `args` (without the program name); `types` is how many experiment types `--type` accepts
+    /// (0: the option is refused).
+    pub fn parse(mut args: impl Iterator<Item = String>, types: usize) -> Result<Self, String> {
+        let mut out = SceneArgs::default();
+        while let Some(a) = args.next() {
+            match a.as_str() {
+                "--type" if types > 0 => {
+                    let v = args
+                        .next()
+                        .ok_or(format!("--type needs a value 1..{types}"))?;
+                    out.experiment = Some(
+                        v.parse()
+                            .ok()
+                            .filter(|k| (1..=types).contains(k))
+                            .ok_or(format!("--type {v}: expected 1..{types}"))?,
+                    );
+                }
+                "--screenshot" => {
+                    let p = args.next().ok_or("--screenshot needs a path")?;
+                    if !p.ends_with(".png") {
+                        return Err(format!("--screenshot {p}: the file name must end in .png"));
+                    }
+                    out.screenshot = Some(p.into());
+                }
+                "--measure" => {
+                    let v = args.next().ok_or("--measure needs seconds")?;
+                    out.measure = Some(
+                        v.parse()
+                            .ok()
+                            .filter(|s: &f64| s.is_finite() && *s > 0.0)
+                            .ok_or(format!("--measure {v}: expected seconds > 0"))?,
+                    );
+                }
+                other => return Err(format!("unknown argument {other:?}")),
+            }
+        }
+        Ok(out)
+    }
+
+    /// Add the plugins the options ask for ([`ScreenshotPlugin`], [`MeasurePlugin`]) to `app`.
+    pub fn add_to(&self, app: &mut App) {
+        if let Some(path) = &self.screenshot {
+            app.add_plugins(ScreenshotPlugin::new(path.clone()));
+        }
+        if let Some(seconds) = self.measure {
+            app.add_plugins(MeasurePlugin { seconds });
+        }
+    }
+}

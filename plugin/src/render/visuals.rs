@@ -1,0 +1,264 @@
+//! Link and plate meshes from the model's URDF primitives, and contact gizmos.
+
+use crate::{ImpactHistory, ImpactMapWorld, PlateEntity, RobotLink};
+use bevy::prelude::*;
+use impact_map::model::Geometry;
+
+/// Meshes for every [`RobotLink`] (its URDF `<visual>` primitives) and the [`PlateEntity`], and gizmos for
+/// the sphere–plate contact: the contact point, the plate normal and the normal impulse of the contact.
+pub struct ImpactMapVisualsPlugin;
+
+/// Look of the scene. `Default`: light links, brushed-steel plate, impulse arrows 0.5 m per N·s.
+#[derive(Resource, Clone, Copy, Debug)]
+pub struct VisualSettings {
+    /// Colour of visuals without a URDF material.
+    pub link_color: Color,
+    /// Plate colour.
+    pub plate_color: Color,
+    /// Length of the impulse arrow per unit of normal impulse [m/(N·s)]; default 0.5.
+    pub impulse_scale: f32,
+    /// Length of the normal arrow [m]; default 0.12.
+    pub normal_length: f32,
+    /// Draw the contact gizmos; default true.
+    pub contact_gizmos: bool,
+    /// Draw a floor at `z = min(0, plate bottom)` and a pedestal under a plate that floats above it;
+    /// default true.
+    pub floor: bool,
+}
+
+impl Default for VisualSettings {
+    fn default() -> Self {
+        Self {
+            link_color: Color::srgb(0.9, 0.9, 0.9),
+            plate_color: Color::srgb(0.55, 0.58, 0.62),
+            impulse_scale: 0.5,
+            normal_length: 0.12,
+            contact_gizmos: true,
+            floor: true,
+        }
+    }
+}
+
+impl Plugin for ImpactMapVisualsPlugin {
+    fn build(&self, app: &mut App) {
+        app.init_resource::<VisualSettings>().add_systems(
+            Update,
+            (add_link_meshes, add_plate_mesh, place_floor, contact_gizmos),
+        );
+    }
+}
+
+/// Bevy's cylinders and capsules run along local +Y, URDF's along +Z.
+fn y_to_z() -> Quat {
+    Quat::from_rotation_x(std::f32::consts::FRAC_PI_2)
+}
+
+fn add_link_meshes(
+    mut commands: Commands,
+    links: Query<(Entity, &RobotLink), Added<RobotLink>>,
+    world: Res<ImpactMapWorld>,
+    settings: Res<VisualSettings>,
+    mut meshes: ResMut<Assets<Mesh>>,
+    mut materials: ResMut<Assets<StandardMaterial>>,
+) {
+    let model = &world.scenario.robot.model;
+    for (entity, link) in &links {
+        for shape in model.visuals().iter().filter(|s| s.frame == link.frame) {
+            let (mesh, extra): (Mesh, Quat) = match &shape.geometry {
+                Geometry::Box { size } => (
+                    Cuboid::new(size.x as f32, size.y as f32, size.z as f32).into(),
+                    Quat::IDENTITY,
+                ),
+                Geometry::Cylinder { radius, length } => (
+                    Cylinder::new(*radius as f32, *length as f32).into(),
+                    y_to_z(),
+                ),
+                Geometry::Capsule { radius, length } => (
+                    Capsule3d::new(*radius as f32, *length as f32).into(),
+                    y_to_z(),
+                ),
+                Geometry::Sphere { radius } => (Sphere::new(*radius as f32).into(), Quat::IDENTITY),
+                // mesh files are not loaded: the project's assets use primitives only
+                _ => continue,
+            };
+            let color = shape.rgba.map_or(settings.link_color, |c| {
+                Color::srgba(c[0] as f32, c[1] as f32, c[2] as f32, c[3] as f32)
+            });
+            let mut t = crate::to_transform(&shape.origin);
+            t.rotation *= extra;
+            let child = commands
+                .spawn((
+                    Mesh3d(meshes.add(mesh)),
+                    MeshMaterial3d(materials.add(StandardMaterial {
+                        base_color: color,
+                        perceptual_roughness: 0.55,
+                        metallic: 0.1,
+                        ..default()
+                    })),
+                    t,
+                ))
+                .id();
+            commands.entity(entity).add_child(child);
+        }
+    }
+}
+
+fn add_plate_mesh(
+    mut commands: Commands,
+    plates: Query<(Entity, &PlateEntity), Added<PlateEntity>>,
+    settings: Res<VisualSettings>,
+    mut meshes: ResMut<Assets<Mesh>>,
+    mut materials: ResMut<Assets<StandardMaterial>>,
+) {
+    for (entity, plate) in &plates {
+        if settings.floor {
+            spawn_floor(&mut commands, entity, plate, &mut meshes, &mut materials);
+        }
+        commands.entity(entity).insert((
+            Mesh3d(meshes.add(Cuboid::from_size(plate.half_extents * 2.0))),
+            MeshMaterial3d(materials.add(StandardMaterial {
+                base_color: settings.plate_color,
+                perceptual_roughness: 0.35,
+                metallic: 0.8,
+                ..default()
+            })),
+        ));
+    }
+}
+
+/// Marks the floor and pedestal, which are respawned with the plate.
+#[derive(Component)]
+struct Floor;
+
+fn spawn_floor(
+    commands: &mut Commands,
+    plate_entity: Entity,
+    plate: &PlateEntity,
+    meshes: &mut Assets<Mesh>,
+    materials: &mut Assets<StandardMaterial>,
+) {
+    // the plate's pose is not known here (it is the entity's Transform); the floor is placed in
+    // `place_floor` once the transform is there
+    let floor = commands
+        .spawn((
+            Floor,
+            Mesh3d(meshes.add(Cuboid::new(4.0, 4.0, 0.01))),
+            MeshMaterial3d(materials.add(StandardMaterial {
+                base_color: Color::srgb(0.22, 0.23, 0.26),
+                perceptual_roughness: 0.9,
+                ..default()
+            })),
+            Transform::default(),
+        ))
+        .id();
+    let pedestal = commands
+        .spawn((
+            Floor,
+            Mesh3d(meshes.add(Cuboid::new(1.0, 1.0, 1.0))),
+            MeshMaterial3d(materials.add(StandardMaterial {
+                base_color: Color::srgb(0.30, 0.26, 0.22),
+                perceptual_roughness: 0.8,
+                ..default()
+            })),
+            Transform::default(),
+            Visibility::Hidden,
+        ))
+        .id();
+    commands.entity(plate_entity).insert(FloorOf {
+        floor,
+        pedestal,
+        half_extents: plate.half_extents,
+    });
+}
+
+/// The floor and pedestal entities of a plate.
+#[derive(Component)]
+struct FloorOf {
+    floor: Entity,
+    pedestal: Entity,
+    half_extents: Vec3,
+}
+
+fn place_floor(
+    mut commands: Commands,
+    plates: Query<(&Transform, &FloorOf), Or<(Changed<Transform>, Added<FloorOf>)>>,
+    mut parts: Query<(&mut Transform, &mut Visibility), (With<Floor>, Without<FloorOf>)>,
+    floors: Query<Entity, With<Floor>>,
+    all_plates: Query<&FloorOf>,
+) {
+    // floors whose plate is gone (a restart respawns the plate)
+    for e in &floors {
+        if !all_plates.iter().any(|f| f.floor == e || f.pedestal == e) {
+            commands.entity(e).despawn();
+        }
+    }
+    for (t, f) in &plates {
+        let bottom = t.translation.z - f.half_extents.z;
+        let z_floor = bottom.min(0.0);
+        if let Ok((mut ft, _)) = parts.get_mut(f.floor) {
+            *ft = Transform::from_xyz(t.translation.x, t.translation.y, z_floor - 0.005);
+        }
+        if let Ok((mut pt, mut vis)) = parts.get_mut(f.pedestal) {
+            let h = bottom - z_floor;
+            if h > 1e-3 {
+                *pt = Transform::from_xyz(t.translation.x, t.translation.y, z_floor + h / 2.0)
+                    .with_scale(Vec3::new(1.6 * f.half_extents.x, 1.6 * f.half_extents.y, h));
+                *vis = Visibility::Inherited;
+            } else {
+                *vis = Visibility::Hidden;
+            }
+        }
+    }
+}
+
+fn v3(v: &nalgebra::Vector3<f64>) -> Vec3 {
+    Vec3::new(v.x as f32, v.y as f32, v.z as f32)
+}
+
+/// Contact point (sphere), plate normal (green arrow), the normal impulse of the contact so far (orange
+/// arrow, [`ContactState::impulse`](impact_map::rapier::ContactState::impulse)) and the impulse `Λ_N`
+/// the refined map predicts with `M + B_θ` (white ring at its arrow length).
+fn contact_gizmos(
+    mut gizmos: Gizmos,
+    world: Res<ImpactMapWorld>,
+    history: Res<ImpactHistory>,
+    settings: Res<VisualSettings>,
+) {
+    if !settings.contact_gizmos {
+        return;
+    }
+    let Some(c) = world.world.contact() else {
+        return;
+    };
+    let p = v3(&c.point);
+    let n = v3(&c.normal);
+    let point_color = if c.active {
+        Color::srgb(1.0, 0.85, 0.2)
+    } else {
+        Color::srgb(0.5, 0.5, 0.5)
+    };
+    gizmos.sphere(Isometry3d::from_translation(p), 0.012, point_color);
+    // the normal beside the impulse arrow, offset along a tangent so both stay visible
+    let side = n.any_orthonormal_vector() * 0.03;
+    gizmos.arrow(
+        p + side,
+        p + side + n * settings.normal_length,
+        Color::srgb(0.3, 0.9, 0.4),
+    );
+    let len = (c.impulse as f32 * settings.impulse_scale).min(1.0);
+    if len > 1e-4 {
+        gizmos.arrow(p, p + n * len, Color::srgb(1.0, 0.5, 0.1));
+    }
+    if let Some(r) = history
+        .0
+        .iter()
+        .rev()
+        .find(|r| (r.time - c.start_time).abs() < 2e-3)
+    {
+        let lp = (r.predicted_normal_impulse[2] as f32 * settings.impulse_scale).min(1.0);
+        if lp.is_finite() && lp > 0.0 {
+            let rot = Quat::from_rotation_arc(Vec3::Z, n);
+            gizmos.circle(Isometry3d::new(p + n * lp, rot), 0.02, Color::WHITE);
+        }
+    }
+}
