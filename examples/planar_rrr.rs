@@ -85,7 +85,7 @@ fn setup(mut commands: Commands) {
         OrbitCamera {
             target: Vec3::new(0.55, 0.0, -0.2),
             radius: 1.6,
-            yaw: -1.5708,
+            yaw: -std::f32::consts::FRAC_PI_2,
             pitch: 0.12,
         },
     );

@@ -5,15 +5,15 @@
 #
 #   scripts/screenshot.sh [OUT.png]        default docs/screenshot.png
 #
-# Environment: SCREENSHOT_PROFILE=release|dev|screenshot (default release, as in README's main command;
-# CI uses `screenshot`, the fast-building profile of Cargo.toml),
+# Environment: SCREENSHOT_PROFILE=dev|release (default dev: the profile `cargo test` builds, with Bevy
+# unoptimised and the physics optimised, so CI builds Bevy once),
 # SCREENSHOT_SCENE=panda_plate|planar_rrr (default panda_plate).
 # Needs the Debian packages xvfb, xauth, libvulkan1 and mesa-vulkan-drivers: installed with apt-get when
 # missing (as root, or through sudo).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 OUT="${1:-docs/screenshot.png}"
-PROFILE="${SCREENSHOT_PROFILE:-release}"
+PROFILE="${SCREENSHOT_PROFILE:-dev}"
 SCENE="${SCREENSHOT_SCENE:-panda_plate}"
 ICD=/usr/share/vulkan/icd.d/lvp_icd.x86_64.json
 
@@ -27,8 +27,9 @@ if ! command -v Xvfb >/dev/null || [ ! -e "$ICD" ] || ! ldconfig -p | grep -q li
 fi
 
 echo "== building $SCENE ($PROFILE)"
-cargo build --profile "$PROFILE" -p bevy_impact_map --features render --example "$SCENE"
-cargo build --profile "$PROFILE" --example png_check
+# every example of the workspace: the same feature set as `cargo test --workspace`, so after the tests
+# nothing is rebuilt
+cargo build --profile "$PROFILE" --workspace --examples
 DIR="$PROFILE"
 if [ "$PROFILE" = dev ]; then DIR=debug; fi
 BIN="${CARGO_TARGET_DIR:-target}/$DIR/examples/$SCENE"

@@ -332,7 +332,7 @@ fn spawn_world_entities(commands: &mut Commands, w: &mut ImpactMapWorld) {
     ));
 }
 
-#[allow(clippy::too_many_arguments)]
+#[allow(clippy::too_many_arguments, clippy::type_complexity)]
 fn prepare(
     mut commands: Commands,
     mut control: ResMut<ImpactMapControl>,

@@ -17,6 +17,18 @@ pub struct OrbitCamera {
     pub pitch: f32,
 }
 
+impl Default for OrbitCamera {
+    /// In front of and to the right of a robot at the origin, looking at (0.4, 0, 0.3) m from 2 m.
+    fn default() -> Self {
+        Self {
+            target: Vec3::new(0.4, 0.0, 0.3),
+            radius: 2.0,
+            yaw: -1.2,
+            pitch: 0.3,
+        }
+    }
+}
+
 impl OrbitCamera {
     /// The camera's transform: on the sphere around `target`, looking at it, z up.
     pub fn transform(&self) -> Transform {

@@ -201,10 +201,16 @@ fn spawn_hud(
             top: Val::Px(8.0),
             left: Val::Px(8.0),
             padding: UiRect::all(Val::Px(8.0)),
+            max_width: Val::Px(750.0),
             ..default()
         },
         BackgroundColor(PANEL),
-        children![(text("", 15.0, white), StatusText)],
+        children![(
+            Text::new(""),
+            TextFont::from_font_size(15.0),
+            TextColor(white),
+            StatusText
+        )],
     ));
     // key legend, bottom left
     commands.spawn((

@@ -68,7 +68,7 @@ pub fn spawn_camera_and_lights(commands: &mut Commands, cam: OrbitCamera) {
 pub struct ScreenshotPlugin {
     /// Output file (`.png`).
     pub path: PathBuf,
-    /// Minimum frames before the capture; default 150.
+    /// Minimum frames before the capture; default 120.
     pub min_frames: u64,
     /// Simulated time after the first report before the capture [s]; default 0.25.
     pub after_report_s: f64,
@@ -81,7 +81,7 @@ impl ScreenshotPlugin {
     pub fn new(path: impl Into<PathBuf>) -> Self {
         Self {
             path: path.into(),
-            min_frames: 150,
+            min_frames: 120,
             after_report_s: 0.25,
             timeout_s: 600.0,
         }

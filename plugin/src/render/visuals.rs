@@ -142,7 +142,7 @@ fn spawn_floor(
     let floor = commands
         .spawn((
             Floor,
-            Mesh3d(meshes.add(Cuboid::new(4.0, 4.0, 0.01))),
+            Mesh3d(meshes.add(Cuboid::new(2.4, 2.4, 0.01))),
             MeshMaterial3d(materials.add(StandardMaterial {
                 base_color: Color::srgb(0.22, 0.23, 0.26),
                 perceptual_roughness: 0.9,
@@ -179,6 +179,7 @@ struct FloorOf {
     half_extents: Vec3,
 }
 
+#[allow(clippy::type_complexity)]
 fn place_floor(
     mut commands: Commands,
     plates: Query<(&Transform, &FloorOf), Or<(Changed<Transform>, Added<FloorOf>)>>,
