@@ -12,7 +12,8 @@ pub const KT_FACTORS: [f64; 4] = [1.0, 0.5, 0.0, 2.0];
 
 /// Keys: `R` restart, `1`–`9`, `0` the embedded scenarios in [`TeachingState::types`] (1–10), `I` cycle
 /// the inertia variant shown, `F` friction on/off, `K` next factor of [`KT_FACTORS`], `Space` pause,
-/// `.` single fixed step (pauses).
+/// `.` single fixed step (pauses). Also caps the virtual time per frame at [`MAX_FRAME_TIME_S`], so on a
+/// slow machine (software rendering) the scene runs in slow motion instead of dropping frames.
 pub struct TeachingControlsPlugin {
     /// Embedded scenario names for the digit keys (`1` → first, …, `0` → tenth); may be empty.
     pub types: Vec<String>,
@@ -58,9 +59,15 @@ impl TeachingState {
     }
 }
 
+/// Simulated time advanced per frame at most [s]: 0.1 (Bevy's default is 0.25).
+pub const MAX_FRAME_TIME_S: f64 = 0.1;
+
 impl Plugin for TeachingControlsPlugin {
     fn build(&self, app: &mut App) {
-        app.insert_resource(TeachingState {
+        app.insert_resource(Time::<Virtual>::from_max_delta(
+            std::time::Duration::from_secs_f64(MAX_FRAME_TIME_S),
+        ))
+        .insert_resource(TeachingState {
             types: self.types.clone(),
             base: None,
             friction_on: true,

@@ -10,7 +10,7 @@ mod hud;
 mod visuals;
 
 pub use camera::{OrbitCamera, OrbitCameraPlugin};
-pub use controls::{KT_FACTORS, TeachingControlsPlugin, TeachingState};
+pub use controls::{KT_FACTORS, MAX_FRAME_TIME_S, TeachingControlsPlugin, TeachingState};
 pub use hud::{FrameStats, HudSettings, ImpactMapHudPlugin, VariantShown};
 pub use visuals::{ImpactMapVisualsPlugin, VisualSettings};
 
