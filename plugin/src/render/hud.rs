@@ -524,10 +524,19 @@ fn update_bars(
             Some(x) if x.is_finite() && shown => {
                 let pct = (50.0 + 50.0 * x / scale_deg).clamp(0.0, 100.0) as f32;
                 let px = pct / 100.0 * TRACK_PX - MARKER_WIDTH_PX[m.kind] / 2.0;
-                node.left = Val::Px(px);
-                *vis = Visibility::Inherited;
+                // assign only on change: a write marks the UI for a new layout
+                if node.left != Val::Px(px) {
+                    node.left = Val::Px(px);
+                }
+                if *vis != Visibility::Inherited {
+                    *vis = Visibility::Inherited;
+                }
             }
-            _ => *vis = Visibility::Hidden,
+            _ => {
+                if *vis != Visibility::Hidden {
+                    *vis = Visibility::Hidden;
+                }
+            }
         }
     }
     for (e, mut t) in &mut cells {
@@ -548,24 +557,30 @@ fn update_bars(
             t.0 = s;
         }
     }
+    let scale_text = format!(
+        "bars: -{scale_deg:.0} .. 0 .. +{scale_deg:.0} deg/s; |e| = |predicted - simulated q'+| (17)"
+    );
     for mut t in &mut scale {
-        t.0 = format!(
-            "bars: -{scale_deg:.0} .. 0 .. +{scale_deg:.0} deg/s; |e| = |predicted - simulated q'+| (17)"
-        );
+        if t.0 != scale_text {
+            t.0.clone_from(&scale_text);
+        }
     }
+    let norm_text = match report {
+        Some(r) => {
+            let n = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
+            format!(
+                "norm of |e|: M {:.2}  M+B_rho {:.2}  M+B_theta {:.2} deg/s",
+                n(&r.abs_error_deg_s.link),
+                n(&r.abs_error_deg_s.rho),
+                n(&r.abs_error_deg_s.theta)
+            )
+        }
+        None => String::new(),
+    };
     for mut t in &mut norm {
-        t.0 = match report {
-            Some(r) => {
-                let n = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
-                format!(
-                    "norm of |e|: M {:.2}  M+B_rho {:.2}  M+B_theta {:.2} deg/s",
-                    n(&r.abs_error_deg_s.link),
-                    n(&r.abs_error_deg_s.rho),
-                    n(&r.abs_error_deg_s.theta)
-                )
-            }
-            None => String::new(),
-        };
+        if t.0 != norm_text {
+            t.0.clone_from(&norm_text);
+        }
     }
 }
 
