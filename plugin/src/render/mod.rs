@@ -35,15 +35,31 @@ impl PluginGroup for ImpactMapRenderPlugins {
 /// Spawn the orbit camera `cam` and the scene lights: a shadow-casting sun from the camera's side, a
 /// fill light and ambient light (world z up).
 pub fn spawn_camera_and_lights(commands: &mut Commands, cam: OrbitCamera) {
-    commands.spawn((Camera3d::default(), cam, cam.transform()));
+    // no MSAA: 4x multisampling quadruples the fragment work of a software renderer (2.2 -> 2.9
+    // frames/s under lavapipe); the scene is lines and cylinders, and the HUD is unaffected
+    commands.spawn((
+        Camera3d::default(),
+        bevy::render::view::Msaa::Off,
+        cam,
+        cam.transform(),
+    ));
+    // one shadow cascade over the 4 m around the robot (Bevy's default is 4 cascades of 2048²): the
+    // shadow passes are what a software renderer spends most on
     commands.spawn((
         DirectionalLight {
             illuminance: 9_000.0,
             shadow_maps_enabled: true,
             ..default()
         },
+        bevy::light::CascadeShadowConfigBuilder {
+            num_cascades: 1,
+            maximum_distance: 4.0,
+            ..default()
+        }
+        .build(),
         Transform::from_xyz(2.0, 1.0, 3.0).looking_at(cam.target, Vec3::Z),
     ));
+    commands.insert_resource(bevy::light::DirectionalLightShadowMap { size: 1024 });
     commands.spawn((
         PointLight {
             intensity: 400_000.0,

@@ -143,9 +143,10 @@ fn spawn_floor(
         .spawn((
             Floor,
             Mesh3d(meshes.add(Cuboid::new(2.4, 2.4, 0.01))),
+            // unlit: the floor covers half the window, and lit pixels are what a software renderer pays for
             MeshMaterial3d(materials.add(StandardMaterial {
-                base_color: Color::srgb(0.22, 0.23, 0.26),
-                perceptual_roughness: 0.9,
+                base_color: Color::srgb(0.17, 0.18, 0.21),
+                unlit: true,
                 ..default()
             })),
             Transform::default(),
