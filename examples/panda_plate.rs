@@ -14,7 +14,8 @@
 use bevy::prelude::*;
 use bevy_impact_map::ImpactMapPlugin;
 use bevy_impact_map::render::{
-    ImpactMapRenderPlugins, OrbitCamera, SceneArgs, TeachingControlsPlugin, spawn_camera_and_lights,
+    ImpactMapRenderPlugins, OrbitCamera, SceneArgs, TeachingControlsPlugin, scene_window,
+    spawn_camera_and_lights,
 };
 
 fn main() -> AppExit {
@@ -37,18 +38,11 @@ fn main() -> AppExit {
         }
     };
     let mut app = App::new();
-    app.add_plugins(DefaultPlugins.set(WindowPlugin {
-        primary_window: Some(Window {
-            title: "impact-map: a Panda hits a steel plate".into(),
-            resolution: (1280u32, 720u32).into(),
-            ..default()
-        }),
-        ..default()
-    }))
-    .add_plugins(physics) // the f64 Rapier world, stepped in FixedUpdate
-    .add_plugins(ImpactMapRenderPlugins) // meshes, contact gizmos, HUD, orbit camera
-    .add_plugins(TeachingControlsPlugin { types })
-    .add_systems(Startup, setup);
+    app.add_plugins(scene_window("impact-map: a Panda hits a steel plate"))
+        .add_plugins(physics) // the f64 Rapier world, stepped in FixedUpdate
+        .add_plugins(ImpactMapRenderPlugins) // meshes, contact gizmos, HUD, orbit camera
+        .add_plugins(TeachingControlsPlugin { types })
+        .add_systems(Startup, setup);
     args.add_to(&mut app); // --screenshot, --measure
     app.run()
 }

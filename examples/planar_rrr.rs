@@ -14,7 +14,7 @@ use bevy::prelude::*;
 use bevy_impact_map::ImpactMapPlugin;
 use bevy_impact_map::render::{
     HudSettings, ImpactMapRenderPlugins, OrbitCamera, SceneArgs, TeachingControlsPlugin,
-    spawn_camera_and_lights,
+    scene_window, spawn_camera_and_lights,
 };
 use impact_map::rapier::{ContactMode, RapierSettings};
 
@@ -61,19 +61,12 @@ fn main() -> AppExit {
         ..default()
     };
     let mut app = App::new();
-    app.add_plugins(DefaultPlugins.set(WindowPlugin {
-        primary_window: Some(Window {
-            title: "impact-map: planar RRR, the paper's Fig. 2/3".into(),
-            resolution: (1280u32, 720u32).into(),
-            ..default()
-        }),
-        ..default()
-    }))
-    .add_plugins(physics)
-    .insert_resource(hud)
-    .add_plugins(ImpactMapRenderPlugins)
-    .add_plugins(TeachingControlsPlugin { types: Vec::new() })
-    .add_systems(Startup, setup);
+    app.add_plugins(scene_window("impact-map: planar RRR, the paper's Fig. 2/3"))
+        .add_plugins(physics)
+        .insert_resource(hud)
+        .add_plugins(ImpactMapRenderPlugins)
+        .add_plugins(TeachingControlsPlugin { types: Vec::new() })
+        .add_systems(Startup, setup);
     args.add_to(&mut app); // --screenshot, --measure
     app.run()
 }

@@ -32,6 +32,18 @@ impl PluginGroup for ImpactMapRenderPlugins {
     }
 }
 
+/// Bevy's `DefaultPlugins` with a 1280×720 window titled `title`: the scenes' window.
+pub fn scene_window(title: &str) -> PluginGroupBuilder {
+    DefaultPlugins.set(WindowPlugin {
+        primary_window: Some(Window {
+            title: title.into(),
+            resolution: (1280u32, 720u32).into(),
+            ..default()
+        }),
+        ..default()
+    })
+}
+
 /// Spawn the orbit camera `cam` and the scene lights: a shadow-casting sun from the camera's side, a
 /// fill light and ambient light (world z up).
 pub fn spawn_camera_and_lights(commands: &mut Commands, cam: OrbitCamera) {
