@@ -135,9 +135,10 @@ fn explicit_sea_coupling_conserves_energy() {
     assert!(worst < 1e-3 * kin, "{worst}");
 }
 
-fn rapier_report(mode: ContactMode) -> (impact_map::rapier::ImpactReport, usize) {
+/// `panda_type01` and its Rapier world with the contact law `mode`.
+fn type01_world(mode: ContactMode) -> (impact_map::sim::Scenario, RapierWorld) {
     let sc = assets::embedded_scenario("panda_type01").unwrap();
-    let mut w = RapierWorld::from_scenario(
+    let w = RapierWorld::from_scenario(
         &sc,
         RapierSettings {
             contact: mode,
@@ -145,6 +146,11 @@ fn rapier_report(mode: ContactMode) -> (impact_map::rapier::ImpactReport, usize)
         },
     )
     .unwrap();
+    (sc, w)
+}
+
+fn rapier_report(mode: ContactMode) -> (impact_map::rapier::ImpactReport, usize) {
+    let (sc, mut w) = type01_world(mode);
     let reports = w.run(sc.duration).unwrap();
     assert_eq!(
         reports.len(),
@@ -276,15 +282,7 @@ fn monitor_reports_once_per_impact() {
 fn first_contact_impulse_agrees_between_rigid_and_hunt_crossley() {
     let mut totals = Vec::new();
     for mode in [ContactMode::Rapier, ContactMode::HuntCrossley] {
-        let sc = assets::embedded_scenario("panda_type01").unwrap();
-        let mut w = RapierWorld::from_scenario(
-            &sc,
-            RapierSettings {
-                contact: mode,
-                ..Default::default()
-            },
-        )
-        .unwrap();
+        let (sc, mut w) = type01_world(mode);
         let mut reports = Vec::new();
         let mut last = 0.0;
         let mut history = Vec::new();

@@ -1,6 +1,6 @@
 //! Atomic writes and list parsing used by the CLI.
 
-use impact_map::util::{parse_list, write_atomic};
+use impact_map::util::{parse_list, write_atomic, write_png_rgb};
 
 #[test]
 fn write_atomic_replaces_the_file_and_leaves_no_temporary() {
@@ -21,4 +21,22 @@ fn parse_list_names_the_bad_item() {
     assert_eq!(parse_list("0, -1.5,2e-3").unwrap(), vec![0.0, -1.5, 2e-3]);
     assert!(parse_list("1,x,3").unwrap_err().contains("item 2"));
     assert!(parse_list("1,inf").unwrap_err().contains("not finite"));
+}
+
+/// The screenshot writer: a PNG that decodes to the same pixels; a buffer of the wrong length is an error.
+#[test]
+fn write_png_rgb_round_trips_and_checks_the_buffer() {
+    let dir = std::env::temp_dir().join(format!("impact_map_png_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("shot.png");
+    let (w, h) = (5u32, 3u32);
+    let rgb: Vec<u8> = (0..w * h * 3).map(|i| (i * 17 % 256) as u8).collect();
+    write_png_rgb(&path, w, h, rgb.clone()).unwrap();
+    let back = image::open(&path).unwrap().to_rgb8();
+    assert_eq!((back.width(), back.height()), (w, h));
+    assert_eq!(back.into_raw(), rgb);
+    let e = write_png_rgb(&dir.join("bad.png"), w, h, vec![0; 7]).unwrap_err();
+    assert!(e.to_string().contains("5x3"), "{e}");
+    assert!(!dir.join("bad.png").exists());
+    std::fs::remove_dir_all(&dir).unwrap();
 }

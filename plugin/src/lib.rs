@@ -6,8 +6,9 @@
 //! entity, and every [`ImpactReport`] delivered as a Bevy message and kept in [`ImpactHistory`].
 //!
 //! Systems run in `FixedUpdate` in the public, chained sets [`ImpactMapSystems`]: `Prepare` (read
-//! [`ImpactMapControl`]: pause, single step), `Step` (advance the world by [`ImpactMapTimestep`]'s
-//! physics steps per fixed step) and `Writeback` (link transforms, messages, history).
+//! [`ImpactMapControl`]: pause, single step; and [`RestartWorld`] messages), `Step` (advance the world
+//! by [`ImpactMapTimestep`]'s physics steps per fixed step; a world that diverges pauses and sets
+//! [`ImpactMapStatus::error`]) and `Writeback` (link transforms, messages, history, trace).
 //!
 //! Without features the crate is headless (Bevy's `std` + `multi_threaded` only: no window, no GPU).
 //! The cargo feature `render` adds [`render`]: URDF-primitive meshes for the links and the plate,
@@ -145,6 +146,8 @@ pub struct ImpactMapWorld {
     pending: Vec<ImpactReport>,
     /// Whether `Step` may advance in this fixed step.
     run_this_step: bool,
+    /// `Step` paused the app because the world diverged; a successful restart resumes it.
+    paused_by_divergence: bool,
     data: Data,
 }
 
@@ -158,8 +161,8 @@ pub struct ImpactHistory(pub Vec<ImpactReport>);
 
 /// Rebuild the world (read in `Prepare`): another scenario and/or other settings, or the same again
 /// (`None` keeps the current one). The link and plate entities are respawned and the history and the
-/// trace cleared. A scenario or settings that do not build leave the running world as it is and set
-/// [`ImpactMapStatus::error`].
+/// trace cleared; if the old world had diverged (and paused the app), the new one runs. A scenario or
+/// settings that do not build leave the running world as it is and set [`ImpactMapStatus::error`].
 #[derive(Message, Clone, Debug, Default)]
 pub struct RestartWorld {
     /// The new scenario, or `None` for the current one.
@@ -206,21 +209,22 @@ impl ImpactMapTrace {
         self.qdot.clear();
     }
     fn push(&mut self, t: f64, qdot: &[f64]) {
-        while self.t.len() > self.capacity.max(1) - 1 {
+        let cap = self.capacity.max(1);
+        while self.t.len() > cap {
             self.t.pop_front();
-            if let Some(mut v) = self.qdot.pop_front()
-                && self.t.len() < self.capacity.max(1)
-            {
-                // reuse the oldest buffer: no allocation once the window is full
-                v.clear();
-                v.extend_from_slice(qdot);
-                self.t.push_back(t);
-                self.qdot.push_back(v);
-                return;
-            }
+            self.qdot.pop_front();
         }
+        // once the window is full, reuse the oldest buffer: no allocation per sample
+        let mut v = if self.t.len() == cap {
+            self.t.pop_front();
+            self.qdot.pop_front().unwrap_or_default()
+        } else {
+            Vec::with_capacity(qdot.len())
+        };
+        v.clear();
+        v.extend_from_slice(qdot);
         self.t.push_back(t);
-        self.qdot.push_back(qdot.to_vec());
+        self.qdot.push_back(v);
     }
 }
 
@@ -268,6 +272,7 @@ impl Plugin for ImpactMapPlugin {
             settings: self.settings,
             pending: Vec::new(),
             run_this_step: true,
+            paused_by_divergence: false,
             data,
         })
         .insert_resource(self.timestep)
@@ -361,6 +366,10 @@ fn prepare(
                 trace.clear();
                 status.restarts += 1;
                 status.error = None;
+                if w.paused_by_divergence {
+                    control.paused = false;
+                    w.paused_by_divergence = false;
+                }
                 spawn_world_entities(&mut commands, w);
             }
             Err(e) => status.error = Some(format!("restart with {}: {e}", scenario.name)),
@@ -389,6 +398,7 @@ fn step(
                 // a diverged world stops: the error is kept and the app is paused (a restart clears it)
                 status.error = Some(e.to_string());
                 control.paused = true;
+                w.paused_by_divergence = true;
                 w.run_this_step = false;
                 break;
             }

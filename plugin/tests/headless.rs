@@ -253,3 +253,44 @@ fn every_teaching_torque_gain_runs_and_b_theta_follows_the_loop() {
         }
     }
 }
+
+/// A world that diverges pauses the app and reports the error; a restart into a good scenario clears
+/// the error and runs again (regression: the divergence pause used to survive the restart).
+#[test]
+fn divergence_pauses_and_a_restart_resumes() {
+    use bevy_impact_map::{ImpactMapControl, ImpactMapStatus, ImpactMapWorld, RestartWorld};
+    let mut bad = impact_map::assets::embedded_scenario("panda_type01").unwrap();
+    bad.qdot0[1] = 500.0; // rad/s: beyond the world's 100 rad/s divergence bound
+    let mut app = App::new();
+    app.add_plugins(MinimalPlugins)
+        .add_plugins(ImpactMapPlugin::new(bad, RapierSettings::default()).unwrap())
+        .insert_resource(bevy::time::TimeUpdateStrategy::FixedTimesteps(1));
+    app.update();
+    app.update();
+    let status = app.world().resource::<ImpactMapStatus>().clone();
+    assert!(
+        status.error.as_deref().is_some_and(|e| e.contains("qdot")),
+        "{status:?}"
+    );
+    assert!(app.world().resource::<ImpactMapControl>().paused);
+    let t = app.world().resource::<ImpactMapWorld>().world.time();
+    app.update();
+    assert_eq!(
+        app.world().resource::<ImpactMapWorld>().world.time(),
+        t,
+        "paused"
+    );
+    let good = impact_map::assets::embedded_scenario("panda_type01").unwrap();
+    app.world_mut().write_message(RestartWorld {
+        scenario: Some(good),
+        settings: None,
+    });
+    app.update();
+    assert!(app.world().resource::<ImpactMapStatus>().error.is_none());
+    assert!(!app.world().resource::<ImpactMapControl>().paused);
+    let w = app.world().resource::<ImpactMapWorld>();
+    assert!(
+        (w.world.time() - 16.0 / 4000.0).abs() < 1e-12,
+        "running again"
+    );
+}

@@ -7,7 +7,6 @@ use bevy::asset::RenderAssetUsages;
 use bevy::prelude::*;
 use bevy::render::render_resource::{Extent3d, TextureDimension, TextureFormat};
 use impact_map::analysis::{DEFAULT_FIT_WINDOW, LiveImpact, draw_live_velocities, joint_color};
-use impact_map::rapier::ImpactReport;
 
 /// The HUD: status (top left), per-joint comparison (top right), velocity plot (bottom right), key
 /// legend (bottom left). Reads [`HudSettings`]; keeps [`FrameStats`].
@@ -407,11 +406,6 @@ fn frame_stats(mut stats: ResMut<FrameStats>, time: Res<Time<Real>>, status: Res
     }
 }
 
-/// The last report of the current contact history, if any.
-fn last_report(history: &ImpactHistory) -> Option<&ImpactReport> {
-    history.0.last()
-}
-
 #[allow(clippy::too_many_arguments)]
 fn update_status(
     world: Res<ImpactMapWorld>,
@@ -446,7 +440,7 @@ fn update_status(
         s += &settings.note;
         s.push('\n');
     }
-    match (last_report(&history), w.contact()) {
+    match (history.0.last(), w.contact()) {
         (Some(r), Some(c)) => {
             let p = r.predicted_normal_impulse;
             let duration = c.end_time.map_or(String::from("ongoing"), |e| {
@@ -497,7 +491,7 @@ fn update_bars(
     mut scale: Query<&mut Text, (With<ScaleText>, Without<NormText>, Without<ErrorCell>)>,
     mut norm: Query<&mut Text, (With<NormText>, Without<ScaleText>, Without<ErrorCell>)>,
 ) {
-    let report = last_report(&history);
+    let report = history.0.last();
     let live: Vec<f64> = world.world.qdot().iter().map(|v| v.to_degrees()).collect();
     let deg = |v: &[f64]| v.iter().map(|x| x.to_degrees()).collect::<Vec<f64>>();
     // values[kind][joint] in °/s

@@ -353,3 +353,37 @@ impl SceneArgs {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::SceneArgs;
+
+    fn parse(args: &[&str], types: usize) -> Result<SceneArgs, String> {
+        SceneArgs::parse(args.iter().map(|s| s.to_string()), types)
+    }
+
+    #[test]
+    fn scene_args_parse_and_name_what_is_wrong() {
+        let a = parse(
+            &["--type", "3", "--screenshot", "x.png", "--measure", "2.5"],
+            10,
+        )
+        .unwrap();
+        assert_eq!(a.experiment, Some(3));
+        assert_eq!(a.screenshot.as_deref(), Some(std::path::Path::new("x.png")));
+        assert_eq!(a.measure, Some(2.5));
+        assert_eq!(parse(&[], 10).unwrap(), SceneArgs::default());
+        for (args, types, needle) in [
+            (&["--type", "11"][..], 10, "expected 1..10"),
+            (&["--type"][..], 10, "needs a value"),
+            (&["--type", "1"][..], 0, "unknown argument"),
+            (&["--screenshot", "x.jpg"][..], 10, "must end in .png"),
+            (&["--measure", "-1"][..], 10, "seconds > 0"),
+            (&["--measure", "nan"][..], 10, "seconds > 0"),
+            (&["--bogus"][..], 10, "unknown argument"),
+        ] {
+            let e = parse(args, types).unwrap_err();
+            assert!(e.contains(needle), "{args:?}: {e}");
+        }
+    }
+}

@@ -41,10 +41,8 @@ impl Default for VisualSettings {
 
 impl Plugin for ImpactMapVisualsPlugin {
     fn build(&self, app: &mut App) {
-        app.init_resource::<VisualSettings>().add_systems(
-            Update,
-            (add_link_meshes, add_plate_mesh, place_floor, contact_gizmos),
-        );
+        app.init_resource::<VisualSettings>()
+            .add_systems(Update, (add_link_meshes, add_plate_mesh, contact_gizmos));
     }
 }
 
@@ -105,15 +103,12 @@ fn add_link_meshes(
 
 fn add_plate_mesh(
     mut commands: Commands,
-    plates: Query<(Entity, &PlateEntity), Added<PlateEntity>>,
+    plates: Query<(Entity, &PlateEntity, &Transform), Added<PlateEntity>>,
     settings: Res<VisualSettings>,
     mut meshes: ResMut<Assets<Mesh>>,
     mut materials: ResMut<Assets<StandardMaterial>>,
 ) {
-    for (entity, plate) in &plates {
-        if settings.floor {
-            spawn_floor(&mut commands, entity, plate, &mut meshes, &mut materials);
-        }
+    for (entity, plate, pose) in &plates {
         commands.entity(entity).insert((
             Mesh3d(meshes.add(Cuboid::from_size(plate.half_extents * 2.0))),
             MeshMaterial3d(materials.add(StandardMaterial {
@@ -123,94 +118,65 @@ fn add_plate_mesh(
                 ..default()
             })),
         ));
+        if settings.floor {
+            // children of the plate, so a restart (which respawns the plate) takes them along
+            let floor = spawn_floor(&mut commands, plate, pose, &mut meshes, &mut materials);
+            commands.entity(entity).add_children(&floor);
+        }
     }
 }
 
-/// Marks the floor and pedestal, which are respawned with the plate.
-#[derive(Component)]
-struct Floor;
-
+/// A floor at `z = min(0, plate bottom)` and, if the plate floats above it, a pedestal under it; world
+/// aligned, as children of the plate (local transforms undo the plate's pose).
 fn spawn_floor(
     commands: &mut Commands,
-    plate_entity: Entity,
     plate: &PlateEntity,
+    pose: &Transform,
     meshes: &mut Assets<Mesh>,
     materials: &mut Assets<StandardMaterial>,
-) {
-    // the plate's pose is not known here (it is the entity's Transform); the floor is placed in
-    // `place_floor` once the transform is there
-    let floor = commands
-        .spawn((
-            Floor,
-            Mesh3d(meshes.add(Cuboid::new(2.4, 2.4, 0.01))),
-            // unlit: the floor covers half the window, and lit pixels are what a software renderer pays for
-            MeshMaterial3d(materials.add(StandardMaterial {
-                base_color: Color::srgb(0.17, 0.18, 0.21),
-                unlit: true,
-                ..default()
-            })),
-            Transform::default(),
-        ))
-        .id();
-    let pedestal = commands
-        .spawn((
-            Floor,
-            Mesh3d(meshes.add(Cuboid::new(1.0, 1.0, 1.0))),
-            MeshMaterial3d(materials.add(StandardMaterial {
-                base_color: Color::srgb(0.30, 0.26, 0.22),
-                perceptual_roughness: 0.8,
-                ..default()
-            })),
-            Transform::default(),
-            Visibility::Hidden,
-        ))
-        .id();
-    commands.entity(plate_entity).insert(FloorOf {
-        floor,
-        pedestal,
-        half_extents: plate.half_extents,
-    });
-}
-
-/// The floor and pedestal entities of a plate.
-#[derive(Component)]
-struct FloorOf {
-    floor: Entity,
-    pedestal: Entity,
-    half_extents: Vec3,
-}
-
-#[allow(clippy::type_complexity)]
-fn place_floor(
-    mut commands: Commands,
-    plates: Query<(&Transform, &FloorOf), Or<(Changed<Transform>, Added<FloorOf>)>>,
-    mut parts: Query<(&mut Transform, &mut Visibility), (With<Floor>, Without<FloorOf>)>,
-    floors: Query<Entity, With<Floor>>,
-    all_plates: Query<&FloorOf>,
-) {
-    // floors whose plate is gone (a restart respawns the plate)
-    for e in &floors {
-        if !all_plates.iter().any(|f| f.floor == e || f.pedestal == e) {
-            commands.entity(e).despawn();
-        }
+) -> Vec<Entity> {
+    let bottom = pose.translation.z - plate.half_extents.z;
+    let z_floor = bottom.min(0.0);
+    let inv = pose.rotation.inverse();
+    let local = |world: Vec3| {
+        Transform::from_translation(inv * (world - pose.translation)).with_rotation(inv)
+    };
+    let (x, y) = (pose.translation.x, pose.translation.y);
+    let mut out = vec![
+        commands
+            .spawn((
+                // unlit: the floor covers half the window, and lit pixels are what a software renderer pays for
+                Mesh3d(meshes.add(Cuboid::new(2.4, 2.4, 0.01))),
+                MeshMaterial3d(materials.add(StandardMaterial {
+                    base_color: Color::srgb(0.17, 0.18, 0.21),
+                    unlit: true,
+                    ..default()
+                })),
+                local(Vec3::new(x, y, z_floor - 0.005)),
+            ))
+            .id(),
+    ];
+    let h = bottom - z_floor;
+    if h > 1e-3 {
+        out.push(
+            commands
+                .spawn((
+                    Mesh3d(meshes.add(Cuboid::new(
+                        1.6 * plate.half_extents.x,
+                        1.6 * plate.half_extents.y,
+                        h,
+                    ))),
+                    MeshMaterial3d(materials.add(StandardMaterial {
+                        base_color: Color::srgb(0.30, 0.26, 0.22),
+                        perceptual_roughness: 0.8,
+                        ..default()
+                    })),
+                    local(Vec3::new(x, y, z_floor + h / 2.0)),
+                ))
+                .id(),
+        );
     }
-    for (t, f) in &plates {
-        let bottom = t.translation.z - f.half_extents.z;
-        let z_floor = bottom.min(0.0);
-        if let Ok((mut ft, _)) = parts.get_mut(f.floor) {
-            *ft = Transform::from_xyz(t.translation.x, t.translation.y, z_floor - 0.005);
-        }
-        if let Ok((mut pt, mut vis)) = parts.get_mut(f.pedestal) {
-            let h = bottom - z_floor;
-            if h > 1e-3 {
-                *pt = Transform::from_xyz(t.translation.x, t.translation.y, z_floor + h / 2.0)
-                    .with_scale(Vec3::new(1.6 * f.half_extents.x, 1.6 * f.half_extents.y, h));
-                *vis = Visibility::Inherited;
-            } else {
-                *vis = Visibility::Hidden;
-            }
-        }
-    }
+    out
 }
 
 fn v3(v: &nalgebra::Vector3<f64>) -> Vec3 {
