@@ -9,7 +9,7 @@ use std::hint::black_box;
 
 fn bench(c: &mut Criterion) {
     let robot = assets::panda().unwrap();
-    let mut data = PredictorData::new(&robot);
+    let mut data = PredictorData::new(&robot).unwrap();
     let contact = Contact::end_effector_on_horizontal(&robot);
     let q = DVector::from_vec(vec![0.0, 0.2, 0.0, -2.0, 0.0, 2.2, 0.785]);
     let qd = DVector::from_vec(vec![0.0, 0.5, 0.0, 0.3, 0.0, -0.3, 0.0]);

@@ -11,7 +11,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     // The robot: link-side model (URDF) + actuators (B_rho, B_theta) + end-effector sphere.
     let robot = assets::panda()?;
     // Preallocated workspace: reuse it in a control loop, nothing is allocated per call.
-    let mut data = PredictorData::new(&robot);
+    let mut data = PredictorData::new(&robot).unwrap();
     // The sphere against a horizontal plate (normal +z).
     let contact = Contact::end_effector_on_horizontal(&robot);
 

@@ -12,9 +12,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         ..Default::default()
     };
     let mut world = RapierWorld::from_scenario(&scenario, settings)?;
-    // step at the physics rate; reports arrive 100 ms after each impact
+    // step at the physics rate: each step says whether a contact started or ended (the simulator's
+    // Stop contract); reports arrive 100 ms after each impact
     while world.time() < scenario.duration {
-        for report in world.step()? {
+        if let Some(event) = world.step()? {
+            println!("{event:?}");
+        }
+        for report in world.take_reports() {
             println!("impact at {:.4} s", report.time);
             println!(
                 "  M + B_theta error [deg/s]: {:.2?}",

@@ -25,17 +25,17 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     println!(
         "M              {}   rel. error {:.2} %",
         deg(&s.predicted_qdot_plus.link),
-        100.0 * s.relative_error[0]
+        100.0 * s.relative_error.link
     );
     println!(
         "M + B_rho      {}   rel. error {:.2} %",
         deg(&s.predicted_qdot_plus.rho),
-        100.0 * s.relative_error[1]
+        100.0 * s.relative_error.rho
     );
     println!(
         "M + B_theta    {}   rel. error {:.2} %",
         deg(&s.predicted_qdot_plus.theta),
-        100.0 * s.relative_error[2]
+        100.0 * s.relative_error.theta
     );
     Ok(())
 }

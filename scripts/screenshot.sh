@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Render the main scene (examples/panda_plate.rs) in a real X window on a virtual display (Xvfb) with
+# Render the main scene (plugin/examples/panda_plate.rs) in a real X window on a virtual display (Xvfb) with
 # software Vulkan (Mesa lavapipe), let it run past the first impact, save a screenshot with Bevy's
 # screenshot API and check that the PNG is a real rendering (not a single colour).
 #

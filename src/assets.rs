@@ -5,7 +5,7 @@
 //! * [`planar_rrr()`]: `assets/planar_rrr.toml` + `assets/planar_rrr.urdf` (the paper's Table I robot).
 //! * [`embedded_scenario()`]: `assets/scenarios/*.toml` (`planar_rrr_30deg`, `panda_type01` … `panda_type10`).
 
-use crate::model::{Robot, RobotFileError};
+use crate::robot::{Robot, RobotFileError};
 use std::path::{Path, PathBuf};
 
 /// `assets/panda.urdf`.

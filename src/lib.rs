@@ -30,11 +30,15 @@ pub mod contact;
 pub mod control;
 pub mod convert;
 pub mod dynamics;
+pub mod fit;
 pub mod model;
 pub mod predictor;
 #[cfg(feature = "rapier")]
 pub mod rapier;
+pub mod robot;
 pub mod sim;
+pub mod spatial;
 pub mod util;
 
-pub use model::{Model, Robot};
+pub use model::Model;
+pub use robot::Robot;

@@ -35,6 +35,7 @@ fn small_campaign_runs_and_shards_merge_to_the_same_tables() {
     assert!(
         campaign::merge(&parts[..2])
             .unwrap_err()
+            .to_string()
             .contains("missing")
     );
     let other = campaign::run_shard(

@@ -345,7 +345,6 @@ fn wrong_lengths_and_nan_are_errors() {
         dynamics::crba(model, &mut data, &q),
         Err(dynamics::InputError::NonFinite { index: 3, .. })
     ));
-    let _ = DMatrix::<f64>::zeros(1, 1);
 }
 
 #[test]

@@ -1,7 +1,8 @@
 //! Every bad-URDF and bad-robot-file case yields its own error variant, naming the element; garbled
 //! text never panics.
 
-use impact_map::model::{ModelError, RobotFileError, from_urdf_str};
+use impact_map::model::{ModelError, from_urdf_str};
+use impact_map::robot::RobotFileError;
 use impact_map::{Robot, assets};
 use proptest::prelude::*;
 use std::path::{Path, PathBuf};

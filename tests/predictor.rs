@@ -16,7 +16,7 @@ use std::path::Path;
 /// Random approaching Panda states (the sphere's velocity has a downward component).
 fn approaching_states(n: usize, seed: u64) -> Vec<(DVector<f64>, DVector<f64>)> {
     let robot = assets::panda().unwrap();
-    let mut data = PredictorData::new(&robot);
+    let mut data = PredictorData::new(&robot).unwrap();
     let contact = Contact::end_effector_on_horizontal(&robot);
     let mut rng = Rng(seed);
     let mut out = Vec::new();
@@ -48,7 +48,7 @@ fn approaching_states(n: usize, seed: u64) -> Vec<(DVector<f64>, DVector<f64>)> 
 fn invariants_over_random_panda_states() {
     let robot = assets::panda().unwrap();
     let model = &robot.model;
-    let mut data = PredictorData::new(&robot);
+    let mut data = PredictorData::new(&robot).unwrap();
     let contact = Contact::end_effector_on_horizontal(&robot);
     let mut checked = 0;
     for (q, qd) in approaching_states(300, 11) {
@@ -121,7 +121,7 @@ fn invariants_over_random_panda_states() {
 fn zero_friction_is_the_frictionless_map() {
     let robot = assets::panda().unwrap();
     let model = &robot.model;
-    let mut data = PredictorData::new(&robot);
+    let mut data = PredictorData::new(&robot).unwrap();
     let contact = Contact::end_effector_on_horizontal(&robot);
     for (q, qd) in approaching_states(50, 12) {
         for variant in InertiaVariant::ALL {
@@ -355,7 +355,7 @@ fn two_dof_arm_closed_form() {
 #[test]
 fn not_approaching_is_no_impact() {
     let robot = assets::panda().unwrap();
-    let mut data = PredictorData::new(&robot);
+    let mut data = PredictorData::new(&robot).unwrap();
     let contact = Contact::end_effector_on_horizontal(&robot);
     for (q, qd) in approaching_states(10, 14) {
         let up = -qd;
@@ -377,7 +377,7 @@ fn not_approaching_is_no_impact() {
 #[test]
 fn singular_configuration_is_an_error_naming_the_value() {
     let robot = assets::planar_rrr().unwrap();
-    let mut data = PredictorData::new(&robot);
+    let mut data = PredictorData::new(&robot).unwrap();
     // stretched along x, a wall with normal −x: the tip cannot move along x
     let contact = Contact {
         point: ContactPoint::Frame(robot.contact.frame),
@@ -438,7 +438,7 @@ fn huge_friction_flipping_the_delassus_term_is_an_error() {
 #[test]
 fn bad_inputs_are_errors() {
     let robot = assets::panda().unwrap();
-    let mut data = PredictorData::new(&robot);
+    let mut data = PredictorData::new(&robot).unwrap();
     let contact = Contact::end_effector_on_horizontal(&robot);
     let q = DVector::zeros(7);
     let mut qd = DVector::zeros(7);
@@ -485,7 +485,7 @@ fn bad_inputs_are_errors() {
 #[test]
 fn one_contact_in_the_multi_contact_solver_is_the_single_contact_answer() {
     let robot = assets::panda().unwrap();
-    let mut data = PredictorData::new(&robot);
+    let mut data = PredictorData::new(&robot).unwrap();
     let contact = Contact::end_effector_on_horizontal(&robot);
     for (q, qd) in approaching_states(30, 15) {
         for mu in [0.0, 0.3] {
@@ -516,7 +516,7 @@ fn one_contact_in_the_multi_contact_solver_is_the_single_contact_answer() {
 fn separating_second_contact_is_released() {
     let robot = assets::panda().unwrap();
     let model = &robot.model;
-    let mut data = PredictorData::new(&robot);
+    let mut data = PredictorData::new(&robot).unwrap();
     let ee = Contact::end_effector_on_horizontal(&robot);
     let elbow_body = model.joint_index("panda_joint4").unwrap();
     let mut checked = 0;

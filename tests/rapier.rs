@@ -72,6 +72,7 @@ fn free_motion_matches_the_simulator() {
             sc.build_controller().unwrap(),
             &sc.q0,
             &sc.qdot0,
+            &SimSettings::default(),
             s,
         )
         .unwrap();
@@ -105,6 +106,7 @@ fn explicit_sea_coupling_conserves_energy() {
         Controller::Passive,
         &sc.q0,
         &sc.qdot0,
+        &SimSettings::default(),
         RapierSettings::default(),
     )
     .unwrap();
@@ -124,7 +126,7 @@ fn explicit_sea_coupling_conserves_energy() {
     let e0 = energy(&w);
     let (mut worst, mut kin): (f64, f64) = (0.0, 0.0);
     for _ in 0..100 {
-        w.run(0.01).unwrap();
+        w.run(w.time() + 0.01).unwrap();
         worst = worst.max((energy(&w) - e0).abs());
         kin = kin.max(dynamics::kinetic_energy(model, &mut data2, w.q(), w.qdot()).unwrap());
     }
@@ -151,7 +153,8 @@ fn type01_world(mode: ContactMode) -> (impact_map::sim::Scenario, RapierWorld) {
 
 fn rapier_report(mode: ContactMode) -> (impact_map::rapier::ImpactReport, usize) {
     let (sc, mut w) = type01_world(mode);
-    let reports = w.run(sc.duration).unwrap();
+    w.run(sc.duration).unwrap();
+    let reports = w.take_reports();
     assert_eq!(
         reports.len(),
         1,
@@ -222,15 +225,23 @@ fn rigid_contact_jump_is_closest_to_m_plus_b_theta() {
 #[test]
 fn contact_chatter_gives_no_duplicate_reports() {
     // a sphere resting on the plate after the impact touches it again and again; only the first start is an impact
-    let sc = assets::embedded_scenario("panda_type05").unwrap();
+    // type 3 with Rapier's rigid contact touches the plate twice within 1 s (measured: 2 starts)
+    let sc = assets::embedded_scenario("panda_type03").unwrap();
     let mut w = RapierWorld::from_scenario(&sc, RapierSettings::default()).unwrap();
-    let reports = w.run(sc.duration).unwrap();
+    w.run(1.0).unwrap();
+    let reports = w.take_reports();
     println!(
-        "type 5: {} contact starts, {} reports",
+        "type 3: {} contact starts, {} reports",
         w.contact_starts(),
         reports.len()
     );
-    assert!(!reports.is_empty() && reports.len() <= w.contact_starts());
+    assert!(!reports.is_empty());
+    assert!(
+        w.contact_starts() > reports.len(),
+        "chatter happened: more contact starts ({}) than reports ({})",
+        w.contact_starts(),
+        reports.len()
+    );
     for pair in reports.windows(2) {
         assert!(
             pair[1].time - pair[0].time >= 0.1,
@@ -245,7 +256,7 @@ fn contact_chatter_gives_no_duplicate_reports() {
 fn monitor_reports_once_per_impact() {
     use impact_map::rapier::ImpactMonitor;
     let robot = assets::panda().unwrap();
-    let mut m = ImpactMonitor::new(&robot);
+    let mut m = ImpactMonitor::new(&robot).unwrap();
     let q = DVector::from_vec(vec![0.0, 0.2, 0.0, -2.0, 0.0, 2.2, 0.785]);
     let qd = DVector::from_vec(vec![0.0, 0.5, 0.0, 0.3, 0.0, -0.3, 0.0]);
     let (p, n) = (Vector3::new(0.5, 0.0, 0.2), Vector3::z());
@@ -292,7 +303,8 @@ fn first_contact_impulse_agrees_between_rigid_and_hunt_crossley() {
                 w.contact_starts() > 0 || w.contact().is_none(),
                 "no contact state before the first contact"
             );
-            reports.extend(w.step().unwrap());
+            w.step().unwrap();
+            reports.extend(w.take_reports());
             if let Some(c) = w.contact() {
                 assert!(c.impulse >= last - 1e-12, "the impulse never decreases");
                 last = c.impulse;
@@ -309,9 +321,11 @@ fn first_contact_impulse_agrees_between_rigid_and_hunt_crossley() {
         }
         let c = first.expect("the first contact ends (the sphere bounces)");
         while reports.is_empty() {
-            reports.extend(w.step().unwrap());
+            w.step().unwrap();
+            reports.extend(w.take_reports());
         }
-        let pred = reports[0].predicted_normal_impulse;
+        let p = reports[0].predicted_normal_impulse;
+        let pred = [p.link, p.rho, p.theta];
         assert!(pred.iter().all(|p| p.is_finite() && *p > 0.0));
         println!(
             "{mode:?}: first contact {:.2} ms, impulse {:.3} N s ({}); rigid map Lambda_N: M {:.3}, M+B_rho {:.3}, M+B_theta {:.3} N s",

@@ -32,7 +32,11 @@ fn planar_rrr_30deg_reproduces_section_three() {
         "the tip stays on the plate through the window: {events:?}"
     );
     let s = summarize(&sim, 0.0).unwrap();
-    let [e_link, e_rho, e_theta] = s.relative_error;
+    let (e_link, e_rho, e_theta) = (
+        s.relative_error.link,
+        s.relative_error.rho,
+        s.relative_error.theta,
+    );
     println!(
         "30 deg, 0.1 m/s: relative errors M {e_link:.4}, M+B_rho {e_rho:.4}, M+B_theta {e_theta:.4}; peak penetration {:.2} um",
         s.peak_penetration * 1e6
@@ -76,8 +80,9 @@ fn planar_rrr_with_gravity_only_after_impact_bounces() {
         "bounces off within a few ms ({} s)",
         t_off - t_on
     );
-    assert!(s.relative_error[2] < s.relative_error[0] && s.relative_error[2] < s.relative_error[1]);
-    assert!(s.relative_error[2] < 0.15);
+    let e = s.relative_error;
+    assert!(e.theta < e.link && e.theta < e.rho);
+    assert!(e.theta < 0.15);
 }
 
 fn gross_theta_error(settings: SimSettings) -> (DVector<f64>, f64) {

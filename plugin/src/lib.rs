@@ -5,10 +5,13 @@
 //! fixed schedule, one entity per robot link whose `Transform` follows the simulation, the plate as an
 //! entity, and every [`ImpactReport`] delivered as a Bevy message and kept in [`ImpactHistory`].
 //!
-//! Systems run in `FixedUpdate` in the public, chained sets [`ImpactMapSystems`]: `Prepare` (read
-//! [`ImpactMapControl`]: pause, single step; and [`RestartWorld`] messages), `Step` (advance the world
-//! by [`ImpactMapTimestep`]'s physics steps per fixed step; a world that diverges pauses and sets
-//! [`ImpactMapStatus::error`]) and `Writeback` (link transforms, messages, history, trace).
+//! Systems run in a schedule of your choice (default `FixedUpdate`, [`ImpactMapPlugin::in_schedule`])
+//! in the public, chained sets [`ImpactMapSystems`]: `Prepare` (read [`ImpactMapControl`]: pause,
+//! single step; and [`RestartWorld`] messages), `Step` (advance the world on the plugin's own physics
+//! clock, [`ImpactMapClock`]; a world that diverges pauses and sets [`ImpactMapStatus::error`]) and
+//! `Writeback` (link transforms, messages, history, trace). The plugin leaves the app's `Time<Fixed>`
+//! alone: each run of its schedule advances the clock by `speed ×` that schedule's delta time and runs
+//! the physics periods (1/physics_hz) that fit, with the remainder carried to the next run.
 //!
 //! Without features the crate is headless (Bevy's `std` + `multi_threaded` only: no window, no GPU).
 //! The cargo feature `render` adds [`render`]: URDF-primitive meshes for the links and the plate,
@@ -38,89 +41,191 @@
 #[cfg(feature = "render")]
 pub mod render;
 
+use bevy::ecs::schedule::{InternedScheduleLabel, ScheduleLabel};
 use bevy::prelude::*;
 use impact_map::dynamics::{self, Data};
-use impact_map::rapier::{RapierSettings, RapierWorld};
-use impact_map::sim::Scenario;
+use impact_map::rapier::{RapierError, RapierSettings, RapierWorld};
+use impact_map::sim::{Scenario, ScenarioError};
 
 pub use impact_map::rapier::ImpactReport;
 
 /// The plugin: holds the Rapier world of a scenario (built, and checked, when the plugin is made) and
-/// steps it in `FixedUpdate`.
+/// steps it in its schedule (default `FixedUpdate`) on its own physics clock.
 pub struct ImpactMapPlugin {
     scenario: Scenario,
     settings: RapierSettings,
     world: std::sync::Mutex<Option<RapierWorld>>,
-    /// Fixed-step rate and physics steps per fixed step.
-    pub timestep: ImpactMapTimestep,
+    clock: ImpactMapClock,
+    schedule: InternedScheduleLabel,
 }
 
 impl std::fmt::Debug for ImpactMapPlugin {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("ImpactMapPlugin")
             .field("scenario", &self.scenario.name)
-            .field("timestep", &self.timestep)
+            .field("clock", &self.clock)
+            .field("schedule", &self.schedule)
             .finish()
     }
+}
+
+/// Why the plugin could not be made.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum PluginError {
+    /// The scenario file or embedded scenario does not load.
+    #[error(transparent)]
+    Scenario(#[from] ScenarioError),
+    /// The Rapier world of the scenario does not build (bad settings or rates).
+    #[error("{scenario}: {source}")]
+    World {
+        /// Scenario name.
+        scenario: String,
+        /// The world's error.
+        source: RapierError,
+    },
+    /// A clock setting out of range.
+    #[error("physics clock: {setting} = {value} {expected}")]
+    Clock {
+        /// `speed` or `max_steps_per_run`.
+        setting: &'static str,
+        /// Its value.
+        value: f64,
+        /// The valid range.
+        expected: &'static str,
+    },
 }
 
 impl ImpactMapPlugin {
     /// The plugin for `scenario` with the given Rapier settings; errors (bad settings) are returned here,
     /// so adding the plugin cannot fail.
-    pub fn new(scenario: Scenario, settings: RapierSettings) -> Result<Self, String> {
-        let world = RapierWorld::from_scenario(&scenario, settings)
-            .map_err(|e| format!("{}: {e}", scenario.name))?;
+    pub fn new(scenario: Scenario, settings: RapierSettings) -> Result<Self, PluginError> {
+        let mut world = RapierWorld::from_scenario(&scenario, settings).map_err(|source| {
+            PluginError::World {
+                scenario: scenario.name.clone(),
+                source,
+            }
+        })?;
+        // an interactive world runs for hours: keep no recording (the trace keeps a window)
+        world.set_recording(false);
         Ok(Self {
             scenario,
             settings,
             world: std::sync::Mutex::new(Some(world)),
-            timestep: ImpactMapTimestep::default(),
+            clock: ImpactMapClock::default(),
+            schedule: FixedUpdate.intern(),
         })
     }
 
     /// The plugin for an embedded scenario (e.g. `panda_type01`) with default settings.
-    pub fn embedded(name: &str) -> Result<Self, String> {
-        let scenario = impact_map::assets::embedded_scenario(name).map_err(|e| e.to_string())?;
+    pub fn embedded(name: &str) -> Result<Self, PluginError> {
+        let scenario = impact_map::assets::embedded_scenario(name)?;
         Self::new(scenario, RapierSettings::default())
     }
 
     /// The plugin for a scenario file with default settings.
-    pub fn from_file(path: &std::path::Path) -> Result<Self, String> {
-        let scenario = Scenario::from_file(path).map_err(|e| e.to_string())?;
+    pub fn from_file(path: &std::path::Path) -> Result<Self, PluginError> {
+        let scenario = Scenario::from_file(path)?;
         Self::new(scenario, RapierSettings::default())
     }
 
-    /// The same plugin with another fixed-step configuration (`fixed_hz` finite and > 0,
-    /// `physics_steps` ≥ 1).
-    pub fn with_timestep(mut self, timestep: ImpactMapTimestep) -> Result<Self, String> {
-        if !(timestep.fixed_hz.is_finite() && timestep.fixed_hz > 0.0)
-            || timestep.physics_steps == 0
-        {
-            return Err(format!(
-                "timestep {timestep:?}: fixed_hz must be finite and > 0, physics_steps >= 1"
-            ));
-        }
-        self.timestep = timestep;
-        Ok(self)
+    /// The same plugin running its systems in `schedule` (default `FixedUpdate`; e.g. `Update` to step
+    /// once per frame, or `FixedPostUpdate`).
+    pub fn in_schedule(mut self, schedule: impl ScheduleLabel) -> Self {
+        self.schedule = schedule.intern();
+        self
+    }
+
+    /// The same plugin with another physics clock.
+    pub fn with_clock(mut self, clock: ImpactMapClock) -> Self {
+        self.clock = clock;
+        self
+    }
+
+    /// The schedule the systems run in.
+    pub fn schedule(&self) -> InternedScheduleLabel {
+        self.schedule
+    }
+
+    /// The physics clock the plugin starts with.
+    pub fn clock(&self) -> &ImpactMapClock {
+        &self.clock
     }
 }
 
-/// Bevy's fixed-step rate and how many physics periods each fixed step advances. `Default`: 250 Hz × 16 =
-/// the world's 4 kHz physics rate.
+/// The plugin's physics clock (its own, like Avian's `Time<Physics>`): each run of the plugin's
+/// schedule adds `speed ×` the schedule's delta time, and `Step` runs the physics periods that fit
+/// (at most `max_steps_per_run`; beyond that the world runs in slow motion instead of falling behind).
+/// `Default`: speed 1 (real time), at most 400 periods (0.1 s at 4 kHz) per run.
 #[derive(Resource, Clone, Copy, Debug, PartialEq)]
-pub struct ImpactMapTimestep {
-    /// `FixedUpdate` rate [Hz]; default 250.
-    pub fixed_hz: f64,
-    /// Physics periods per fixed step; default 16.
-    pub physics_steps: u32,
+pub struct ImpactMapClock {
+    speed: f64,
+    max_steps_per_run: u32,
+    carry: f64,
+    elapsed: f64,
 }
 
-impl Default for ImpactMapTimestep {
+impl Default for ImpactMapClock {
     fn default() -> Self {
         Self {
-            fixed_hz: 250.0,
-            physics_steps: 16,
+            speed: 1.0,
+            max_steps_per_run: 400,
+            carry: 0.0,
+            elapsed: 0.0,
         }
+    }
+}
+
+impl ImpactMapClock {
+    /// A clock running at `speed` × the schedule's time (finite, ≥ 0; 0 holds the world) with at most
+    /// `max_steps_per_run` (≥ 1) physics periods per run.
+    pub fn new(speed: f64, max_steps_per_run: u32) -> Result<Self, PluginError> {
+        let mut c = Self::default();
+        c.set_speed(speed)?;
+        if max_steps_per_run == 0 {
+            return Err(PluginError::Clock {
+                setting: "max_steps_per_run",
+                value: 0.0,
+                expected: "must be >= 1",
+            });
+        }
+        c.max_steps_per_run = max_steps_per_run;
+        Ok(c)
+    }
+    /// Change the speed (finite, ≥ 0).
+    pub fn set_speed(&mut self, speed: f64) -> Result<(), PluginError> {
+        if !(speed.is_finite() && speed >= 0.0) {
+            return Err(PluginError::Clock {
+                setting: "speed",
+                value: speed,
+                expected: "must be finite and >= 0",
+            });
+        }
+        self.speed = speed;
+        Ok(())
+    }
+    /// Relative speed of the physics clock.
+    pub fn speed(&self) -> f64 {
+        self.speed
+    }
+    /// Most physics periods per run of the schedule.
+    pub fn max_steps_per_run(&self) -> u32 {
+        self.max_steps_per_run
+    }
+    /// Schedule time fed to the clock since the app started, times the speed [s].
+    pub fn elapsed(&self) -> f64 {
+        self.elapsed
+    }
+    /// Physics periods of `period` [s] due for `delta` [s] of schedule time; the remainder carries.
+    fn take_steps(&mut self, delta: f64, period: f64) -> u32 {
+        let dt = self.speed * delta.max(0.0);
+        self.elapsed += dt;
+        self.carry += dt;
+        let due = (self.carry / period + 1e-9).floor();
+        let n = due.min(f64::from(self.max_steps_per_run));
+        // a capped run drops the backlog (slow motion) instead of accumulating it
+        self.carry = (self.carry - n * period).clamp(0.0, period);
+        n as u32
     }
 }
 
@@ -244,7 +349,7 @@ pub struct PlateEntity {
     pub half_extents: Vec3,
 }
 
-/// The plugin's system sets, chained in `FixedUpdate`.
+/// The plugin's system sets, chained in the plugin's schedule (default `FixedUpdate`).
 #[derive(SystemSet, Debug, Clone, PartialEq, Eq, Hash)]
 pub enum ImpactMapSystems {
     /// Read inputs and settings.
@@ -266,6 +371,7 @@ impl Plugin for ImpactMapPlugin {
             .expect("ImpactMapPlugin is built once");
         let scenario = self.scenario.clone();
         let data = Data::new(&scenario.robot.model);
+        let schedule = self.schedule;
         app.insert_resource(ImpactMapWorld {
             world,
             scenario,
@@ -275,8 +381,7 @@ impl Plugin for ImpactMapPlugin {
             paused_by_divergence: false,
             data,
         })
-        .insert_resource(self.timestep)
-        .insert_resource(Time::<Fixed>::from_hz(self.timestep.fixed_hz))
+        .insert_resource(self.clock)
         .init_resource::<ImpactMapControl>()
         .init_resource::<ImpactHistory>()
         .init_resource::<ImpactMapStatus>()
@@ -284,7 +389,7 @@ impl Plugin for ImpactMapPlugin {
         .add_message::<ImpactReportMessage>()
         .add_message::<RestartWorld>()
         .configure_sets(
-            FixedUpdate,
+            schedule,
             (
                 ImpactMapSystems::Prepare,
                 ImpactMapSystems::Step,
@@ -293,9 +398,9 @@ impl Plugin for ImpactMapPlugin {
                 .chain(),
         )
         .add_systems(Startup, spawn_entities)
-        .add_systems(FixedUpdate, prepare.in_set(ImpactMapSystems::Prepare))
-        .add_systems(FixedUpdate, step.in_set(ImpactMapSystems::Step))
-        .add_systems(FixedUpdate, writeback.in_set(ImpactMapSystems::Writeback));
+        .add_systems(schedule, prepare.in_set(ImpactMapSystems::Prepare))
+        .add_systems(schedule, step.in_set(ImpactMapSystems::Step))
+        .add_systems(schedule, writeback.in_set(ImpactMapSystems::Writeback));
     }
 }
 
@@ -352,7 +457,8 @@ fn prepare(
         let scenario = r.scenario.clone().unwrap_or_else(|| w.scenario.clone());
         let settings = r.settings.unwrap_or(w.settings);
         match RapierWorld::from_scenario(&scenario, settings) {
-            Ok(world) => {
+            Ok(mut world) => {
+                world.set_recording(false);
                 for e in &entities {
                     commands.entity(e).despawn();
                 }
@@ -381,19 +487,18 @@ fn prepare(
 
 fn step(
     mut w: ResMut<ImpactMapWorld>,
-    timestep: Res<ImpactMapTimestep>,
+    mut clock: ResMut<ImpactMapClock>,
+    time: Res<Time>,
     mut status: ResMut<ImpactMapStatus>,
     mut control: ResMut<ImpactMapControl>,
 ) {
     if !w.run_this_step {
         return;
     }
-    for _ in 0..timestep.physics_steps {
+    let steps = clock.take_steps(time.delta_secs_f64(), 1.0 / w.settings.physics_hz);
+    for _ in 0..steps {
         match w.world.step() {
-            Ok(reports) => {
-                w.pending.extend(reports);
-                status.physics_steps += 1;
-            }
+            Ok(_) => status.physics_steps += 1,
             Err(e) => {
                 // a diverged world stops: the error is kept and the app is paused (a restart clears it)
                 status.error = Some(e.to_string());
@@ -404,6 +509,8 @@ fn step(
             }
         }
     }
+    let reports = w.world.take_reports();
+    w.pending.extend(reports);
 }
 
 fn writeback(

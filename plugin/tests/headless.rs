@@ -3,9 +3,12 @@
 
 use bevy::prelude::*;
 use bevy_impact_map::{
-    ImpactHistory, ImpactMapPlugin, ImpactMapSystems, ImpactMapTimestep, ImpactReportMessage,
-    RobotLink,
+    ImpactHistory, ImpactMapPlugin, ImpactMapSystems, ImpactReportMessage, RobotLink,
 };
+
+/// The app's fixed rate in these tests (the plugin leaves `Time<Fixed>` alone): 4 ms per fixed step,
+/// i.e. exactly 16 physics periods of 250 µs on the plugin's clock.
+const FIXED_HZ: f64 = 250.0;
 use impact_map::rapier::{RapierSettings, RapierWorld};
 
 #[derive(Resource, Default)]
@@ -21,12 +24,12 @@ fn one_report_for_panda_type01_equal_to_the_rapier_integration() {
     app.add_plugins(MinimalPlugins)
         .add_plugins(ImpactMapPlugin::embedded("panda_type01").expect("embedded scenario"))
         .insert_resource(bevy::time::TimeUpdateStrategy::FixedTimesteps(1))
+        .insert_resource(Time::<Fixed>::from_hz(FIXED_HZ))
         .init_resource::<Received>()
         .add_systems(FixedUpdate, collect.after(ImpactMapSystems::Writeback));
     app.update(); // the first update has zero delta: no fixed step
-    let ts = *app.world().resource::<ImpactMapTimestep>();
     let sc = impact_map::assets::embedded_scenario("panda_type01").unwrap();
-    let fixed_steps = (sc.duration * ts.fixed_hz).round() as usize;
+    let fixed_steps = (sc.duration * FIXED_HZ).round() as usize;
     for _ in 0..fixed_steps {
         app.update();
     }
@@ -35,7 +38,8 @@ fn one_report_for_panda_type01_equal_to_the_rapier_integration() {
     assert_eq!(app.world().resource::<ImpactHistory>().0.len(), 1);
     // the same scenario in the Rapier integration alone
     let mut world = RapierWorld::from_scenario(&sc, RapierSettings::default()).unwrap();
-    let alone = world.run(sc.duration).unwrap();
+    world.run(sc.duration).unwrap();
+    let alone = world.take_reports();
     assert_eq!(alone.len(), 1);
     assert_eq!(
         got[0], alone[0],
@@ -73,7 +77,8 @@ fn pause_and_single_step() {
     let mut app = App::new();
     app.add_plugins(MinimalPlugins)
         .add_plugins(ImpactMapPlugin::embedded("panda_type01").expect("embedded scenario"))
-        .insert_resource(bevy::time::TimeUpdateStrategy::FixedTimesteps(1));
+        .insert_resource(bevy::time::TimeUpdateStrategy::FixedTimesteps(1))
+        .insert_resource(Time::<Fixed>::from_hz(FIXED_HZ));
     app.update();
     app.world_mut()
         .resource_mut::<bevy_impact_map::ImpactMapControl>()
@@ -114,6 +119,7 @@ fn a_bad_scenario_is_an_error_not_a_panic() {
     assert!(
         ImpactMapPlugin::from_file(std::path::Path::new("/nope/scenario.toml"))
             .unwrap_err()
+            .to_string()
             .contains("/nope/scenario.toml")
     );
     let sc = impact_map::assets::embedded_scenario("panda_type01").unwrap();
@@ -124,7 +130,8 @@ fn a_bad_scenario_is_an_error_not_a_panic() {
     assert!(
         ImpactMapPlugin::new(sc, bad)
             .unwrap_err()
-            .contains("does not divide")
+            .to_string()
+            .contains("not a whole number of base steps")
     );
 }
 
@@ -132,7 +139,8 @@ fn app_for(name: &str) -> App {
     let mut app = App::new();
     app.add_plugins(MinimalPlugins)
         .add_plugins(ImpactMapPlugin::embedded(name).expect("embedded scenario"))
-        .insert_resource(bevy::time::TimeUpdateStrategy::FixedTimesteps(1));
+        .insert_resource(bevy::time::TimeUpdateStrategy::FixedTimesteps(1))
+        .insert_resource(Time::<Fixed>::from_hz(FIXED_HZ));
     app.update();
     app
 }
@@ -197,7 +205,7 @@ fn restart_world_switches_scenarios_and_respawns_entities() {
         status
             .error
             .as_deref()
-            .is_some_and(|e| e.contains("does not divide")),
+            .is_some_and(|e| e.contains("not a whole number of base steps")),
         "{status:?}"
     );
     assert_eq!(status.restarts, 1);
@@ -237,7 +245,8 @@ fn every_teaching_torque_gain_runs_and_b_theta_follows_the_loop() {
         let mut sc = impact_map::assets::embedded_scenario("panda_type01").unwrap();
         sc.robot.actuators = sc.robot.actuators.with_torque_gain_scaled(factor).unwrap();
         let mut w = RapierWorld::from_scenario(&sc, RapierSettings::default()).unwrap();
-        let r = w.run(sc.duration).unwrap();
+        w.run(sc.duration).unwrap();
+        let r = w.take_reports();
         let norm = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
         let (l, rho, th) = (
             norm(&r[0].abs_error_deg_s.link),
@@ -264,7 +273,8 @@ fn divergence_pauses_and_a_restart_resumes() {
     let mut app = App::new();
     app.add_plugins(MinimalPlugins)
         .add_plugins(ImpactMapPlugin::new(bad, RapierSettings::default()).unwrap())
-        .insert_resource(bevy::time::TimeUpdateStrategy::FixedTimesteps(1));
+        .insert_resource(bevy::time::TimeUpdateStrategy::FixedTimesteps(1))
+        .insert_resource(Time::<Fixed>::from_hz(FIXED_HZ));
     app.update();
     app.update();
     let status = app.world().resource::<ImpactMapStatus>().clone();
@@ -293,4 +303,33 @@ fn divergence_pauses_and_a_restart_resumes() {
         (w.world.time() - 16.0 / 4000.0).abs() < 1e-12,
         "running again"
     );
+}
+
+/// The plugin keeps its own physics clock: it does not touch the app's `Time<Fixed>`, and in `Update`
+/// it steps the world by the frame's delta (regression: the plugin used to overwrite `Time<Fixed>`).
+#[test]
+fn the_plugin_leaves_time_fixed_alone_and_runs_in_a_chosen_schedule() {
+    let mut app = App::new();
+    app.add_plugins(MinimalPlugins).add_plugins(
+        ImpactMapPlugin::embedded("panda_type01")
+            .unwrap()
+            .in_schedule(Update),
+    );
+    let before = app.world().resource::<Time<Fixed>>().timestep();
+    app.insert_resource(bevy::time::TimeUpdateStrategy::ManualDuration(
+        std::time::Duration::from_millis(10),
+    ));
+    app.update();
+    app.update();
+    app.update();
+    assert_eq!(app.world().resource::<Time<Fixed>>().timestep(), before);
+    let w = app.world().resource::<bevy_impact_map::ImpactMapWorld>();
+    // the first update has zero delta; two updates of 10 ms = 80 periods of 250 µs
+    assert!(
+        (w.world.time() - 0.02).abs() < 1e-12,
+        "{} s after two 10 ms frames",
+        w.world.time()
+    );
+    assert!(bevy_impact_map::ImpactMapClock::new(f64::NAN, 10).is_err());
+    assert!(bevy_impact_map::ImpactMapClock::new(1.0, 0).is_err());
 }

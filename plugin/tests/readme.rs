@@ -1,14 +1,14 @@
-//! README's embedding snippet is `examples/embed_plugin.rs`, which `cargo test` compiles.
+//! README's embedding snippet is `plugin/examples/embed_plugin.rs`, which `cargo test` compiles.
 
 #[test]
 fn readme_embedding_snippet_is_the_compiled_example() {
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
     let readme = std::fs::read_to_string(root.join("README.md")).unwrap();
-    let example = std::fs::read_to_string(root.join("examples/embed_plugin.rs")).unwrap();
+    let example = std::fs::read_to_string(root.join("plugin/examples/embed_plugin.rs")).unwrap();
     let block = format!("```rust\n{}\n```", example.trim_end());
     assert!(
         readme.contains(&block),
-        "README.md must contain examples/embed_plugin.rs verbatim in a ```rust block"
+        "README.md must contain plugin/examples/embed_plugin.rs verbatim in a ```rust block"
     );
     let lines = example.lines().count();
     assert!(lines <= 22, "the snippet stays short ({lines} lines)");

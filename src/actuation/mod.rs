@@ -2,6 +2,10 @@
 
 mod params;
 mod sea;
+mod variant;
 
-pub use params::{ActuatorParams, DEFAULT_SENSOR_CUTOFF_HZ, DEFAULT_TORQUE_LOOP_HZ, JointActuator};
+pub use params::{
+    ActuatorError, ActuatorParams, DEFAULT_SENSOR_CUTOFF_HZ, DEFAULT_TORQUE_LOOP_HZ, JointActuator,
+};
 pub use sea::{ActuatorState, link_torque, motor_derivatives, torque_loop_update};
+pub use variant::{InertiaVariant, PerVariant};

@@ -6,6 +6,7 @@
 //! behaves as `B_θ θ̈ + τ + D K⁻¹ τ̇ = u` (eq 5), `B_θ = B_ρ (I + K_T)⁻¹`, so the motor appears with the
 //! smaller inertia `b_θ = b_ρ / (1 + k_T)`.
 
+use super::InertiaVariant;
 use nalgebra::DVector;
 
 /// Default torque-sensor low-pass cut-off [Hz] (the paper's Sec. III: 300 Hz).
@@ -48,10 +49,28 @@ impl JointActuator {
         2.0 * std::f64::consts::PI * self.sensor_cutoff_hz * (tau - tau_measured)
     }
 
+    /// The motor inertia that variant `v` adds to `M` on this joint [kg·m²]: 0, `b_ρ` or `b_θ`.
+    pub fn inertia_of(&self, v: InertiaVariant) -> f64 {
+        match v {
+            InertiaVariant::Link => 0.0,
+            InertiaVariant::MotorRho => self.motor_inertia,
+            InertiaVariant::MotorTheta => self.apparent_inertia,
+        }
+    }
+
     /// Derivative torque gain `k_S = k_T d / k` [s], eq (4).
     pub fn derivative_gain(&self) -> f64 {
         self.torque_gain * self.damping / self.stiffness
     }
+}
+
+/// An actuator operation with an argument out of range.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum ActuatorError {
+    /// A torque-gain factor that is negative or not finite.
+    #[error("torque-gain factor {0}: must be finite and >= 0")]
+    TorqueGainFactor(f64),
 }
 
 /// The actuators of all joints, in the model's joint order.
@@ -76,6 +95,13 @@ impl ActuatorParams {
             self.joints.iter().map(|j| j.apparent_inertia),
         )
     }
+    /// Diagonal of the motor inertia that variant `v` adds to `M` (zero, `B_ρ` or `B_θ`) [kg·m²].
+    pub fn motor_inertia(&self, v: InertiaVariant) -> DVector<f64> {
+        DVector::from_iterator(
+            self.joints.len(),
+            self.joints.iter().map(|j| j.inertia_of(v)),
+        )
+    }
     /// Diagonal of `K` [N·m/rad].
     pub fn stiffness(&self) -> DVector<f64> {
         DVector::from_iterator(self.joints.len(), self.joints.iter().map(|j| j.stiffness))
@@ -92,11 +118,9 @@ impl ActuatorParams {
     /// The same actuators with every torque-loop gain scaled, `k_T ← factor · k_T`, and the apparent
     /// inertia that follows from eq (5), `b_θ = b_ρ / (1 + k_T)`. `factor = 0` switches the torque loop
     /// off (`b_θ = b_ρ`); `K_S = K_T D K⁻¹` follows `k_T`. Errors on a negative or non-finite factor.
-    pub fn with_torque_gain_scaled(&self, factor: f64) -> Result<ActuatorParams, String> {
+    pub fn with_torque_gain_scaled(&self, factor: f64) -> Result<ActuatorParams, ActuatorError> {
         if !(factor.is_finite() && factor >= 0.0) {
-            return Err(format!(
-                "torque-gain factor {factor}: must be finite and >= 0"
-            ));
+            return Err(ActuatorError::TorqueGainFactor(factor));
         }
         let mut out = self.clone();
         for j in &mut out.joints {

@@ -6,10 +6,11 @@ use super::{
     AnteMethod, DetectError, DetectedImpact, DetectorSettings, GroundTruthError,
     GroundTruthSettings, JointRecording, detect_impact, ground_truth, nonlinear_velocity_fit,
 };
-use crate::model::Robot;
 use crate::predictor::{
-    self, Contact, InertiaVariant, PredictError, PredictorData, PredictorSettings,
+    self, Contact, InertiaVariant, PredictError, PredictorData, PredictorSettings, compare_jump,
+    predict_variants,
 };
+use crate::robot::Robot;
 use nalgebra::{DVector, Unit, Vector3};
 use serde::{Deserialize, Serialize};
 
@@ -116,11 +117,6 @@ pub fn predict_variant(
     )
 }
 
-/// Per-joint `|a − b|` in °/s.
-pub fn abs_error_deg_s(a: &DVector<f64>, b: &DVector<f64>) -> Vec<f64> {
-    (a - b).iter().map(|e| e.abs().to_degrees()).collect()
-}
-
 /// Analyse one recording against `robot` for a surface with unit normal `normal`, with every inertia
 /// variant for each friction coefficient in `mus`.
 pub fn analyze(
@@ -144,16 +140,29 @@ pub fn analyze(
             Ok(v) => (Some(v.iter().copied().collect()), None),
             Err(e) => (None, Some(e.to_string())),
         };
-    let mut data = PredictorData::new(robot);
+    let mut data = PredictorData::new(robot)?;
+    let contact = Contact::end_effector(robot, *normal);
     let mut predictions = Vec::new();
     for &mu in mus {
+        let settings = PredictorSettings {
+            mu,
+            ..Default::default()
+        };
+        let p = predict_variants(
+            &robot.model,
+            &mut data,
+            &gt.q,
+            &gt.qdot_minus,
+            &contact,
+            &settings,
+        )?;
+        let cmp = compare_jump(&gt.qdot_minus, &p.qdot_plus, &gt.qdot_plus);
         for inertia in InertiaVariant::ALL {
-            let p = predict_variant(robot, &mut data, &gt.q, &gt.qdot_minus, normal, inertia, mu)?;
             predictions.push(VariantResult {
                 inertia,
                 mu,
-                abs_error_deg_s: abs_error_deg_s(&gt.qdot_plus, &p),
-                qdot_plus: p.iter().copied().collect(),
+                qdot_plus: p.qdot_plus[inertia].iter().copied().collect(),
+                abs_error_deg_s: cmp.abs_error_deg_s[inertia].clone(),
             });
         }
     }

@@ -2,8 +2,8 @@
 //! over chosen recordings, by a bounded golden-section search, plus the error curve over a grid.
 
 use super::{ImpactAnalysis, abs_error_deg_s, predict_variant};
-use crate::model::Robot;
 use crate::predictor::{InertiaVariant, PredictError, PredictorData};
+use crate::robot::Robot;
 use nalgebra::{DVector, Unit, Vector3};
 use serde::Serialize;
 
@@ -26,7 +26,7 @@ pub fn mean_error_at(
     inertia: InertiaVariant,
     mu: f64,
 ) -> Result<f64, PredictError> {
-    let mut data = PredictorData::new(robot);
+    let mut data = PredictorData::new(robot)?;
     let (mut sum, mut k) = (0.0, 0usize);
     for a in analyses {
         let q = DVector::from_column_slice(&a.q);

@@ -6,30 +6,27 @@
 mod compare;
 mod detector;
 mod friction_id;
-mod gross_velocity;
 mod ground_truth;
-mod plots;
-mod polyfit;
+pub mod plots;
 mod record;
 mod tables;
 mod velocity_fit;
 
+pub use crate::fit::{
+    DEFAULT_FIT_DEGREE, DEFAULT_FIT_WINDOW, FitError, PolynomialFit, fit_polynomial, gross_velocity,
+};
+pub use crate::predictor::abs_error_deg_s;
 pub use compare::{
-    AnalysisError, AnalysisSettings, ImpactAnalysis, VariantResult, abs_error_deg_s, analyze,
-    predict_variant,
+    AnalysisError, AnalysisSettings, ImpactAnalysis, VariantResult, analyze, predict_variant,
 };
 pub use detector::{
     DetectError, DetectedImpact, DetectorSettings, central_accelerations, detect_impact,
 };
 pub use friction_id::{FrictionIdentification, identify_friction, mean_error_at};
-pub use gross_velocity::{DEFAULT_FIT_DEGREE, DEFAULT_FIT_WINDOW, gross_velocity};
 pub use ground_truth::{
     AnteMethod, GroundTruth, GroundTruthError, GroundTruthSettings, ground_truth,
 };
-pub use plots::{
-    LiveImpact, PlotError, draw_live_velocities, joint_color, plot_impact, plot_type_means,
-};
-pub use polyfit::{FitError, PolynomialFit, fit_polynomial};
+pub use plots::{PlotError, joint_color, plot_impact, plot_type_means, register_font};
 pub use record::{JointRecording, MIN_SAMPLES, RecordingError, TIME_STEP_TOLERANCE};
 pub use tables::{
     Better, ComparisonTable, ExperimentType, HIGHLIGHT_DEG_S, TableRow, Variant, compare,

@@ -5,7 +5,7 @@
 //! better value is bold.
 
 use super::ImpactAnalysis;
-use crate::predictor::InertiaVariant;
+use crate::actuation::InertiaVariant;
 use serde::{Deserialize, Serialize};
 use std::fmt::Write;
 
@@ -17,6 +17,9 @@ pub const HIGHLIGHT_DEG_S: f64 = 1.0;
 pub struct ExperimentType {
     /// Name, e.g. `type 1`.
     pub name: String,
+    /// The experiment type's number in Table II, when it has one.
+    #[serde(default)]
+    pub number: Option<u32>,
     /// One analysis per repetition.
     pub analyses: Vec<ImpactAnalysis>,
 }
@@ -182,7 +185,7 @@ pub fn table_iv(types: &[ExperimentType], mu: f64) -> ComparisonTable {
             inertia: InertiaVariant::MotorTheta,
             mu: 0.0,
         },
-        ["mu 0.3", "mu 0"],
+        [&format!("mu {mu}"), "mu 0"],
     )
 }
 
@@ -245,5 +248,19 @@ impl ComparisonTable {
             }
         }
         (a, b)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Regression: `table_iv` printed "mu 0.3" whatever μ was passed.
+    #[test]
+    fn table_iv_labels_follow_mu() {
+        let t = table_iv(&[], 0.25);
+        assert_eq!(t.labels, ["mu 0.25".to_string(), "mu 0".to_string()]);
+        assert_eq!(t.first.mu, 0.25);
+        assert!(t.title.contains("mu = 0.25"));
     }
 }

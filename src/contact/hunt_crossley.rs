@@ -50,25 +50,43 @@ impl HuntCrossley {
     }
 
     /// Whether the parameters are physical (finite, `k_c > 0`, `d_c ≥ 0`, `η ≥ 1`).
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), ContactLawError> {
+        let bad = |parameter: &'static str, value: f64, expected: &'static str| {
+            Err(ContactLawError {
+                parameter,
+                value,
+                expected,
+            })
+        };
         if !(self.stiffness.is_finite() && self.stiffness > 0.0) {
-            return Err(format!(
-                "contact stiffness k_c = {} must be finite and > 0 [N/m^eta]",
-                self.stiffness
-            ));
+            return bad(
+                "stiffness k_c",
+                self.stiffness,
+                "must be finite and > 0 [N/m^eta]",
+            );
         }
         if !(self.damping.is_finite() && self.damping >= 0.0) {
-            return Err(format!(
-                "contact damping d_c = {} must be finite and >= 0 [N s/m^(eta+1)]",
-                self.damping
-            ));
+            return bad(
+                "damping d_c",
+                self.damping,
+                "must be finite and >= 0 [N s/m^(eta+1)]",
+            );
         }
         if !(self.exponent.is_finite() && self.exponent >= 1.0) {
-            return Err(format!(
-                "contact exponent eta = {} must be finite and >= 1",
-                self.exponent
-            ));
+            return bad("exponent eta", self.exponent, "must be finite and >= 1");
         }
         Ok(())
     }
+}
+
+/// A contact-law parameter out of range.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("contact {parameter} = {value} {expected}")]
+pub struct ContactLawError {
+    /// The parameter, e.g. `stiffness k_c`.
+    pub parameter: &'static str,
+    /// Its value.
+    pub value: f64,
+    /// The valid range.
+    pub expected: &'static str,
 }

@@ -1,10 +1,13 @@
 //! Continuous contact laws for the simulator: the exponentially-extended Hunt–Crossley normal force of
-//! eq (6), a regularised Coulomb tangential force, and the sphere–plate geometry (parry3d-f64).
+//! eq (6), a regularised Coulomb tangential force, the sphere–plate geometry (parry3d-f64) and the
+//! end-effector sphere of a robot against the plate.
 
+mod end_effector;
 mod friction;
 mod hunt_crossley;
 mod plate;
 
+pub use end_effector::{EndEffectorContact, end_effector_contact, point_velocity, sphere_centre};
 pub use friction::RegularizedCoulomb;
-pub use hunt_crossley::HuntCrossley;
+pub use hunt_crossley::{ContactLawError, HuntCrossley};
 pub use plate::{Plate, PlateContact};

@@ -7,9 +7,10 @@
 //! Task-space inverse dynamics on the rigid model (8) with `M_θ = M + B_θ`:
 //! `ẍ_c = ẍ_d + K_d (ẋ_d − ẋ) + K_p (x_d − x)`, `q̈_c = J_task⁻¹ (ẍ_c − J̇ q̇)`, `u = M_θ q̈_c + h(q, q̇)`.
 
-use crate::dynamics::{self, Data, InputError};
-use crate::model::Robot;
-use crate::predictor::InertiaVariant;
+use super::ControlError;
+use crate::actuation::InertiaVariant;
+use crate::dynamics::{self, Data};
+use crate::robot::Robot;
 use nalgebra::{DVector, Matrix3, Vector3};
 
 /// What the controller does once the tip has hit the surface.
@@ -63,7 +64,12 @@ impl LineApproach {
         kp: f64,
         kd: f64,
         after_impact: AfterImpact,
-    ) -> Result<Self, InputError> {
+    ) -> Result<Self, ControlError> {
+        if robot.model.nv() != 3 {
+            return Err(ControlError::NotPlanar {
+                joints: robot.model.nv(),
+            });
+        }
         let mut data = Data::new(&robot.model);
         dynamics::forward_kinematics(&robot.model, &mut data, q0)?;
         let start = dynamics::frame_pose(&robot.model, &data, robot.contact.frame)
@@ -114,8 +120,11 @@ impl LineApproach {
         qdot: &DVector<f64>,
         impact_time: Option<f64>,
         u: &mut DVector<f64>,
-    ) -> Result<(), InputError> {
+    ) -> Result<(), ControlError> {
         let model = &robot.model;
+        if model.nv() != 3 || q.len() != 3 || qdot.len() != 3 || u.len() != 3 {
+            return Err(ControlError::NotPlanar { joints: model.nv() });
+        }
         if impact_time.is_some() && self.after_impact == AfterImpact::Gravity {
             u.copy_from(dynamics::gravity_torques(model, &mut self.data, q)?);
             return Ok(());
@@ -160,18 +169,17 @@ impl LineApproach {
             1.0,
         );
         let rhs = Vector3::new(a_cmd.x - bias_lin.x, a_cmd.z - bias_lin.z, phi_cmd);
-        let qdd = jt.lu().solve(&rhs).unwrap_or_else(Vector3::zeros);
+        let qdd = jt
+            .lu()
+            .solve(&rhs)
+            .filter(|x| x.iter().all(|v| v.is_finite()))
+            .ok_or(ControlError::SingularTask { time: t })?;
         // u = (M + B) q̈_c + h(q, q̇), B = B_θ by default
         let h = dynamics::bias_forces(model, &mut self.data, q, qdot)?;
         let h = Vector3::new(h[0], h[1], h[2]);
         let m = dynamics::crba(model, &mut self.data, q)?;
         for i in 0..3 {
-            let a = &robot.actuators.joints[i];
-            let b = match self.model_inertia {
-                InertiaVariant::Link => 0.0,
-                InertiaVariant::MotorRho => a.motor_inertia,
-                InertiaVariant::MotorTheta => a.apparent_inertia,
-            };
+            let b = robot.actuators.joints[i].inertia_of(self.model_inertia);
             u[i] = h[i] + b * qdd[i] + (0..3).map(|j| m[(i, j)] * qdd[j]).sum::<f64>();
         }
         Ok(())

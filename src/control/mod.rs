@@ -17,7 +17,31 @@ pub use line_approach::{AfterImpact, LineApproach};
 pub use virtual_force::VirtualForce;
 
 use crate::dynamics::InputError;
-use crate::model::Robot;
+
+/// Why a controller cannot produce a command.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum ControlError {
+    /// A state vector of the wrong length or not finite.
+    #[error(transparent)]
+    Input(#[from] InputError),
+    /// The line-approach controller is for planar 3-joint robots.
+    #[error(
+        "the line_approach controller is for planar 3-joint robots; this robot has {joints} joints"
+    )]
+    NotPlanar {
+        /// Joints of the robot.
+        joints: usize,
+    },
+    /// The task Jacobian (tip x, tip z, orientation) is singular: no joint acceleration realises the
+    /// commanded task acceleration.
+    #[error("t = {time:.6} s: the line-approach task Jacobian is singular at this configuration")]
+    SingularTask {
+        /// Time [s].
+        time: f64,
+    },
+}
+use crate::robot::Robot;
 use nalgebra::DVector;
 
 /// Default control rate [Hz] (the Franka control interface runs at 1 kHz).
@@ -45,9 +69,9 @@ impl Controller {
         qdot: &DVector<f64>,
         impact_time: Option<f64>,
         u: &mut DVector<f64>,
-    ) -> Result<(), InputError> {
+    ) -> Result<(), ControlError> {
         match self {
-            Controller::VirtualForce(c) => c.torque(robot, t, q, u),
+            Controller::VirtualForce(c) => Ok(c.torque(robot, t, q, u)?),
             Controller::LineApproach(c) => c.torque(robot, t, q, qdot, impact_time, u),
             Controller::Passive => {
                 u.fill(0.0);

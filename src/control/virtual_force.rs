@@ -3,7 +3,7 @@
 //! `u = g(q) + J_EE(q)ᵀ F` for `t < duration`, `u = g(q)` after.
 
 use crate::dynamics::{self, Data, InputError};
-use crate::model::Robot;
+use crate::robot::Robot;
 use nalgebra::{DVector, Vector3};
 
 /// Virtual-force push.

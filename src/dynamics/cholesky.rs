@@ -18,7 +18,7 @@ pub fn factor_in_place(a: &mut DMatrix<f64>) -> bool {
         for k in 0..j {
             d -= s[k * n + j] * s[k * n + j];
         }
-        if d <= 0.0 || d.is_nan() {
+        if !(d > 0.0 && d.is_finite()) {
             return false;
         }
         let d = d.sqrt();

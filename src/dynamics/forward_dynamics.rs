@@ -1,9 +1,9 @@
 //! Forward dynamics `q̈ = M(q)⁻¹ (τ − h(q, q̇))` of the rigid link side (Featherstone 2008, ch. 6:
-//! CRBA + RNEA + Cholesky), allocation-free: the factorisation ([`cholesky`](super::cholesky)) reuses a
-//! buffer of [`Data`].
+//! CRBA + RNEA + Cholesky), allocation-free: the crate's own factorisation
+//! ([`cholesky`](super::cholesky)) works in a buffer of [`Data`].
 
 use super::{
-    Data, InputError, check_vector, crba::crba_after_kinematics,
+    Data, InputError, check_vector, cholesky, crba::crba_after_kinematics,
     kinematics::forward_kinematics_unchecked, rnea::rnea_after_kinematics,
 };
 use crate::model::Model;
@@ -26,13 +26,15 @@ pub fn forward_dynamics<'a>(
     rnea_after_kinematics(model, data, qdot, None, true);
     data.qddot.copy_from(tau);
     data.qddot -= &data.tau;
-    let mut buf = std::mem::take(&mut data.chol);
-    buf.copy_from(&data.mass_matrix);
-    // M is symmetric positive definite for a valid model (positive masses, PD inertias); Cholesky
-    // cannot fail then.
-    let chol =
-        nalgebra::Cholesky::new(buf).expect("M(q) is positive definite for a validated model");
-    chol.solve_mut(&mut data.qddot);
-    data.chol = chol.unpack_dirty();
+    data.chol.copy_from(&data.mass_matrix);
+    // M is symmetric positive definite for a valid model (positive masses, PD inertias); extreme values
+    // (1e308 kg) can still break it numerically: an error, not a panic.
+    if !cholesky::factor_in_place(&mut data.chol) {
+        return Err(InputError::MassMatrixNotPositiveDefinite);
+    }
+    cholesky::solve_in_place(&data.chol, &mut data.qddot);
+    if !data.qddot.iter().all(|x| x.is_finite()) {
+        return Err(InputError::NonFiniteResult { what: "qddot" });
+    }
     Ok(&data.qddot)
 }

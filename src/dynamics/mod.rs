@@ -22,7 +22,7 @@ mod forward_dynamics;
 pub mod jacobian;
 pub mod kinematics;
 pub(crate) mod rnea;
-pub mod spatial;
+pub use crate::spatial;
 
 pub use crba::crba;
 pub use data::Data;
@@ -35,10 +35,21 @@ pub use rnea::{bias_forces, gravity_torques, rnea};
 use crate::model::Model;
 use nalgebra::DVector;
 
-/// A vector argument of the wrong length, or with a non-finite entry.
+/// A vector argument of the wrong length, or with a non-finite entry, or inputs for which `M(q)` is
+/// not numerically positive definite.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]
 pub enum InputError {
+    /// `M(q)` could not be factored: masses or inertias so extreme (e.g. 1e308 kg) that the matrix is
+    /// not numerically positive definite.
+    #[error("M(q) is not numerically positive definite (extreme masses or inertias in the model)")]
+    MassMatrixNotPositiveDefinite,
+    /// The result overflowed (inputs or model values so large that `M`, `h` or `q̈` are not finite).
+    #[error("{what} is not finite: the inputs or the model's masses are too large for f64")]
+    NonFiniteResult {
+        /// The quantity, e.g. `qddot`.
+        what: &'static str,
+    },
     /// Wrong length.
     #[error("{what} has {got} entries, the model has {expected} joints")]
     Length {

@@ -1,6 +1,6 @@
-//! The immutable robot [`Model`] (kinematic tree, inertias, limits, frames, geometry) and the
-//! [`Robot`] (a model plus actuator parameters and the end-effector contact), loaded from a URDF and
-//! a robot file.
+//! The immutable robot [`Model`] (kinematic tree, inertias, limits, frames, geometry), loaded from a
+//! URDF. The robot (a model plus actuators and the end-effector contact) is one layer up, in
+//! [`crate::robot`].
 //!
 //! Bodies and joints share one index: body `i` is moved by joint `i`, which is also the index of the
 //! joint's coordinate in `q`. Indices are depth-first from the root, children in the order their joints
@@ -10,11 +10,9 @@
 //! addressable as a [`Frame`].
 
 mod error;
-mod robot;
 mod urdf;
 
-pub use error::{ModelError, RobotFileError};
-pub use robot::{ContactSpec, Robot};
+pub use error::ModelError;
 pub use urdf::{from_urdf_file, from_urdf_str};
 
 use nalgebra::{IsometryMatrix3, Matrix3, Unit, Vector3};

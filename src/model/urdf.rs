@@ -10,7 +10,7 @@ use super::{
     Body, Frame, Geometry, Joint, JointKind, JointLimits, Model, ModelError, STANDARD_GRAVITY,
     Shape,
 };
-use crate::dynamics::spatial::SpatialInertia;
+use crate::spatial::SpatialInertia;
 use nalgebra::{IsometryMatrix3, Matrix3, Rotation3, Translation3, Unit, Vector3};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};

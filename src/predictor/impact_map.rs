@@ -71,8 +71,9 @@ pub fn predict<'a>(
 
     // Cholesky M_θ = L Lᵀ into the reusable buffer (M_θ is SPD: M is, and B ≥ 0).
     data.chol.copy_from(&out.mass_matrix);
-    let ok = cholesky::factor_in_place(&mut data.chol);
-    assert!(ok, "M_theta is positive definite for a validated model");
+    if !cholesky::factor_in_place(&mut data.chol) {
+        return Err(PredictError::NotPositiveDefinite);
+    }
 
     // z₀ = L⁻¹ J_Nᵀ; the frictionless inverse effective mass J_N M⁻¹ J_Nᵀ = |z₀|² scales every
     // Delassus term.

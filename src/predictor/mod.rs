@@ -22,14 +22,20 @@
 //!
 //! All functions are allocation-free except [`predict_multi`].
 
+mod compare;
 mod impact_map;
 mod multi_contact;
 
+pub use compare::{
+    JumpComparison, VariantPredictions, abs_error_deg_s, compare_jump, predict_variants,
+};
 pub use impact_map::predict;
 pub use multi_contact::{MultiContactPrediction, predict_multi};
 
+pub use crate::actuation::{InertiaVariant, PerVariant};
 use crate::dynamics::{Data, InputError};
-use crate::model::{Model, Robot};
+use crate::model::Model;
+use crate::robot::Robot;
 use nalgebra::{DMatrix, DVector, Unit, Vector3};
 use serde::{Deserialize, Serialize};
 
@@ -45,44 +51,6 @@ pub const DELASSUS_RELATIVE_TOLERANCE: f64 = 1e-6;
 /// Frictionless inverse effective mass `J_N M_θ⁻¹ J_Nᵀ` [1/kg] below which the contact is singular
 /// (the normal direction cannot be moved: effective mass above 10⁹ kg).
 pub const SINGULAR_INVERSE_MASS: f64 = 1e-9;
-
-/// Which inertia the impact map uses as `M_θ` in eqs (9)–(16).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default, Hash)]
-#[serde(rename_all = "snake_case")]
-pub enum InertiaVariant {
-    /// `M(q)`: the link-side inertia only (the earlier rigid predictor, ref. [1]).
-    Link,
-    /// `M(q) + B_ρ`: with the physical motor inertia.
-    #[serde(rename = "rho")]
-    MotorRho,
-    /// `M(q) + B_θ`: with the apparent motor inertia under torque control (the paper's).
-    #[default]
-    #[serde(rename = "theta")]
-    MotorTheta,
-}
-
-impl InertiaVariant {
-    /// All three variants, in the order `M`, `M + B_ρ`, `M + B_θ`.
-    pub const ALL: [InertiaVariant; 3] = [
-        InertiaVariant::Link,
-        InertiaVariant::MotorRho,
-        InertiaVariant::MotorTheta,
-    ];
-
-    /// Short name: `link`, `rho`, `theta`.
-    pub fn name(self) -> &'static str {
-        match self {
-            InertiaVariant::Link => "link",
-            InertiaVariant::MotorRho => "rho",
-            InertiaVariant::MotorTheta => "theta",
-        }
-    }
-
-    /// Parse `link`, `rho` or `theta`.
-    pub fn parse(s: &str) -> Option<Self> {
-        Self::ALL.into_iter().find(|v| v.name() == s)
-    }
-}
 
 /// Tangential impulse law.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
@@ -283,6 +251,22 @@ pub enum PredictError {
     /// A combination of settings that is not supported.
     #[error("unsupported: {0}")]
     Unsupported(&'static str),
+    /// A motor-inertia entry below zero.
+    #[error("{name}[{joint}] = {value} kg m^2: a motor inertia must be >= 0")]
+    NegativeMotorInertia {
+        /// `b_rho` or `b_theta`.
+        name: &'static str,
+        /// Joint index.
+        joint: usize,
+        /// The value.
+        value: f64,
+    },
+    /// `M_θ` could not be factored (values so large or small that it is not numerically positive
+    /// definite, e.g. a link mass of 1e308 kg).
+    #[error(
+        "M_theta is not numerically positive definite at this configuration (check the masses and motor inertias)"
+    )]
+    NotPositiveDefinite,
     /// Too many simultaneous contacts for the exact enumeration.
     #[error("multi-contact: {got} contacts given, at most {max} supported")]
     TooManyContacts {
@@ -347,25 +331,34 @@ pub struct PredictorData {
 }
 
 impl PredictorData {
-    /// Workspace for a robot (takes `B_ρ`, `B_θ` from its actuators).
-    pub fn new(robot: &Robot) -> Self {
+    /// Workspace for a robot (takes `B_ρ`, `B_θ` from its actuators). Errors when the actuators do
+    /// not match the model (a hand-built [`Robot`]).
+    pub fn new(robot: &Robot) -> Result<Self, PredictError> {
         Self::with_motor_inertias(
             &robot.model,
             robot.actuators.b_rho(),
             robot.actuators.b_theta(),
         )
-        .expect("a validated robot has one positive actuator per joint")
     }
 
-    /// Workspace for a bare model with given motor-inertia diagonals [kg·m²] (zeros for a rigid robot).
+    /// Workspace for a bare model with given motor-inertia diagonals [kg·m²] (zeros for a rigid
+    /// robot). Each entry must be finite and ≥ 0 (`M + B` must stay positive definite).
     pub fn with_motor_inertias(
         model: &Model,
         b_rho: DVector<f64>,
         b_theta: DVector<f64>,
-    ) -> Result<Self, InputError> {
+    ) -> Result<Self, PredictError> {
         let n = model.nv();
-        crate::dynamics::check_vector(model, "b_rho", &b_rho)?;
-        crate::dynamics::check_vector(model, "b_theta", &b_theta)?;
+        for (name, b) in [("b_rho", &b_rho), ("b_theta", &b_theta)] {
+            crate::dynamics::check_vector(model, name, b)?;
+            if let Some(j) = b.iter().position(|x| *x < 0.0) {
+                return Err(PredictError::NegativeMotorInertia {
+                    name,
+                    joint: j,
+                    value: b[j],
+                });
+            }
+        }
         Ok(Self {
             dynamics: Data::new(model),
             b_rho,

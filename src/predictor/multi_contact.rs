@@ -81,8 +81,7 @@ pub fn predict_multi(
     crba_after_kinematics(model, &mut data.dynamics);
     let mut mass = data.dynamics.mass_matrix.clone();
     add_motor_inertia(&mut mass, settings.inertia, &data.b_rho, &data.b_theta);
-    let chol =
-        nalgebra::Cholesky::new(mass).expect("M_theta is positive definite for a validated model");
+    let chol = nalgebra::Cholesky::new(mass).ok_or(PredictError::NotPositiveDefinite)?;
 
     let mut jn = DMatrix::zeros(m, nv);
     let mut jtilde = DMatrix::zeros(m, nv);

@@ -6,7 +6,8 @@
 //! * The multibody is built from our [`Model`](crate::Model), not from a second URDF parse: one link per
 //!   moving joint, joint frames at the URDF origins, exact link mass properties from the model (colliders
 //!   carry no density), colliders from the URDF collision geometry, a fixed base, no contact between
-//!   links of the robot. The plate is a fixed cuboid with the scenario's friction μ and restitution 0.
+//!   links of the robot (`build.rs`). The plate is a fixed cuboid with the scenario's friction μ and the
+//!   settings' restitution (default 0).
 //! * Joints: the link side is driven by the spring-damper `τ_J = K(θ − q) + D(θ̇ − q̇)` applied as a
 //!   joint torque (equal and opposite torques about the joint axis on child and parent link), the motor
 //!   side `(θ, θ̇, τ_m)` is integrated by our actuation code with the eq (4b) torque loop at its rate and
@@ -14,19 +15,27 @@
 //!   damping (0.1) is removed. Why torques and not Rapier's force-based motors retargeted to `(θ, θ̇)`:
 //!   the motor is an implicit PD whose force is not observable before the solve, while eq (3) needs the
 //!   joint torque the link feels; explicit torques keep both sides consistent, and the energy test
-//!   (`tests/rapier.rs`) shows the explicit coupling is stable and conservative at 4 kHz.
+//!   (`tests/rapier.rs`) shows the explicit coupling is stable and conservative at 4 kHz (`coupling.rs`).
 //! * Contact: Rapier's own solver (rigid, inelastic, Coulomb μ) or the exponentially-extended
 //!   Hunt–Crossley law (6) applied as a force with Rapier's contact for that pair dropped by a
 //!   [`PhysicsHooks`](rapier3d_f64::pipeline::PhysicsHooks) filter; the latter is stepped in sub-steps of
-//!   12.5 µs near and in contact, as the simulator does.
+//!   12.5 µs near and in contact, as the simulator does (`contact.rs`).
+//! * Rates: the torque loop, the controller (the scenario's `control_hz`) and the recorder (`record_hz`)
+//!   fall on physics periods by the simulator's [`RateSchedule`](crate::sim::schedule::RateSchedule);
+//!   the divergence bound is the scenario's `max_speed`. [`RapierWorld::step`] returns the same
+//!   [`Stop`](crate::sim::Stop) events as the simulator.
 //! * [`ImpactMonitor`]: at each contact start, capture `q`, `q̇⁻`, contact point and normal, predict with
 //!   `M`, `M + B_ρ`, `M + B_θ` (μ of the pair), sample 100 ms, fit the gross post-impact velocity with
 //!   the analysis module's cubic and emit an [`ImpactReport`].
 //!
 //! All conversions between nalgebra and glam go through [`crate::convert`].
 
+mod build;
+mod contact;
+mod coupling;
 mod monitor;
 mod world;
 
-pub use monitor::{ImpactMonitor, ImpactReport, PerVariant};
-pub use world::{ContactMode, ContactState, RapierError, RapierSettings, RapierWorld};
+pub use contact::ContactState;
+pub use monitor::{DEBOUNCE_S, ImpactMonitor, ImpactReport, MAX_FAILURES, MonitorError, SAMPLE_S};
+pub use world::{ContactMode, RapierError, RapierSettings, RapierWorld};

@@ -6,9 +6,12 @@
 //! [`DEBOUNCE_S`] of the end of the previous contact (contact chatter of a resting sphere), is not a new
 //! impact.
 
-use crate::analysis::{DEFAULT_FIT_DEGREE, DEFAULT_FIT_WINDOW, gross_velocity};
-use crate::model::Robot;
-use crate::predictor::{self, Contact, InertiaVariant, PredictorData, PredictorSettings};
+use crate::fit::{DEFAULT_FIT_DEGREE, DEFAULT_FIT_WINDOW, FitError, gross_velocity};
+use crate::predictor::{
+    Contact, PerVariant, PredictError, PredictorData, PredictorSettings, compare_jump,
+    predict_variants,
+};
+use crate::robot::Robot;
 use nalgebra::{DVector, Unit, Vector3};
 use serde::Serialize;
 
@@ -16,17 +19,8 @@ use serde::Serialize;
 pub const DEBOUNCE_S: f64 = 0.01;
 /// Sampling period of the monitor [s] (the Franka's 1 kHz interface).
 pub const SAMPLE_S: f64 = 1e-3;
-
-/// One vector per inertia variant, `M`, `M + B_ρ`, `M + B_θ`.
-#[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct PerVariant {
-    /// `M`.
-    pub link: Vec<f64>,
-    /// `M + B_ρ`.
-    pub rho: Vec<f64>,
-    /// `M + B_θ`.
-    pub theta: Vec<f64>,
-}
+/// Failures kept by the monitor (the oldest are dropped beyond this).
+pub const MAX_FAILURES: usize = 64;
 
 /// What the engine did at an impact and what the refined impact map predicted (velocities in rad/s).
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -42,15 +36,39 @@ pub struct ImpactReport {
     /// Ante-impact joint velocity [rad/s].
     pub qdot_minus: Vec<f64>,
     /// Predictions per variant [rad/s].
-    pub predicted_qdot_plus: PerVariant,
+    pub predicted_qdot_plus: PerVariant<Vec<f64>>,
     /// Gross post-impact velocity of the engine's response (cubic over 100 ms) [rad/s].
     pub simulated_qdot_plus: Vec<f64>,
     /// Per-joint absolute error of each prediction, eq (17) [°/s].
-    pub abs_error_deg_s: PerVariant,
+    pub abs_error_deg_s: PerVariant<Vec<f64>>,
+    /// `|q̇⁺_pred − q̇⁺_sim| / |q̇⁺_sim − q̇⁻|` per variant [-].
+    pub relative_error: PerVariant<f64>,
     /// Friction coefficient of the pair, used in the predictions.
     pub mu: f64,
-    /// Predicted normal impulse `Λ_N` of the impact (eqs 12–13) per variant `[M, M + B_ρ, M + B_θ]` [N·s].
-    pub predicted_normal_impulse: [f64; 3],
+    /// Predicted normal impulse `Λ_N` of the impact (eqs 12–13) per variant [N·s].
+    pub predicted_normal_impulse: PerVariant<f64>,
+}
+
+/// Why an impact produced no report (kept by the monitor, never dropped silently).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum MonitorError {
+    /// The refined map failed at the ante-impact state (e.g. a singular contact).
+    #[error("impact at t = {time:.6} s: prediction failed: {source}")]
+    Predict {
+        /// Contact start [s].
+        time: f64,
+        /// The predictor's error.
+        source: PredictError,
+    },
+    /// The gross post-impact velocity could not be fitted.
+    #[error("impact at t = {time:.6} s: fit of the gross velocity failed: {source}")]
+    Fit {
+        /// Contact start [s].
+        time: f64,
+        /// The fit's error.
+        source: FitError,
+    },
 }
 
 struct Pending {
@@ -59,8 +77,8 @@ struct Pending {
     qdot_minus: DVector<f64>,
     point: Vector3<f64>,
     normal: Vector3<f64>,
-    predicted: Vec<DVector<f64>>,
-    impulse: [f64; 3],
+    predicted: PerVariant<DVector<f64>>,
+    impulse: PerVariant<f64>,
     mu: f64,
     t: Vec<f64>,
     samples: Vec<Vec<f64>>,
@@ -72,17 +90,31 @@ pub struct ImpactMonitor {
     pending: Option<Pending>,
     last_contact_end: Option<f64>,
     in_contact: bool,
+    failures: Vec<MonitorError>,
 }
 
 impl ImpactMonitor {
     /// A monitor for `robot`.
-    pub fn new(robot: &Robot) -> Self {
-        Self {
-            data: PredictorData::new(robot),
+    pub fn new(robot: &Robot) -> Result<Self, PredictError> {
+        Ok(Self {
+            data: PredictorData::new(robot)?,
             pending: None,
             last_contact_end: None,
             in_contact: false,
+            failures: Vec::new(),
+        })
+    }
+
+    /// Impacts that gave no report, and why (at most the last [`MAX_FAILURES`]).
+    pub fn failures(&self) -> &[MonitorError] {
+        &self.failures
+    }
+
+    fn fail(&mut self, e: MonitorError) {
+        if self.failures.len() == MAX_FAILURES {
+            self.failures.remove(0);
         }
+        self.failures.push(e);
     }
 
     /// Whether a report is being sampled.
@@ -109,30 +141,32 @@ impl ImpactMonitor {
             return false;
         }
         let contact = Contact::end_effector(robot, Unit::new_normalize(normal));
-        let mut predicted = Vec::with_capacity(3);
-        let mut impulse = [f64::NAN; 3];
-        for (k, inertia) in InertiaVariant::ALL.into_iter().enumerate() {
-            let s = PredictorSettings {
-                inertia,
-                mu,
-                ..Default::default()
-            };
-            match predictor::predict(&robot.model, &mut self.data, q, qdot_minus, &contact, &s) {
-                Ok(p) => {
-                    impulse[k] = p.impulse_normal;
-                    predicted.push(p.qdot_plus.clone())
-                }
-                Err(_) => predicted.push(DVector::from_element(q.len(), f64::NAN)),
+        let settings = PredictorSettings {
+            mu,
+            ..Default::default()
+        };
+        let p = match predict_variants(
+            &robot.model,
+            &mut self.data,
+            q,
+            qdot_minus,
+            &contact,
+            &settings,
+        ) {
+            Ok(p) => p,
+            Err(source) => {
+                self.fail(MonitorError::Predict { time: t, source });
+                return true;
             }
-        }
+        };
         self.pending = Some(Pending {
             time: t,
             q: q.clone(),
             qdot_minus: qdot_minus.clone(),
             point,
             normal,
-            predicted,
-            impulse,
+            predicted: p.qdot_plus,
+            impulse: p.impulse_normal,
             mu,
             t: vec![t],
             samples: q.iter().map(|&x| vec![x]).collect(),
@@ -163,38 +197,34 @@ impl ImpactMonitor {
             return None;
         }
         let p = self.pending.take()?;
-        let gross = gross_velocity(
+        let gross = match gross_velocity(
             &p.t,
             &p.samples,
             p.time,
             DEFAULT_FIT_WINDOW,
             DEFAULT_FIT_DEGREE,
-        )
-        .ok()?;
-        let v = |x: &DVector<f64>| x.iter().copied().collect::<Vec<f64>>();
-        let err = |x: &DVector<f64>| {
-            (x - &gross)
-                .iter()
-                .map(|e| e.abs().to_degrees())
-                .collect::<Vec<f64>>()
+        ) {
+            Ok(g) => g,
+            Err(source) => {
+                self.fail(MonitorError::Fit {
+                    time: p.time,
+                    source,
+                });
+                return None;
+            }
         };
+        let cmp = compare_jump(&p.qdot_minus, &p.predicted, &gross);
+        let v = |x: &DVector<f64>| x.iter().copied().collect::<Vec<f64>>();
         Some(ImpactReport {
             time: p.time,
             contact_point: [p.point.x, p.point.y, p.point.z],
             normal: [p.normal.x, p.normal.y, p.normal.z],
             q: v(&p.q),
             qdot_minus: v(&p.qdot_minus),
-            predicted_qdot_plus: PerVariant {
-                link: v(&p.predicted[0]),
-                rho: v(&p.predicted[1]),
-                theta: v(&p.predicted[2]),
-            },
+            predicted_qdot_plus: p.predicted.map(|_, x| v(x)),
             simulated_qdot_plus: v(&gross),
-            abs_error_deg_s: PerVariant {
-                link: err(&p.predicted[0]),
-                rho: err(&p.predicted[1]),
-                theta: err(&p.predicted[2]),
-            },
+            abs_error_deg_s: cmp.abs_error_deg_s,
+            relative_error: cmp.relative_error,
             mu: p.mu,
             predicted_normal_impulse: p.impulse,
         })

@@ -13,15 +13,19 @@
 //! boundaries, so runs are deterministic (bit-identical).
 //!
 //! Stepping reports why it stopped ([`Stop`]): the end time was reached, or a contact started or ended.
+//! The rate schedule, the divergence guard ([`schedule`]), the recording ([`Recording::push`]) and the
+//! end-effector contact geometry ([`crate::contact::end_effector_contact`]) are shared with the Rapier
+//! world, which speaks the same [`Stop`] contract.
 
 mod recording;
 mod scenario;
+pub mod schedule;
 mod simulator;
 mod summary;
 mod sweep;
 
-pub use recording::Recording;
+pub use recording::{Recording, Sample};
 pub use scenario::{ControllerSpec, PlateSpec, Scenario, ScenarioError, SimulationSpec};
 pub use simulator::{Environment, JointFriction, SimError, SimSettings, Simulator, Stop};
-pub use summary::{ImpactSummary, Predicted, SummaryError, summarize};
-pub use sweep::{SweepRow, planar_sweep};
+pub use summary::{ImpactSummary, SummaryError, summarize};
+pub use sweep::{SweepError, SweepRow, planar_sweep};

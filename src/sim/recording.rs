@@ -1,6 +1,30 @@
 //! The time series a simulation records at its record rate (default 1 kHz, like the Franka interface).
 
+use crate::actuation::ActuatorParams;
 use std::fmt::Write;
+
+/// One record instant, as both simulators push it ([`Recording::push`]); slices of n values.
+#[derive(Clone, Copy, Debug)]
+pub struct Sample<'a> {
+    /// Time [s].
+    pub t: f64,
+    /// Link positions [rad].
+    pub q: &'a [f64],
+    /// Link velocities [rad/s].
+    pub qdot: &'a [f64],
+    /// Motor positions [rad].
+    pub theta: &'a [f64],
+    /// Motor velocities [rad/s].
+    pub theta_dot: &'a [f64],
+    /// Held actuation torque [N·m].
+    pub tau_act: &'a [f64],
+    /// Held command [N·m].
+    pub u: &'a [f64],
+    /// Contact normal force [N].
+    pub normal_force: f64,
+    /// Penetration [m] (negative: the gap).
+    pub penetration: f64,
+}
 
 /// Samples of a simulation, one row per record instant; vector channels are stored flat (n per row).
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -36,6 +60,27 @@ impl Recording {
             n,
             ..Default::default()
         }
+    }
+
+    /// Append a sample; the spring torque `τ = k (θ − q)` (eq 1) comes from `actuators`. A sample at
+    /// or before the last recorded time is ignored (the final sample of a run can coincide with a
+    /// periodic one).
+    pub fn push(&mut self, s: Sample<'_>, actuators: &ActuatorParams) {
+        if self.t.last().is_some_and(|&t| t >= s.t) {
+            return;
+        }
+        self.t.push(s.t);
+        self.q.extend_from_slice(s.q);
+        self.qdot.extend_from_slice(s.qdot);
+        self.theta.extend_from_slice(s.theta);
+        self.theta_dot.extend_from_slice(s.theta_dot);
+        for ((a, th), q) in actuators.joints.iter().zip(s.theta).zip(s.q) {
+            self.tau.push(a.spring_torque(*th, *q));
+        }
+        self.tau_act.extend_from_slice(s.tau_act);
+        self.u.extend_from_slice(s.u);
+        self.normal_force.push(s.normal_force);
+        self.penetration.push(s.penetration);
     }
 
     /// Number of samples.

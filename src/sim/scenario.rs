@@ -21,10 +21,10 @@
 //! ```
 
 use super::{Environment, JointFriction, SimError, SimSettings, Simulator};
-use crate::contact::{HuntCrossley, Plate, RegularizedCoulomb};
+use crate::contact::{ContactLawError, HuntCrossley, Plate, RegularizedCoulomb, sphere_centre};
 use crate::control::{AfterImpact, Controller, LineApproach, VirtualForce};
 use crate::dynamics::{self, Data};
-use crate::model::{Robot, RobotFileError};
+use crate::robot::{Robot, RobotFileError};
 use nalgebra::{DVector, Vector3};
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
@@ -164,6 +164,14 @@ pub enum ScenarioError {
         /// The robot-file error.
         source: Box<RobotFileError>,
     },
+    /// A contact-law parameter (`[contact]`) out of range.
+    #[error("{file}: {source}")]
+    ContactLaw {
+        /// The file.
+        file: PathBuf,
+        /// What is wrong.
+        source: ContactLawError,
+    },
     /// A value that does not make sense.
     #[error("{file}: {message}")]
     Invalid {
@@ -261,7 +269,10 @@ impl Scenario {
             damping: sf.contact.damping.unwrap_or(d.damping),
             exponent: sf.contact.exponent.unwrap_or(d.exponent),
         };
-        law.validate().map_err(|m| bad(format!("contact: {m}")))?;
+        law.validate().map_err(|source| ScenarioError::ContactLaw {
+            file: f.clone(),
+            source,
+        })?;
         let friction = RegularizedCoulomb {
             mu: p.mu,
             slip_velocity: sf
@@ -282,8 +293,9 @@ impl Scenario {
         let mut data = Data::new(&robot.model);
         dynamics::forward_kinematics(&robot.model, &mut data, &q0)
             .map_err(|e| bad(e.to_string()))?;
-        let tip = dynamics::frame_pose(&robot.model, &data, robot.contact.frame);
-        let centre = tip.translation.vector - tip.rotation * Vector3::z() * robot.contact.radius;
+        let (centre, _) = sphere_centre(&robot, &data).ok_or_else(|| {
+            bad("the contact frame is fixed to the base, so it cannot make contact".into())
+        })?;
         let local = plate.pose.inverse() * nalgebra::Point3::from(centre);
         let gap = local.z - plate.half_extents.z - robot.contact.radius;
         if gap <= 0.0

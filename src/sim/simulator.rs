@@ -1,12 +1,13 @@
 //! The [`Simulator`]: state, workspace and the RK4 step (see the module docs for the scheme).
 
-use super::Recording;
+use super::schedule::{RateSchedule, check_state};
+use super::{Recording, Sample};
 use crate::actuation::{ActuatorState, link_torque, motor_derivatives, torque_loop_update};
-use crate::contact::{HuntCrossley, Plate, RegularizedCoulomb};
-use crate::control::Controller;
-use crate::dynamics::{self, Data, InputError, cholesky, frame_pose, point_jacobian};
-use crate::model::Robot;
-use nalgebra::{DMatrix, DVector, Vector3};
+use crate::contact::{HuntCrossley, Plate, RegularizedCoulomb, end_effector_contact};
+use crate::control::{ControlError, Controller};
+use crate::dynamics::{self, Data, InputError, cholesky};
+use crate::robot::Robot;
+use nalgebra::{DMatrix, DVector, DVectorView, DVectorViewMut};
 
 /// Integration and sampling settings. `Default`: dt 5e-5 s, 4 contact sub-steps, 1 kHz control and
 /// recording, divergence bound 100 rad/s.
@@ -62,7 +63,8 @@ pub struct Environment {
     pub joint_friction: Option<JointFriction>,
 }
 
-/// Why [`Simulator::advance`] returned.
+/// Why a step or an advance of either simulator returned ([`Simulator::advance`],
+/// `RapierWorld::advance`): the event contract both simulators speak.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Stop {
     /// The requested end time was reached.
@@ -99,12 +101,74 @@ pub enum SimError {
         /// The bound.
         bound: f64,
     },
-    /// Rates that do not fit the base step, or bad vectors.
-    #[error("simulation settings: {0}")]
-    Settings(String),
-    /// A controller input error.
+    /// A rate that is not a whole number of base steps.
+    #[error(
+        "simulation settings: {what} period 1/{rate_hz} s is not a whole number of base steps of {step_s} s"
+    )]
+    RateMismatch {
+        /// `torque-loop`, `control` or `record`.
+        what: &'static str,
+        /// The rate [Hz].
+        rate_hz: f64,
+        /// The base step [s].
+        step_s: f64,
+    },
+    /// Joints with different torque-loop rates (one loop runs all joints).
+    #[error(
+        "simulation settings: joint '{joint}' has torque_loop_hz = {rate_hz}, joint '{first_joint}' {first_hz}; all joints share one torque loop"
+    )]
+    TorqueLoopRates {
+        /// The joint that differs.
+        joint: String,
+        /// Its rate [Hz].
+        rate_hz: f64,
+        /// The first joint.
+        first_joint: String,
+        /// Its rate [Hz].
+        first_hz: f64,
+    },
+    /// A setting out of range.
+    #[error("simulation settings: {setting} = {value} {expected}")]
+    BadSetting {
+        /// The setting, e.g. `dt`.
+        setting: &'static str,
+        /// Its value.
+        value: f64,
+        /// The valid range.
+        expected: &'static str,
+    },
+    /// Joint-friction vectors of the wrong length, or a bad regularisation speed.
+    #[error(
+        "joint_friction: needs {expected} viscous and coulomb values (got {viscous} and {coulomb}) and coulomb_speed > 0 (got {coulomb_speed})"
+    )]
+    JointFriction {
+        /// Joints of the robot.
+        expected: usize,
+        /// Viscous values given.
+        viscous: usize,
+        /// Coulomb values given.
+        coulomb: usize,
+        /// The regularisation speed [rad/s].
+        coulomb_speed: f64,
+    },
+    /// The robot has no joint.
+    #[error("the robot has no moving joint")]
+    NoJoints,
+    /// The contact frame is fixed to the base (a hand-built robot), so it cannot make contact.
+    #[error("the contact frame {0} does not move with any body")]
+    ContactFrameFixed(usize),
+    /// `M(q)` could not be factored (e.g. a link mass of 1e308 kg, or a state far out of range).
+    #[error("t = {time:.6} s: M(q) is not numerically positive definite")]
+    MassMatrix {
+        /// Simulated time [s].
+        time: f64,
+    },
+    /// A state-vector input error.
     #[error(transparent)]
     Input(#[from] InputError),
+    /// The controller cannot produce a command.
+    #[error(transparent)]
+    Control(#[from] ControlError),
 }
 
 /// Preallocated buffers of the derivative evaluation.
@@ -123,6 +187,34 @@ struct Workspace {
     k: [DVector<f64>; 4],
     y0: DVector<f64>,
     ytmp: DVector<f64>,
+}
+
+/// The blocks of the state vector `y = (q, q̇, θ, θ̇, τ_m)`, n values each.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Part {
+    /// Link positions q [rad].
+    Q = 0,
+    /// Link velocities q̇ [rad/s].
+    Qdot = 1,
+    /// Motor positions θ [rad].
+    Theta = 2,
+    /// Motor velocities θ̇ [rad/s].
+    ThetaDot = 3,
+    /// Measured torque τ_m [N·m].
+    TauMeasured = 4,
+}
+
+/// Number of blocks in `y`.
+const PARTS: usize = 5;
+
+/// Block `p` of a state vector of `n` joints.
+fn part(y: &DVector<f64>, n: usize, p: Part) -> DVectorView<'_, f64> {
+    y.rows(p as usize * n, n)
+}
+
+/// Block `p` of a state vector of `n` joints, mutable.
+fn part_mut(y: &mut DVector<f64>, n: usize, p: Part) -> DVectorViewMut<'_, f64> {
+    y.rows_mut(p as usize * n, n)
 }
 
 /// Contact quantities of one derivative evaluation.
@@ -145,9 +237,7 @@ pub struct Simulator {
     tau_act: DVector<f64>,
     u: DVector<f64>,
     step: u64,
-    loop_every: u64,
-    control_every: u64,
-    record_every: u64,
+    schedule: RateSchedule,
     in_contact: bool,
     impact_time: Option<f64>,
     pre_impact: Option<(DVector<f64>, DVector<f64>)>,
@@ -158,16 +248,6 @@ pub struct Simulator {
     peak_normal_force: f64,
     ws: Workspace,
     recording: Recording,
-}
-
-fn period_steps(rate_hz: f64, dt: f64, what: &str) -> Result<u64, SimError> {
-    let k = (1.0 / (rate_hz * dt)).round();
-    if !k.is_finite() || k < 1.0 || ((k * dt * rate_hz) - 1.0).abs() > 1e-9 {
-        return Err(SimError::Settings(format!(
-            "{what} period 1/{rate_hz} s is not a whole number of base steps dt = {dt} s"
-        )));
-    }
-    Ok(k as u64)
 }
 
 impl Simulator {
@@ -185,45 +265,38 @@ impl Simulator {
         let n = model.nv();
         dynamics::check_vector(model, "q0", &q0)?;
         dynamics::check_vector(model, "qdot0", &qdot0)?;
-        if !(settings.dt.is_finite() && settings.dt > 0.0) || settings.contact_substeps == 0 {
-            return Err(SimError::Settings(format!(
-                "dt = {} must be > 0 and contact_substeps >= 1",
-                settings.dt
-            )));
+        settings.validate()?;
+        if model.frames()[robot.contact.frame].body.is_none() {
+            return Err(SimError::ContactFrameFixed(robot.contact.frame));
         }
-        let loop_hz = robot.actuators.joints[0].torque_loop_hz;
-        if robot
-            .actuators
-            .joints
-            .iter()
-            .any(|a| a.torque_loop_hz != loop_hz)
-        {
-            return Err(SimError::Settings(
-                "all joints must share one torque-loop rate".into(),
-            ));
-        }
-        let loop_every = period_steps(loop_hz, settings.dt, "torque-loop")?;
-        let control_every = period_steps(settings.control_hz, settings.dt, "control")?;
-        let record_every = period_steps(settings.record_hz, settings.dt, "record")?;
+        let schedule = RateSchedule::new(
+            &robot.actuators,
+            settings.control_hz,
+            settings.record_hz,
+            settings.dt,
+        )?;
         if let Some(f) = &env.joint_friction
             && (f.viscous.len() != n
                 || f.coulomb.len() != n
                 || !f.coulomb_speed.is_finite()
                 || f.coulomb_speed <= 0.0)
         {
-            return Err(SimError::Settings(format!(
-                "joint_friction needs {n} viscous and coulomb values and coulomb_speed > 0"
-            )));
+            return Err(SimError::JointFriction {
+                expected: n,
+                viscous: f.viscous.len(),
+                coulomb: f.coulomb.len(),
+                coulomb_speed: f.coulomb_speed,
+            });
         }
         let mut u = DVector::zeros(n);
         controller.torque(&robot, 0.0, &q0, &qdot0, None, &mut u)?;
         let act = ActuatorState::at_equilibrium(&robot.actuators, &q0, &qdot0, &u);
-        let mut y = DVector::zeros(5 * n);
-        y.rows_mut(0, n).copy_from(&q0);
-        y.rows_mut(n, n).copy_from(&qdot0);
-        y.rows_mut(2 * n, n).copy_from(&act.theta);
-        y.rows_mut(3 * n, n).copy_from(&act.theta_dot);
-        y.rows_mut(4 * n, n).copy_from(&act.tau_measured);
+        let mut y = DVector::zeros(PARTS * n);
+        part_mut(&mut y, n, Part::Q).copy_from(&q0);
+        part_mut(&mut y, n, Part::Qdot).copy_from(&qdot0);
+        part_mut(&mut y, n, Part::Theta).copy_from(&act.theta);
+        part_mut(&mut y, n, Part::ThetaDot).copy_from(&act.theta_dot);
+        part_mut(&mut y, n, Part::TauMeasured).copy_from(&act.tau_measured);
         let ws = Workspace {
             data: Data::new(model),
             jac: DMatrix::zeros(6, n),
@@ -235,9 +308,9 @@ impl Simulator {
             tau: DVector::zeros(n),
             thdd: DVector::zeros(n),
             tmd: DVector::zeros(n),
-            k: std::array::from_fn(|_| DVector::zeros(5 * n)),
-            y0: DVector::zeros(5 * n),
-            ytmp: DVector::zeros(5 * n),
+            k: std::array::from_fn(|_| DVector::zeros(PARTS * n)),
+            y0: DVector::zeros(PARTS * n),
+            ytmp: DVector::zeros(PARTS * n),
         };
         let mut sim = Self {
             env,
@@ -247,9 +320,7 @@ impl Simulator {
             tau_act: act.tau_act.clone(),
             u,
             step: 0,
-            loop_every,
-            control_every,
-            record_every,
+            schedule,
             in_contact: false,
             impact_time: None,
             pre_impact: None,
@@ -279,24 +350,24 @@ impl Simulator {
     pub fn time(&self) -> f64 {
         self.step as f64 * self.settings.dt
     }
+    fn part(&self, p: Part) -> DVectorView<'_, f64> {
+        part(&self.y, self.robot.model.nv(), p)
+    }
     /// Link positions [rad].
     pub fn q(&self) -> DVector<f64> {
-        self.y.rows(0, self.robot.model.nv()).into_owned()
+        self.part(Part::Q).into_owned()
     }
     /// Link velocities [rad/s].
     pub fn qdot(&self) -> DVector<f64> {
-        let n = self.robot.model.nv();
-        self.y.rows(n, n).into_owned()
+        self.part(Part::Qdot).into_owned()
     }
     /// Motor positions θ [rad].
     pub fn theta(&self) -> DVector<f64> {
-        let n = self.robot.model.nv();
-        self.y.rows(2 * n, n).into_owned()
+        self.part(Part::Theta).into_owned()
     }
     /// Motor velocities θ̇ [rad/s].
     pub fn theta_dot(&self) -> DVector<f64> {
-        let n = self.robot.model.nv();
-        self.y.rows(3 * n, n).into_owned()
+        self.part(Part::ThetaDot).into_owned()
     }
     /// Time of the first contact, once it happened [s].
     pub fn impact_time(&self) -> Option<f64> {
@@ -327,8 +398,16 @@ impl Simulator {
         self.recording
     }
 
-    /// Advance until `t_end` [s] or until a contact starts or ends, whichever is first.
+    /// Advance until `t_end` [s] or until a contact starts or ends, whichever is first. `t_end` must
+    /// be finite.
     pub fn advance(&mut self, t_end: f64) -> Result<Stop, SimError> {
+        if !t_end.is_finite() {
+            return Err(SimError::BadSetting {
+                setting: "t_end",
+                value: t_end,
+                expected: "must be finite (s)",
+            });
+        }
         let end_step = (t_end / self.settings.dt - 1e-9).ceil().max(0.0) as u64;
         while self.step < end_step {
             if let Some(stop) = self.base_step()? {
@@ -355,18 +434,19 @@ impl Simulator {
     fn base_step(&mut self) -> Result<Option<Stop>, SimError> {
         let t = self.time();
         self.load_actuator_state();
-        if self.step.is_multiple_of(self.control_every) {
+        let due = self.schedule.due(self.step);
+        if due.control {
             let ws = &self.ws;
             self.controller
                 .torque(&self.robot, t, &ws.q, &ws.qd, self.impact_time, &mut self.u)?;
         }
-        if self.step.is_multiple_of(self.loop_every) {
+        if due.torque_loop {
             let ws = &mut self.ws;
             ws.act.tau_act.copy_from(&self.tau_act);
             torque_loop_update(&self.robot.actuators, &ws.q, &self.u, &mut ws.act);
             self.tau_act.copy_from(&ws.act.tau_act);
         }
-        if self.step.is_multiple_of(self.record_every) {
+        if due.record {
             self.record_sample();
         }
         // fine steps while in contact or about to touch (the gap closes within two base steps);
@@ -385,7 +465,7 @@ impl Simulator {
         self.ws.prev_q.copy_from(&self.ws.q);
         self.ws.prev_qd.copy_from(&self.ws.qd);
         for _ in 0..subs {
-            self.rk4(h);
+            self.rk4(h)?;
         }
         self.step += 1;
         self.check_state()?;
@@ -413,47 +493,30 @@ impl Simulator {
 
     fn load_actuator_state(&mut self) {
         let n = self.robot.model.nv();
-        self.ws.q.copy_from(&self.y.rows(0, n));
-        self.ws.qd.copy_from(&self.y.rows(n, n));
-        self.ws.act.theta.copy_from(&self.y.rows(2 * n, n));
-        self.ws.act.theta_dot.copy_from(&self.y.rows(3 * n, n));
-        self.ws.act.tau_measured.copy_from(&self.y.rows(4 * n, n));
+        self.ws.load(&self.y, n);
     }
 
     /// Contact state at `ws.q`, `ws.qd` (from `load_actuator_state`): penetration and normal force
     /// (eq 6) for the recording and the events, and the gap and closing speed within 5 cm (stored in
     /// `self.gap`) for the choice of the next step size. One forward kinematics, one parry query.
     fn measure_contact(&mut self) -> ContactEval {
-        let n = self.robot.model.nv();
-        dynamics::kinematics::forward_kinematics_unchecked(
-            &self.robot.model,
-            &mut self.ws.data,
-            &self.ws.q,
-        );
-        let (centre, body) = self.sphere_centre();
-        let Some(c) = self
-            .env
-            .plate
-            .sphere_contact(&centre, self.robot.contact.radius, 0.05)
-        else {
+        let ws = &mut self.ws;
+        dynamics::kinematics::forward_kinematics_unchecked(&self.robot.model, &mut ws.data, &ws.q);
+        let Some(c) = end_effector_contact(
+            &self.robot,
+            &self.env.plate,
+            &ws.data,
+            &ws.qd,
+            0.05,
+            &mut ws.jac,
+        ) else {
             self.gap = None;
             return ContactEval {
                 penetration: -1.0,
                 normal_force: 0.0,
             };
         };
-        point_jacobian(
-            &self.robot.model,
-            &self.ws.data,
-            Some(body),
-            &c.point,
-            &mut self.ws.jac,
-        );
-        let ws = &self.ws;
-        let v: Vector3<f64> = (0..n).fold(Vector3::zeros(), |acc, j| {
-            acc + Vector3::new(ws.jac[(0, j)], ws.jac[(1, j)], ws.jac[(2, j)]) * ws.qd[j]
-        });
-        let closing = -c.normal.dot(&v);
+        let closing = -c.normal_velocity();
         self.gap = Some((-c.penetration, closing));
         ContactEval {
             penetration: c.penetration,
@@ -461,52 +524,42 @@ impl Simulator {
         }
     }
 
-    fn sphere_centre(&self) -> (Vector3<f64>, usize) {
-        let frame = self.robot.contact.frame;
-        let pose = frame_pose(&self.robot.model, &self.ws.data, frame);
-        let body = self.robot.model.frames()[frame]
-            .body
-            .expect("validated: the contact frame moves");
-        (
-            pose.translation.vector - pose.rotation * Vector3::z() * self.robot.contact.radius,
-            body,
-        )
-    }
-
-    fn rk4(&mut self, h: f64) {
+    fn rk4(&mut self, h: f64) -> Result<(), SimError> {
         let mut k = std::mem::replace(&mut self.ws.k, std::array::from_fn(|_| DVector::zeros(0)));
         let mut y0 = std::mem::take(&mut self.ws.y0);
         let mut yt = std::mem::take(&mut self.ws.ytmp);
         y0.copy_from(&self.y);
-        self.derivative(&y0, &mut k[0]);
-        yt.copy_from(&y0);
-        yt.axpy(h / 2.0, &k[0], 1.0);
-        self.derivative(&yt, &mut k[1]);
-        yt.copy_from(&y0);
-        yt.axpy(h / 2.0, &k[1], 1.0);
-        self.derivative(&yt, &mut k[2]);
-        yt.copy_from(&y0);
-        yt.axpy(h, &k[2], 1.0);
-        self.derivative(&yt, &mut k[3]);
-        self.y.axpy(h / 6.0, &k[0], 1.0);
-        self.y.axpy(h / 3.0, &k[1], 1.0);
-        self.y.axpy(h / 3.0, &k[2], 1.0);
-        self.y.axpy(h / 6.0, &k[3], 1.0);
+        let mut stages = || -> Result<(), SimError> {
+            self.derivative(&y0, &mut k[0])?;
+            yt.copy_from(&y0);
+            yt.axpy(h / 2.0, &k[0], 1.0);
+            self.derivative(&yt, &mut k[1])?;
+            yt.copy_from(&y0);
+            yt.axpy(h / 2.0, &k[1], 1.0);
+            self.derivative(&yt, &mut k[2])?;
+            yt.copy_from(&y0);
+            yt.axpy(h, &k[2], 1.0);
+            self.derivative(&yt, &mut k[3])
+        };
+        let result = stages();
+        if result.is_ok() {
+            self.y.axpy(h / 6.0, &k[0], 1.0);
+            self.y.axpy(h / 3.0, &k[1], 1.0);
+            self.y.axpy(h / 3.0, &k[2], 1.0);
+            self.y.axpy(h / 6.0, &k[3], 1.0);
+        }
         self.ws.k = k;
         self.ws.y0 = y0;
         self.ws.ytmp = yt;
+        result
     }
 
-    /// `dy = f(y)` for the held `τ_act`; returns the contact quantities.
-    fn derivative(&mut self, y: &DVector<f64>, dy: &mut DVector<f64>) -> ContactEval {
+    /// `dy = f(y)` for the held `τ_act`.
+    fn derivative(&mut self, y: &DVector<f64>, dy: &mut DVector<f64>) -> Result<(), SimError> {
         let model = &self.robot.model;
         let n = model.nv();
         let ws = &mut self.ws;
-        ws.q.copy_from(&y.rows(0, n));
-        ws.qd.copy_from(&y.rows(n, n));
-        ws.act.theta.copy_from(&y.rows(2 * n, n));
-        ws.act.theta_dot.copy_from(&y.rows(3 * n, n));
-        ws.act.tau_measured.copy_from(&y.rows(4 * n, n));
+        ws.load(y, n);
         ws.act.tau_act.copy_from(&self.tau_act);
         // link-side joint torque τ + D K⁻¹ τ̇ (eq 2)
         link_torque(&self.robot.actuators, &ws.q, &ws.qd, &ws.act, &mut ws.tau);
@@ -518,32 +571,20 @@ impl Simulator {
         }
         // contact: τ_ext = Jᵀ (f_N n + f_t), eq (6)
         dynamics::kinematics::forward_kinematics_unchecked(model, &mut ws.data, &ws.q);
-        let frame = self.robot.contact.frame;
-        let pose = frame_pose(model, &ws.data, frame);
-        let body = model.frames()[frame]
-            .body
-            .expect("validated: the contact frame moves");
-        let radius = self.robot.contact.radius;
-        let centre = pose.translation.vector - pose.rotation * Vector3::z() * radius;
-        let mut ce = ContactEval {
-            penetration: -1.0,
-            normal_force: 0.0,
-        };
-        if let Some(c) = self.env.plate.sphere_contact(&centre, radius, 0.0) {
-            ce.penetration = c.penetration;
-            if c.penetration > 0.0 {
-                point_jacobian(model, &ws.data, Some(body), &c.point, &mut ws.jac);
-                let mut v = Vector3::zeros();
-                for j in 0..n {
-                    v += Vector3::new(ws.jac[(0, j)], ws.jac[(1, j)], ws.jac[(2, j)]) * ws.qd[j];
-                }
-                let vn = c.normal.dot(&v);
-                let f_n = self.env.contact_law.normal_force(c.penetration, -vn);
-                let f = c.normal * f_n + self.env.friction.force(f_n, &(v - c.normal * vn));
-                ce.normal_force = f_n;
-                for j in 0..n {
-                    ws.tau[j] += ws.jac[(0, j)] * f.x + ws.jac[(1, j)] * f.y + ws.jac[(2, j)] * f.z;
-                }
+        if let Some(c) = end_effector_contact(
+            &self.robot,
+            &self.env.plate,
+            &ws.data,
+            &ws.qd,
+            0.0,
+            &mut ws.jac,
+        ) && c.penetration > 0.0
+        {
+            let vn = c.normal_velocity();
+            let f_n = self.env.contact_law.normal_force(c.penetration, -vn);
+            let f = c.normal * f_n + self.env.friction.force(f_n, &(c.velocity - c.normal * vn));
+            for j in 0..n {
+                ws.tau[j] += ws.jac[(0, j)] * f.x + ws.jac[(1, j)] * f.y + ws.jac[(2, j)] * f.z;
             }
         }
         // q̈ = M⁻¹ (τ_J + τ_ext − h), kinematics already current
@@ -552,8 +593,11 @@ impl Simulator {
         ws.data.qddot.copy_from(&ws.tau);
         ws.data.qddot -= &ws.data.tau;
         ws.data.chol.copy_from(&ws.data.mass_matrix);
-        let ok = cholesky::factor_in_place(&mut ws.data.chol);
-        assert!(ok, "M(q) is positive definite for a validated model");
+        if !cholesky::factor_in_place(&mut ws.data.chol) {
+            return Err(SimError::MassMatrix {
+                time: self.step as f64 * self.settings.dt,
+            });
+        }
         cholesky::solve_in_place(&ws.data.chol, &mut ws.data.qddot);
         motor_derivatives(
             &self.robot.actuators,
@@ -563,58 +607,102 @@ impl Simulator {
             &mut ws.thdd,
             &mut ws.tmd,
         );
-        dy.rows_mut(0, n).copy_from(&ws.qd);
-        dy.rows_mut(n, n).copy_from(&ws.data.qddot);
-        dy.rows_mut(2 * n, n).copy_from(&ws.act.theta_dot);
-        dy.rows_mut(3 * n, n).copy_from(&ws.thdd);
-        dy.rows_mut(4 * n, n).copy_from(&ws.tmd);
-        ce
+        part_mut(dy, n, Part::Q).copy_from(&ws.qd);
+        part_mut(dy, n, Part::Qdot).copy_from(&ws.data.qddot);
+        part_mut(dy, n, Part::Theta).copy_from(&ws.act.theta_dot);
+        part_mut(dy, n, Part::ThetaDot).copy_from(&ws.thdd);
+        part_mut(dy, n, Part::TauMeasured).copy_from(&ws.tmd);
+        Ok(())
     }
 
     fn check_state(&self) -> Result<(), SimError> {
-        let n = self.robot.model.nv();
-        let names = ["q", "qdot", "theta", "theta_dot", "tau_measured"];
-        for (k, v) in self.y.iter().enumerate() {
-            let (name, j) = (names[k / n], k % n);
-            if !v.is_finite() {
-                return Err(SimError::NonFinite {
-                    time: self.time(),
-                    quantity: format!("{name}[{j}]"),
-                });
-            }
-            if (name == "qdot" || name == "theta_dot") && v.abs() > self.settings.max_speed {
-                return Err(SimError::Diverged {
-                    time: self.time(),
-                    quantity: format!("{name}[{j}]"),
-                    value: *v,
-                    bound: self.settings.max_speed,
-                });
-            }
-        }
-        Ok(())
+        let slice = |p: Part| self.part(p);
+        let (q, qd, th, thd, tm) = (
+            slice(Part::Q),
+            slice(Part::Qdot),
+            slice(Part::Theta),
+            slice(Part::ThetaDot),
+            slice(Part::TauMeasured),
+        );
+        check_state(
+            self.time(),
+            self.settings.max_speed,
+            &[
+                ("q", q.as_slice(), false),
+                ("qdot", qd.as_slice(), true),
+                ("theta", th.as_slice(), false),
+                ("theta_dot", thd.as_slice(), true),
+                ("tau_measured", tm.as_slice(), false),
+            ],
+        )
     }
 
     fn record_sample(&mut self) {
         let n = self.robot.model.nv();
-        let r = &mut self.recording;
-        if r.t
-            .last()
-            .is_some_and(|&t| t >= self.step as f64 * self.settings.dt)
-        {
-            return;
+        let y = &self.y;
+        let view = |p: Part| part(y, n, p);
+        let (q, qd, th, thd) = (
+            view(Part::Q),
+            view(Part::Qdot),
+            view(Part::Theta),
+            view(Part::ThetaDot),
+        );
+        self.recording.push(
+            Sample {
+                t: self.step as f64 * self.settings.dt,
+                q: q.as_slice(),
+                qdot: qd.as_slice(),
+                theta: th.as_slice(),
+                theta_dot: thd.as_slice(),
+                tau_act: self.tau_act.as_slice(),
+                u: self.u.as_slice(),
+                normal_force: self.last_contact.normal_force,
+                penetration: self.last_contact.penetration,
+            },
+            &self.robot.actuators,
+        );
+    }
+}
+
+impl Workspace {
+    /// Copy the blocks of `y` into the named buffers.
+    fn load(&mut self, y: &DVector<f64>, n: usize) {
+        self.q.copy_from(&part(y, n, Part::Q));
+        self.qd.copy_from(&part(y, n, Part::Qdot));
+        self.act.theta.copy_from(&part(y, n, Part::Theta));
+        self.act.theta_dot.copy_from(&part(y, n, Part::ThetaDot));
+        self.act
+            .tau_measured
+            .copy_from(&part(y, n, Part::TauMeasured));
+    }
+}
+
+impl SimSettings {
+    /// Check the ranges: `dt` finite and > 0, `contact_substeps` ≥ 1, rates finite and > 0,
+    /// `max_speed` finite and > 0.
+    pub fn validate(&self) -> Result<(), SimError> {
+        let positive = |setting: &'static str, value: f64| {
+            if value.is_finite() && value > 0.0 {
+                Ok(())
+            } else {
+                Err(SimError::BadSetting {
+                    setting,
+                    value,
+                    expected: "must be finite and > 0",
+                })
+            }
+        };
+        positive("dt", self.dt)?;
+        positive("control_hz", self.control_hz)?;
+        positive("record_hz", self.record_hz)?;
+        positive("max_speed", self.max_speed)?;
+        if self.contact_substeps == 0 {
+            return Err(SimError::BadSetting {
+                setting: "contact_substeps",
+                value: 0.0,
+                expected: "must be >= 1",
+            });
         }
-        r.t.push(self.step as f64 * self.settings.dt);
-        r.q.extend(self.y.rows(0, n).iter());
-        r.qdot.extend(self.y.rows(n, n).iter());
-        r.theta.extend(self.y.rows(2 * n, n).iter());
-        r.theta_dot.extend(self.y.rows(3 * n, n).iter());
-        for i in 0..n {
-            r.tau
-                .push(self.robot.actuators.joints[i].spring_torque(self.y[2 * n + i], self.y[i]));
-        }
-        r.tau_act.extend(self.tau_act.iter());
-        r.u.extend(self.u.iter());
-        r.normal_force.push(self.last_contact.normal_force);
-        r.penetration.push(self.last_contact.penetration);
+        Ok(())
     }
 }

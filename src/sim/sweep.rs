@@ -3,6 +3,8 @@
 //! compared with the simulated gross post-impact velocity. Cases run in parallel (rayon).
 
 use super::{ControllerSpec, Scenario, summarize};
+use crate::dynamics::{self, Data};
+use crate::predictor::PerVariant;
 use rayon::prelude::*;
 use serde::Serialize;
 
@@ -13,10 +15,10 @@ pub struct SweepRow {
     pub approach_angle_deg: f64,
     /// Approach speed [m/s].
     pub speed: f64,
-    /// `|q̇⁺_pred − q̇⁺_gross| / |q̇⁺_gross − q̇⁻|` for `M`, `M + B_ρ`, `M + B_θ` (None: the case failed).
-    pub relative_error: Option<[f64; 3]>,
-    /// Largest per-joint absolute error [°/s] for `M`, `M + B_ρ`, `M + B_θ`.
-    pub max_abs_error_deg_s: Option<[f64; 3]>,
+    /// `|q̇⁺_pred − q̇⁺_gross| / |q̇⁺_gross − q̇⁻|` per variant (None: the case failed).
+    pub relative_error: Option<PerVariant<f64>>,
+    /// Largest per-joint absolute error [°/s] per variant.
+    pub max_abs_error_deg_s: Option<PerVariant<f64>>,
     /// Contact starts in the run (1: the tip stays on the plate; more: it bounced, and the single-impact
     /// map cannot describe the gross motion over the fit window).
     pub contact_starts: usize,
@@ -24,21 +26,59 @@ pub struct SweepRow {
     pub error: Option<String>,
 }
 
-/// Run `base` (a `line_approach` scenario) for every angle × speed.
-pub fn planar_sweep(base: &Scenario, angles_deg: &[f64], speeds: &[f64]) -> Vec<SweepRow> {
+/// Why a sweep cannot run.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum SweepError {
+    /// The base scenario does not use the `line_approach` controller.
+    #[error("the sweep needs a line_approach scenario; '{0}' uses another controller")]
+    NotLineApproach(String),
+    /// An approach angle outside (0°, 90°).
+    #[error(
+        "approach angle {0} deg: must lie strictly between 0 and 90 (0 never reaches the plate)"
+    )]
+    Angle(f64),
+    /// A speed that is not finite and positive.
+    #[error("approach speed {0} m/s: must be finite and > 0")]
+    Speed(f64),
+    /// No case to run.
+    #[error("the sweep needs at least one angle and one speed")]
+    Empty,
+}
+
+/// Run `base` (a `line_approach` scenario) for every angle × speed. The angles [deg] must lie in
+/// (0, 90) and the speeds [m/s] be finite and > 0; a case that fails to simulate gives a row with its
+/// error.
+pub fn planar_sweep(
+    base: &Scenario,
+    angles_deg: &[f64],
+    speeds: &[f64],
+) -> Result<Vec<SweepRow>, SweepError> {
+    if !matches!(base.controller, ControllerSpec::LineApproach { .. }) {
+        return Err(SweepError::NotLineApproach(base.name.clone()));
+    }
+    if angles_deg.is_empty() || speeds.is_empty() {
+        return Err(SweepError::Empty);
+    }
+    if let Some(&a) = angles_deg.iter().find(|a| !(**a > 0.0 && **a < 90.0)) {
+        return Err(SweepError::Angle(a));
+    }
+    if let Some(&v) = speeds.iter().find(|v| !(v.is_finite() && **v > 0.0)) {
+        return Err(SweepError::Speed(v));
+    }
     let cases: Vec<(f64, f64)> = angles_deg
         .iter()
         .flat_map(|&a| speeds.iter().map(move |&v| (a, v)))
         .collect();
-    cases
+    Ok(cases
         .par_iter()
         .map(|&(a, v)| run_case(base, a, v))
-        .collect()
+        .collect())
 }
 
 fn run_case(base: &Scenario, angle: f64, speed: f64) -> SweepRow {
     let mut starts = 0;
-    let result = (|| -> Result<([f64; 3], [f64; 3]), String> {
+    let result = (|| -> Result<(PerVariant<f64>, PerVariant<f64>), String> {
         let mut sc = base.clone();
         let ControllerSpec::LineApproach {
             approach_angle_deg,
@@ -50,10 +90,10 @@ fn run_case(base: &Scenario, angle: f64, speed: f64) -> SweepRow {
             return Err("the sweep needs a line_approach scenario".into());
         };
         // path length from the start to the plate: the ramp takes at most half of it
-        let mut data = crate::dynamics::Data::new(&sc.robot.model);
-        crate::dynamics::forward_kinematics(&sc.robot.model, &mut data, &sc.q0)
+        let mut data = Data::new(&sc.robot.model);
+        dynamics::forward_kinematics(&sc.robot.model, &mut data, &sc.q0)
             .map_err(|e| e.to_string())?;
-        let tip = crate::dynamics::frame_pose(&sc.robot.model, &data, sc.robot.contact.frame)
+        let tip = dynamics::frame_pose(&sc.robot.model, &data, sc.robot.contact.frame)
             .translation
             .vector;
         let path = (tip.z - sc.environment.plate.top_centre().z) / angle.to_radians().sin();
@@ -69,14 +109,7 @@ fn run_case(base: &Scenario, angle: f64, speed: f64) -> SweepRow {
             .count();
         let s = summarize(&sim, sc.environment.friction.mu).map_err(|e| e.to_string())?;
         let max = |v: &[f64]| v.iter().copied().fold(0.0, f64::max);
-        Ok((
-            s.relative_error,
-            [
-                max(&s.abs_error_deg_s.link),
-                max(&s.abs_error_deg_s.rho),
-                max(&s.abs_error_deg_s.theta),
-            ],
-        ))
+        Ok((s.relative_error, s.abs_error_deg_s.map(|_, e| max(e))))
     })();
     match result {
         Ok((rel, abs)) => SweepRow {

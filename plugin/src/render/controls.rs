@@ -32,10 +32,22 @@ pub struct TeachingState {
     pub kt_index: usize,
 }
 
+/// Why the teaching state has no scenario to run.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum TeachingError {
+    /// No base scenario is loaded.
+    #[error("no scenario loaded")]
+    NoScenario,
+    /// The `K_T` factor does not apply.
+    #[error(transparent)]
+    Actuator(#[from] impact_map::actuation::ActuatorError),
+}
+
 impl TeachingState {
     /// The base scenario with the current friction and `K_T` choices applied.
-    pub fn scenario(&self) -> Result<Scenario, String> {
-        let mut sc = self.base.clone().ok_or("no scenario loaded")?;
+    pub fn scenario(&self) -> Result<Scenario, TeachingError> {
+        let mut sc = self.base.clone().ok_or(TeachingError::NoScenario)?;
         if !self.friction_on {
             sc.environment.friction.mu = 0.0;
         }

@@ -7,11 +7,15 @@
 mod camera;
 mod controls;
 mod hud;
+mod live_plot;
 mod visuals;
 
 pub use camera::{OrbitCamera, OrbitCameraPlugin};
-pub use controls::{KT_FACTORS, MAX_FRAME_TIME_S, TeachingControlsPlugin, TeachingState};
+pub use controls::{
+    KT_FACTORS, MAX_FRAME_TIME_S, TeachingControlsPlugin, TeachingError, TeachingState,
+};
 pub use hud::{FrameStats, HudSettings, ImpactMapHudPlugin, VariantShown};
+pub use live_plot::{LiveImpact, LivePlotError, draw_live_velocities};
 pub use visuals::{ImpactMapVisualsPlugin, VisualSettings};
 
 use crate::{ImpactHistory, ImpactMapStatus, ImpactMapWorld};
@@ -303,41 +307,83 @@ pub struct SceneArgs {
     pub measure: Option<f64>,
 }
 
+/// A scene command-line argument that does not parse.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum SceneArgsError {
+    /// An option without its value.
+    #[error("{option} needs {expected}")]
+    MissingValue {
+        /// The option.
+        option: &'static str,
+        /// What it takes.
+        expected: String,
+    },
+    /// An option with a value out of range.
+    #[error("{option} {value}: expected {expected}")]
+    BadValue {
+        /// The option.
+        option: &'static str,
+        /// The value given.
+        value: String,
+        /// What it takes.
+        expected: String,
+    },
+    /// An argument the scene does not know.
+    #[error("unknown argument {0:?}")]
+    Unknown(String),
+}
+
 impl SceneArgs {
     /// Parse `args` (without the program name); `types` is how many experiment types `--type` accepts
     /// (0: the option is refused).
-    pub fn parse(mut args: impl Iterator<Item = String>, types: usize) -> Result<Self, String> {
+    pub fn parse(
+        mut args: impl Iterator<Item = String>,
+        types: usize,
+    ) -> Result<Self, SceneArgsError> {
         let mut out = SceneArgs::default();
+        let missing = |option: &'static str, expected: &str| SceneArgsError::MissingValue {
+            option,
+            expected: expected.to_string(),
+        };
+        let bad = |option: &'static str, value: &str, expected: &str| SceneArgsError::BadValue {
+            option,
+            value: value.to_string(),
+            expected: expected.to_string(),
+        };
         while let Some(a) = args.next() {
             match a.as_str() {
                 "--type" if types > 0 => {
+                    let range = format!("1..{types}");
                     let v = args
                         .next()
-                        .ok_or(format!("--type needs a value 1..{types}"))?;
+                        .ok_or_else(|| missing("--type", &format!("a value {range}")))?;
                     out.experiment = Some(
                         v.parse()
                             .ok()
                             .filter(|k| (1..=types).contains(k))
-                            .ok_or(format!("--type {v}: expected 1..{types}"))?,
+                            .ok_or_else(|| bad("--type", &v, &range))?,
                     );
                 }
                 "--screenshot" => {
-                    let p = args.next().ok_or("--screenshot needs a path")?;
+                    let p = args
+                        .next()
+                        .ok_or_else(|| missing("--screenshot", "a path"))?;
                     if !p.ends_with(".png") {
-                        return Err(format!("--screenshot {p}: the file name must end in .png"));
+                        return Err(bad("--screenshot", &p, "a file name ending in .png"));
                     }
                     out.screenshot = Some(p.into());
                 }
                 "--measure" => {
-                    let v = args.next().ok_or("--measure needs seconds")?;
+                    let v = args.next().ok_or_else(|| missing("--measure", "seconds"))?;
                     out.measure = Some(
                         v.parse()
                             .ok()
                             .filter(|s: &f64| s.is_finite() && *s > 0.0)
-                            .ok_or(format!("--measure {v}: expected seconds > 0"))?,
+                            .ok_or_else(|| bad("--measure", &v, "seconds > 0"))?,
                     );
                 }
-                other => return Err(format!("unknown argument {other:?}")),
+                other => return Err(SceneArgsError::Unknown(other.to_string())),
             }
         }
         Ok(out)
@@ -356,9 +402,9 @@ impl SceneArgs {
 
 #[cfg(test)]
 mod tests {
-    use super::SceneArgs;
+    use super::{SceneArgs, SceneArgsError};
 
-    fn parse(args: &[&str], types: usize) -> Result<SceneArgs, String> {
+    fn parse(args: &[&str], types: usize) -> Result<SceneArgs, SceneArgsError> {
         SceneArgs::parse(args.iter().map(|s| s.to_string()), types)
     }
 
@@ -377,12 +423,12 @@ mod tests {
             (&["--type", "11"][..], 10, "expected 1..10"),
             (&["--type"][..], 10, "needs a value"),
             (&["--type", "1"][..], 0, "unknown argument"),
-            (&["--screenshot", "x.jpg"][..], 10, "must end in .png"),
+            (&["--screenshot", "x.jpg"][..], 10, "ending in .png"),
             (&["--measure", "-1"][..], 10, "seconds > 0"),
             (&["--measure", "nan"][..], 10, "seconds > 0"),
             (&["--bogus"][..], 10, "unknown argument"),
         ] {
-            let e = parse(args, types).unwrap_err();
+            let e = parse(args, types).unwrap_err().to_string();
             assert!(e.contains(needle), "{args:?}: {e}");
         }
     }

@@ -223,7 +223,7 @@ fn contact_gizmos(
         .rev()
         .find(|r| (r.time - c.start_time).abs() < 2e-3)
     {
-        let lp = (r.predicted_normal_impulse[2] as f32 * settings.impulse_scale).min(1.0);
+        let lp = (r.predicted_normal_impulse.theta as f32 * settings.impulse_scale).min(1.0);
         if lp.is_finite() && lp > 0.0 {
             let rot = Quat::from_rotation_arc(Vec3::Z, n);
             gizmos.circle(Isometry3d::new(p + n * lp, rot), 0.02, Color::WHITE);

@@ -172,7 +172,7 @@ pub fn run_campaign(a: &CampaignArgs) -> Result<ExitCode, String> {
                 }
             }
         }
-        campaign::merge(&shards)?
+        campaign::merge(&shards).map_err(|e| e.to_string())?
     } else {
         let settings = CampaignSettings {
             types: parse_types(&a.types)?,
@@ -231,7 +231,7 @@ pub fn run_campaign(a: &CampaignArgs) -> Result<ExitCode, String> {
         }
         r
     };
-    let report = campaign::write_report(&a.out, &result)?;
+    let report = campaign::write_report(&a.out, &result).map_err(|e| e.to_string())?;
     let f = &report.findings;
     println!(
         "{} runs analysed, {} failed",

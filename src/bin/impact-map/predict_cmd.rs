@@ -66,7 +66,7 @@ pub fn run(a: &Args) -> Result<ExitCode, String> {
         },
         ..Default::default()
     };
-    let mut data = PredictorData::new(&robot);
+    let mut data = PredictorData::new(&robot).map_err(|e| format!("{}: {e}", robot.name))?;
     let mut failed = 0;
     let out: Vec<Value> = cases
         .iter()

@@ -48,9 +48,13 @@ pub fn run(a: &RapierArgs) -> Result<ExitCode, String> {
     )
     .map_err(|e| format!("{}: {e}", sc.name))?;
     let start = std::time::Instant::now();
-    let reports = world
+    world
         .run(duration)
         .map_err(|e| format!("{}: {e}", sc.name))?;
+    let reports = world.take_reports();
+    for f in world.monitor_failures() {
+        eprintln!("{}: {f}", sc.name);
+    }
     let wall = start.elapsed().as_secs_f64();
     if let Some(out) = &a.out {
         impact_map::util::write_atomic(out, world.recording().to_csv().as_bytes())

@@ -122,17 +122,17 @@ pub fn run_simulate(a: &SimArgs) -> Result<ExitCode, String> {
                 println!(
                     "M             {}   {:6.2} %",
                     deg(&s.predicted_qdot_plus.link),
-                    100.0 * s.relative_error[0]
+                    100.0 * s.relative_error.link
                 );
                 println!(
                     "M + B_rho     {}   {:6.2} %",
                     deg(&s.predicted_qdot_plus.rho),
-                    100.0 * s.relative_error[1]
+                    100.0 * s.relative_error.rho
                 );
                 println!(
                     "M + B_theta   {}   {:6.2} %",
                     deg(&s.predicted_qdot_plus.theta),
-                    100.0 * s.relative_error[2]
+                    100.0 * s.relative_error.theta
                 );
             }
             Err(e) => println!("no impact summary: {e}"),
@@ -149,7 +149,8 @@ pub fn run_sweep(a: &SweepArgs) -> Result<ExitCode, String> {
     };
     let angles = impact_map::util::parse_list(&a.angles).map_err(|e| format!("--angles: {e}"))?;
     let speeds = impact_map::util::parse_list(&a.speeds).map_err(|e| format!("--speeds: {e}"))?;
-    let rows = planar_sweep(&base, &angles, &speeds);
+    let rows =
+        planar_sweep(&base, &angles, &speeds).map_err(|e| format!("sweep {}: {e}", a.study))?;
     if a.json {
         println!(
             "{}",
@@ -167,12 +168,12 @@ pub fn run_sweep(a: &SweepArgs) -> Result<ExitCode, String> {
                     r.approach_angle_deg,
                     r.speed,
                     r.contact_starts,
-                    100.0 * e[0],
-                    100.0 * e[1],
-                    100.0 * e[2],
-                    m[0],
-                    m[1],
-                    m[2]
+                    100.0 * e.link,
+                    100.0 * e.rho,
+                    100.0 * e.theta,
+                    m.link,
+                    m.rho,
+                    m.theta
                 ),
                 _ => println!(
                     "| {} | {} | {} | failed: {} | | | |",

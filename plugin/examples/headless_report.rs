@@ -1,20 +1,25 @@
 //! One impact without a window: the Bevy plugin in a headless app (MinimalPlugins, time stepped by
 //! hand) runs `panda_type01` for the scenario's duration, prints the first impact report as JSON, and
-//! prints the app's rate with physics alone (frames = app updates; each runs one fixed step of 16
-//! physics periods) to stderr.
+//! prints the app's rate with physics alone (frames = app updates; each runs one fixed step, Bevy's
+//! default 64 Hz, which the plugin's clock turns into 62.5 physics periods on average) to stderr.
 //! Run: `cargo run --release -p bevy_impact_map --example headless_report`
 
 use bevy::prelude::*;
-use bevy_impact_map::{ImpactHistory, ImpactMapPlugin, ImpactMapStatus, ImpactMapTimestep};
+use bevy_impact_map::{ImpactHistory, ImpactMapPlugin, ImpactMapStatus};
 
 fn main() -> AppExit {
     let mut app = App::new();
     app.add_plugins(MinimalPlugins)
         .add_plugins(ImpactMapPlugin::embedded("panda_type01").expect("embedded scenario"))
-        // every app.update() runs exactly one fixed step (16 physics periods of 250 µs)
+        // every app.update() runs exactly one fixed step of the app's Time<Fixed>
         .insert_resource(bevy::time::TimeUpdateStrategy::FixedTimesteps(1));
     app.update(); // the first update has zero delta
-    let fixed_hz = app.world().resource::<ImpactMapTimestep>().fixed_hz;
+    let fixed_hz = 1.0
+        / app
+            .world()
+            .resource::<Time<Fixed>>()
+            .timestep()
+            .as_secs_f64();
     let duration = app
         .world()
         .resource::<bevy_impact_map::ImpactMapWorld>()

@@ -11,11 +11,11 @@
 //! Run: `cargo run --release --example planar_rrr [-- --screenshot OUT.png]`
 
 use bevy::prelude::*;
-use bevy_impact_map::ImpactMapPlugin;
 use bevy_impact_map::render::{
     HudSettings, ImpactMapRenderPlugins, OrbitCamera, SceneArgs, TeachingControlsPlugin,
     scene_window, spawn_camera_and_lights,
 };
+use bevy_impact_map::{ImpactMapPlugin, PluginError};
 use impact_map::rapier::{ContactMode, RapierSettings};
 
 fn main() -> AppExit {
@@ -34,7 +34,7 @@ fn main() -> AppExit {
         ..default()
     };
     let physics = match impact_map::assets::embedded_scenario("planar_rrr_30deg")
-        .map_err(|e| e.to_string())
+        .map_err(PluginError::from)
         .and_then(|sc| ImpactMapPlugin::new(sc, settings))
     {
         Ok(p) => p,

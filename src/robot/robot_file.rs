@@ -19,10 +19,11 @@
 //! torque_gain = 3.0                # K_T [-]; or apparent_inertia = B_theta [kg m^2], not both
 //! ```
 
-use super::{Model, RobotFileError, from_urdf_str};
+use super::RobotFileError;
 use crate::actuation::{
     ActuatorParams, DEFAULT_SENSOR_CUTOFF_HZ, DEFAULT_TORQUE_LOOP_HZ, JointActuator,
 };
+use crate::model::{Model, from_urdf_str};
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 
@@ -36,7 +37,7 @@ struct RobotFile {
     #[serde(default)]
     actuator_defaults: ActuatorDefaults,
     #[serde(default)]
-    joint: Vec<JointEntry>,
+    joint: Vec<toml::Spanned<JointEntry>>,
 }
 
 #[derive(Deserialize, Default)]
@@ -164,9 +165,16 @@ impl Robot {
         }
 
         let mut slots: Vec<Option<JointActuator>> = vec![None; model.nv()];
-        for e in rf.joint {
+        for spanned in rf.joint {
+            // 1-based line of the [[joint]] entry, for the error messages
+            let line = text[..spanned.span().start.min(text.len())]
+                .matches('\n')
+                .count()
+                + 1;
+            let e = spanned.into_inner();
             let joint_err = |problem: &str| RobotFileError::Joint {
                 file: file.to_path_buf(),
+                line,
                 joint: e.name.clone(),
                 problem: problem.to_string(),
             };
@@ -179,6 +187,7 @@ impl Robot {
             let bad = |parameter: &'static str, value: f64, reason: &str| {
                 RobotFileError::InvalidParameter {
                     file: file.to_path_buf(),
+                    line,
                     joint: e.name.clone(),
                     parameter,
                     value,

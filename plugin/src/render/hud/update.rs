@@ -1,0 +1,252 @@
+//! The HUD's update systems: status text, per-joint markers and errors (eq 17), the live plot.
+
+use super::*;
+
+pub(super) fn frame_stats(
+    mut stats: ResMut<FrameStats>,
+    time: Res<Time<Real>>,
+    status: Res<ImpactMapStatus>,
+) {
+    let now = time.elapsed_secs_f64();
+    stats.frames += 1;
+    stats.window_frames += 1;
+    let dt = now - stats.window_start;
+    if dt >= 1.0 {
+        stats.fps = stats.window_frames as f64 / dt;
+        stats.physics_steps_per_s = (status.physics_steps - stats.window_steps) as f64 / dt;
+        stats.window_start = now;
+        stats.window_frames = 0;
+        stats.window_steps = status.physics_steps;
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+pub(super) fn update_status(
+    world: Res<ImpactMapWorld>,
+    control: Res<ImpactMapControl>,
+    status: Res<ImpactMapStatus>,
+    history: Res<ImpactHistory>,
+    settings: Res<HudSettings>,
+    stats: Res<FrameStats>,
+    mut texts: Query<&mut Text, (With<StatusText>, Without<LegendText>)>,
+    mut legend: Query<&mut Text, (With<LegendText>, Without<StatusText>)>,
+) {
+    let w = &world.world;
+    let sc = &world.scenario;
+    let mut s = format!(
+        "{}: {}\nt = {:.3} s   {}   contacts: {}   mu = {:.2}\n",
+        sc.name,
+        sc.description,
+        w.time(),
+        if control.paused { "PAUSED" } else { "running" },
+        w.contact_starts(),
+        sc.environment.friction.mu,
+    );
+    let kt = sc.robot.actuators.torque_gain();
+    let kt_text = if kt.iter().all(|k| (k - kt[0]).abs() < 1e-12) {
+        format!("{:.2} (every joint)", kt[0])
+    } else {
+        let v: Vec<String> = kt.iter().map(|k| format!("{k:.2}")).collect();
+        format!("[{}]", v.join(", "))
+    };
+    s += &format!("K_T = {kt_text}   showing: {}\n", settings.shown.label());
+    if !settings.note.is_empty() {
+        s += &settings.note;
+        s.push('\n');
+    }
+    match (history.0.last(), w.contact()) {
+        (Some(r), Some(c)) => {
+            let p = r.predicted_normal_impulse;
+            let duration = c.end_time.map_or(String::from("ongoing"), |e| {
+                format!("{:.1} ms", (e - c.start_time) * 1e3)
+            });
+            s += &format!(
+                "impact at t = {:.4} s; contact impulse {:.3} N s ({duration})\n  rigid map Lambda_N: M {:.3}, M+B_rho {:.3}, M+B_theta {:.3} N s\n",
+                r.time, c.impulse, p.link, p.rho, p.theta
+            );
+        }
+        (None, Some(c)) if c.active => {
+            s += "contact: sampling 100 ms for the gross post-impact velocity...\n";
+        }
+        _ => s += "approaching the plate...\n",
+    }
+    if let Some(e) = &status.error {
+        s += &format!("error: {e}\n");
+    }
+    s += &format!(
+        "{:.1} frames/s   {:.0} physics steps/s ({:.2}x real time)",
+        stats.fps,
+        stats.physics_steps_per_s,
+        stats.physics_steps_per_s / world.settings.physics_hz
+    );
+    for mut t in &mut texts {
+        t.0.clone_from(&s);
+    }
+    let l = settings
+        .legend
+        .iter()
+        .map(|(k, a)| format!("{k:>6}  {a}"))
+        .collect::<Vec<_>>()
+        .join("\n");
+    for mut t in &mut legend {
+        if t.0 != l {
+            t.0.clone_from(&l);
+        }
+    }
+}
+
+#[allow(clippy::type_complexity)]
+pub(super) fn update_bars(
+    world: Res<ImpactMapWorld>,
+    history: Res<ImpactHistory>,
+    settings: Res<HudSettings>,
+    mut markers: Query<(&Marker, &mut Node, &mut Visibility)>,
+    mut cells: Query<(&ErrorCell, &mut Text), (Without<ScaleText>, Without<NormText>)>,
+    mut scale: Query<&mut Text, (With<ScaleText>, Without<NormText>, Without<ErrorCell>)>,
+    mut norm: Query<&mut Text, (With<NormText>, Without<ScaleText>, Without<ErrorCell>)>,
+) {
+    let report = history.0.last();
+    let live: Vec<f64> = world.world.qdot().iter().map(|v| v.to_degrees()).collect();
+    let deg = |v: &[f64]| v.iter().map(|x| x.to_degrees()).collect::<Vec<f64>>();
+    // the values of a marker kind per joint in °/s (before any impact: the live velocity only)
+    let values = |kind: MarkerKind| -> Option<Vec<f64>> {
+        match (report, kind) {
+            (Some(r), MarkerKind::AnteImpact) => Some(deg(&r.qdot_minus)),
+            (Some(r), MarkerKind::Predicted(v)) => Some(deg(&r.predicted_qdot_plus[v])),
+            (Some(r), MarkerKind::Simulated) => Some(deg(&r.simulated_qdot_plus)),
+            (None, MarkerKind::AnteImpact) => Some(live.clone()),
+            (None, _) => None,
+        }
+    };
+    let values: Vec<(MarkerKind, Option<Vec<f64>>)> =
+        MarkerKind::ALL.iter().map(|&k| (k, values(k))).collect();
+    let vmax = values
+        .iter()
+        .filter_map(|(_, v)| v.as_ref())
+        .flat_map(|v| v.iter())
+        .filter(|x| x.is_finite())
+        .fold(0.0f64, |m, x| m.max(x.abs()));
+    let scale_deg = ((vmax * 1.1 / 10.0).ceil() * 10.0).max(10.0);
+    for (m, mut node, mut vis) in &mut markers {
+        let shown = match m.kind {
+            MarkerKind::Predicted(v) => settings.shown.shows(v),
+            _ => true,
+        };
+        let value = values
+            .iter()
+            .find(|(k, _)| *k == m.kind)
+            .and_then(|(_, v)| v.as_ref())
+            .and_then(|v| v.get(m.joint));
+        match value {
+            Some(x) if x.is_finite() && shown => {
+                let pct = (50.0 + 50.0 * x / scale_deg).clamp(0.0, 100.0) as f32;
+                let px = pct / 100.0 * TRACK_PX - m.kind.width_px() / 2.0;
+                // assign only on change: a write marks the UI for a new layout
+                if node.left != Val::Px(px) {
+                    node.left = Val::Px(px);
+                }
+                if *vis != Visibility::Inherited {
+                    *vis = Visibility::Inherited;
+                }
+            }
+            _ => {
+                if *vis != Visibility::Hidden {
+                    *vis = Visibility::Hidden;
+                }
+            }
+        }
+    }
+    for (e, mut t) in &mut cells {
+        let s = match report {
+            Some(r) if settings.shown.shows(e.variant) => {
+                format!("{:6.2}", r.abs_error_deg_s[e.variant][e.joint])
+            }
+            Some(_) => String::new(),
+            None if e.variant == InertiaVariant::Link => "  --".to_string(),
+            None => String::new(),
+        };
+        if t.0 != s {
+            t.0 = s;
+        }
+    }
+    let scale_text = format!(
+        "bars: -{scale_deg:.0} .. 0 .. +{scale_deg:.0} deg/s; |e| = |predicted - simulated q'+| (17)"
+    );
+    for mut t in &mut scale {
+        if t.0 != scale_text {
+            t.0.clone_from(&scale_text);
+        }
+    }
+    let norm_text = match report {
+        Some(r) => {
+            let n = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
+            format!(
+                "norm of |e|: M {:.2}  M+B_rho {:.2}  M+B_theta {:.2} deg/s",
+                n(&r.abs_error_deg_s.link),
+                n(&r.abs_error_deg_s.rho),
+                n(&r.abs_error_deg_s.theta)
+            )
+        }
+        None => String::new(),
+    };
+    for mut t in &mut norm {
+        if t.0 != norm_text {
+            t.0.clone_from(&norm_text);
+        }
+    }
+}
+
+pub(super) fn update_plot(
+    mut plot: ResMut<LivePlot>,
+    trace: Res<ImpactMapTrace>,
+    history: Res<ImpactHistory>,
+    settings: Res<HudSettings>,
+    time: Res<Time<Real>>,
+    mut images: ResMut<Assets<Image>>,
+) {
+    // redraw at most 10 times per second of real time, and only when there is something new
+    let now = time.elapsed_secs_f64();
+    if now - plot.last_draw < 0.1 || !(trace.is_changed() || history.is_changed()) {
+        return;
+    }
+    plot.last_draw = now;
+    let plot = &mut *plot;
+    plot.t.clear();
+    plot.t.extend(trace.t.iter());
+    plot.qdot.resize_with(trace.qdot.len(), Vec::new);
+    for (dst, src) in plot.qdot.iter_mut().zip(trace.qdot.iter()) {
+        dst.clone_from(src);
+    }
+    let rows: Vec<&[f64]> = plot.qdot.iter().map(|v| v.as_slice()).collect();
+    let variant = settings.shown.plotted();
+    let impacts: Vec<LiveImpact> = history
+        .0
+        .iter()
+        .map(|r| LiveImpact {
+            time: r.time,
+            gross: &r.simulated_qdot_plus,
+            predicted: &r.predicted_qdot_plus[variant],
+            fit_window: DEFAULT_FIT_WINDOW,
+        })
+        .collect();
+    if draw_live_velocities(
+        &mut plot.rgb,
+        PLOT_SIZE,
+        &plot.t,
+        &rows,
+        settings.plot_window_s,
+        &impacts,
+    )
+    .is_err()
+    {
+        return;
+    }
+    if let Some(mut img) = images.get_mut(&plot.image)
+        && let Some(data) = img.data.as_mut()
+    {
+        for (px, src) in data.chunks_exact_mut(4).zip(plot.rgb.chunks_exact(3)) {
+            px[..3].copy_from_slice(src);
+            px[3] = 255;
+        }
+    }
+}

@@ -1,0 +1,118 @@
+//! Figures (plotters; PNG or SVG by the file extension, written atomically):
+//! * [`plot_impact`]: joint velocities around the impact with the fitted gross post-impact velocity and
+//!   the predictions at the impact time (the paper's Fig. 3/4/5);
+//! * [`plot_type_means`]: per joint, the mean ante-impact velocity, the mean fitted post-impact velocity
+//!   and the mean predictions of two variants over the repetitions of an experiment type (Fig. 6/7).
+//!
+//! Text is drawn with the embedded DejaVu Sans (`assets/fonts`, Bitstream Vera licence), so no system
+//! font library is needed. One file per figure (`impact.rs`, `type_means.rs`); the plugin's live HUD
+//! plot draws with the same font ([`register_font`]) and joint colours ([`joint_color`]).
+
+mod impact;
+mod type_means;
+
+pub use impact::plot_impact;
+pub use type_means::plot_type_means;
+
+use super::JointRecording;
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use std::path::Path;
+
+static FONT: &[u8] = include_bytes!("../../../assets/fonts/DejaVuSans.ttf");
+pub(super) const SIZE: (u32, u32) = (1100, 650);
+
+/// A figure that could not be drawn or written.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{path}: {message}")]
+pub struct PlotError {
+    /// The output path.
+    pub path: String,
+    /// What failed.
+    pub message: String,
+}
+
+/// Register the embedded DejaVu Sans as plotters' `sans-serif` (once per process).
+pub fn register_font() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
+    });
+}
+
+/// What a plotters drawing call returns on backend `DB`.
+type Drawn<DB> = Result<(), DrawingAreaErrorKind<<DB as DrawingBackend>::ErrorType>>;
+
+/// Something that draws itself on any plotters backend.
+trait Figure {
+    fn draw<DB: DrawingBackend>(&self, root: DrawingArea<DB, Shift>) -> Drawn<DB>;
+}
+
+/// Render `fig` into `path` (`.png` or `.svg`), atomically.
+fn render(path: &Path, fig: &impl Figure) -> Result<(), PlotError> {
+    register_font();
+    let err = |message: String| PlotError {
+        path: path.display().to_string(),
+        message,
+    };
+    let bytes = match path.extension().and_then(|e| e.to_str()) {
+        Some("svg") => {
+            let mut s = String::new();
+            {
+                let root = SVGBackend::with_string(&mut s, SIZE).into_drawing_area();
+                fig.draw(root).map_err(|e| err(e.to_string()))?;
+            }
+            s.into_bytes()
+        }
+        Some("png") => {
+            let mut buf = vec![0u8; (SIZE.0 * SIZE.1 * 3) as usize];
+            {
+                let root = BitMapBackend::with_buffer(&mut buf, SIZE).into_drawing_area();
+                fig.draw(root).map_err(|e| err(e.to_string()))?;
+            }
+            let img = image::RgbImage::from_raw(SIZE.0, SIZE.1, buf)
+                .ok_or_else(|| err("image buffer size".into()))?;
+            let mut out = std::io::Cursor::new(Vec::new());
+            img.write_to(&mut out, image::ImageOutputFormat::Png)
+                .map_err(|e| err(e.to_string()))?;
+            out.into_inner()
+        }
+        _ => return Err(err("the file name must end in .png or .svg".into())),
+    };
+    crate::util::write_atomic(path, &bytes).map_err(|e| err(e.to_string()))
+}
+
+pub(super) fn velocity(rec: &JointRecording, j: usize) -> Vec<f64> {
+    match &rec.qdot {
+        Some(v) => v[j].clone(),
+        None => {
+            let dt = rec.dt();
+            let q = &rec.q[j];
+            (0..q.len())
+                .map(|i| {
+                    if i == 0 || i + 1 == q.len() {
+                        f64::NAN
+                    } else {
+                        (q[i + 1] - q[i - 1]) / (2.0 * dt)
+                    }
+                })
+                .collect()
+        }
+    }
+}
+
+/// The colour of joint `j` (0-based) in every figure, sRGB bytes (matplotlib's tab10 order).
+pub fn joint_color(j: usize) -> [u8; 3] {
+    let RGBColor(r, g, b) = JOINT_COLORS[j % JOINT_COLORS.len()];
+    [r, g, b]
+}
+
+pub(super) const JOINT_COLORS: [RGBColor; 7] = [
+    RGBColor(31, 119, 180),
+    RGBColor(255, 127, 14),
+    RGBColor(44, 160, 44),
+    RGBColor(214, 39, 40),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+];

@@ -1,0 +1,132 @@
+//! Simulated experiment campaigns (the paper's Sec. IV and Tables II–IV): the Panda experiment types of
+//! Table II (`panda_typeNN` scenarios), each repeated with small variations, recorded with joint-sensor
+//! noise, analysed like a real log, and summarised as the Table III/IV analogs, figures and JSON.
+//!
+//! Per repetition (deterministic for a seed, from SplitMix64 streams keyed by seed, type and repetition):
+//! the initial joint positions are perturbed uniformly by ±[`Q_JITTER_RAD`] and the push force scaled by
+//! 1 ± [`FORCE_JITTER`]; the recorded positions get Gaussian noise of σ = [`POSITION_NOISE_RAD`] and the
+//! velocities σ = [`VELOCITY_NOISE_RAD_S`] (the order of the Panda's link-side encoder resolution and of
+//! its filtered velocity signal; assumptions, not datasheet values). The runs of a campaign can be split
+//! into shards ([`run_shard`]) whose partial results [`merge`] combines into the same tables.
+
+mod report;
+mod run;
+mod shard;
+
+pub use report::{Findings, Report, experiment_types, write_report};
+pub use run::{simulate_run, varied_scenario};
+pub use shard::{merge, run_list, run_shard};
+
+use crate::analysis::{AnalysisError, ImpactAnalysis, PlotError};
+use crate::robot::RobotFileError;
+use crate::sim::{ScenarioError, SimError};
+use serde::{Deserialize, Serialize};
+use std::path::PathBuf;
+
+/// Why a campaign step failed.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum CampaignError {
+    /// An experiment type outside Table II's 1–10.
+    #[error("experiment type {0}: the paper's Table II has types 1-10")]
+    UnknownType(u32),
+    /// The embedded scenario of a type does not load.
+    #[error(transparent)]
+    Scenario(#[from] ScenarioError),
+    /// The embedded Panda does not load.
+    #[error(transparent)]
+    Robot(#[from] RobotFileError),
+    /// The simulation of a repetition failed.
+    #[error(transparent)]
+    Simulation(#[from] SimError),
+    /// The analysis of a repetition failed.
+    #[error(transparent)]
+    Analysis(#[from] AnalysisError),
+    /// No shard result was given to merge.
+    #[error("no shard results to merge")]
+    NoShards,
+    /// A shard of another campaign.
+    #[error("shard {}/{} belongs to another campaign ({settings:?} vs {expected:?})", shard.0, shard.1)]
+    OtherCampaign {
+        /// Shard index and count.
+        shard: (usize, usize),
+        /// Its settings.
+        settings: Box<CampaignSettings>,
+        /// The first shard's settings.
+        expected: Box<CampaignSettings>,
+    },
+    /// A run present in two shards.
+    #[error("type {experiment_type} repetition {rep} appears in two shards")]
+    DuplicateRun {
+        /// Experiment type.
+        experiment_type: u32,
+        /// Repetition.
+        rep: usize,
+    },
+    /// Runs that no shard has: `(type, repetition)`.
+    #[error("missing runs (type, repetition): {0:?}")]
+    MissingRuns(Vec<(u32, usize)>),
+    /// No repetition could be analysed.
+    #[error("no run of the campaign could be analysed")]
+    NothingAnalysed,
+    /// A file could not be written.
+    #[error("{}: {source}", path.display())]
+    Io {
+        /// The file or directory.
+        path: PathBuf,
+        /// The error.
+        source: std::io::Error,
+    },
+    /// A figure could not be drawn.
+    #[error(transparent)]
+    Plot(#[from] PlotError),
+    /// The summary could not be serialised.
+    #[error("summary.json: {0}")]
+    Json(#[from] serde_json::Error),
+}
+
+/// Uniform jitter of the initial joint positions per repetition [rad].
+pub const Q_JITTER_RAD: f64 = 0.003;
+/// Relative jitter of the push force per repetition.
+pub const FORCE_JITTER: f64 = 0.05;
+/// Standard deviation of the joint-position noise [rad].
+pub const POSITION_NOISE_RAD: f64 = 3e-6;
+/// Standard deviation of the joint-velocity noise [rad/s].
+pub const VELOCITY_NOISE_RAD_S: f64 = 1e-3;
+/// Friction coefficients analysed (the paper's Table IV).
+pub const MUS: [f64; 2] = [0.3, 0.0];
+
+/// What to run.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CampaignSettings {
+    /// Experiment types (1–10, Table II).
+    pub types: Vec<u32>,
+    /// Repetitions per type.
+    pub reps: usize,
+    /// Seed of the variations and noise.
+    pub seed: u64,
+}
+
+/// One simulated and analysed repetition.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct RunResult {
+    /// Experiment type.
+    pub experiment_type: u32,
+    /// Repetition (0-based).
+    pub rep: usize,
+    /// The analysis, if it succeeded.
+    pub analysis: Option<ImpactAnalysis>,
+    /// Why it failed, if it did.
+    pub error: Option<String>,
+}
+
+/// Results of one shard (or of a whole campaign).
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct ShardResult {
+    /// The campaign.
+    pub settings: CampaignSettings,
+    /// Shard index (1-based) and count.
+    pub shard: (usize, usize),
+    /// Runs of this shard.
+    pub runs: Vec<RunResult>,
+}

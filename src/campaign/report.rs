@@ -1,0 +1,224 @@
+//! The campaign's report: Tables III/IV analogs (markdown and JSON), the headline findings, the
+//! friction identification, figures and `summary.json`, written atomically.
+
+use super::{
+    CampaignError, FORCE_JITTER, MUS, POSITION_NOISE_RAD, Q_JITTER_RAD, ShardResult,
+    VELOCITY_NOISE_RAD_S, simulate_run,
+};
+use crate::actuation::InertiaVariant;
+use crate::analysis::{self, ExperimentType, ImpactAnalysis};
+use crate::assets;
+use nalgebra::Vector3;
+use serde::Serialize;
+use std::path::Path;
+
+/// Group successful analyses by experiment type.
+pub fn experiment_types(result: &ShardResult) -> Vec<ExperimentType> {
+    result
+        .settings
+        .types
+        .iter()
+        .map(|&t| ExperimentType {
+            name: format!("type {t}"),
+            number: Some(t),
+            analyses: result
+                .runs
+                .iter()
+                .filter(|r| r.experiment_type == t)
+                .filter_map(|r| r.analysis.clone())
+                .collect(),
+        })
+        .filter(|g| !g.analyses.is_empty())
+        .collect()
+}
+
+/// Headline numbers of a campaign: does it show the paper's findings?
+#[derive(Clone, Debug, Serialize)]
+pub struct Findings {
+    /// Mean over types of the joint-6 mean absolute error with `M + B_θ` and with `M + B_ρ` (μ = 0.3) [°/s].
+    pub joint6_theta_vs_rho_deg_s: (f64, f64),
+    /// Table III cells where `B_θ` / `B_ρ` is ≥ 1 °/s better.
+    pub table_iii_highlights: (usize, usize),
+    /// Mean absolute error over all joints and types with μ = 0.3 and μ = 0 (`M + B_θ`) [°/s].
+    pub overall_mu03_vs_mu0_deg_s: (f64, f64),
+    /// Table IV cells where μ = 0.3 / μ = 0 is ≥ 1 °/s better.
+    pub table_iv_highlights: (usize, usize),
+}
+
+/// What [`write_report`] wrote.
+#[derive(Clone, Debug, Serialize)]
+pub struct Report {
+    /// Findings.
+    pub findings: Findings,
+    /// Identified friction coefficient (type 4 if present, else all types).
+    pub friction: Option<analysis::FrictionIdentification>,
+    /// Files written.
+    pub files: Vec<String>,
+    /// Runs that failed, with the reason.
+    pub failed_runs: Vec<String>,
+}
+
+fn mean(v: &[f64]) -> f64 {
+    v.iter().sum::<f64>() / v.len().max(1) as f64
+}
+
+/// Write `table_iii.md`, `table_iv.md`, `summary.json` and the figures (PNG and SVG) into `dir`.
+pub fn write_report(dir: &Path, result: &ShardResult) -> Result<Report, CampaignError> {
+    let io = |path: &Path| {
+        let path = path.to_path_buf();
+        move |source| CampaignError::Io { path, source }
+    };
+    std::fs::create_dir_all(dir).map_err(io(dir))?;
+    let types = experiment_types(result);
+    if types.is_empty() {
+        return Err(CampaignError::NothingAnalysed);
+    }
+    let t3 = analysis::table_iii(&types, MUS[0]);
+    let t4 = analysis::table_iv(&types, MUS[0]);
+    let mut files = Vec::new();
+    let mut put = |name: &str, bytes: &[u8]| -> Result<(), CampaignError> {
+        let p = dir.join(name);
+        crate::util::write_atomic(&p, bytes).map_err(io(&p))?;
+        files.push(p.display().to_string());
+        Ok(())
+    };
+    put("table_iii.md", t3.to_markdown(true).as_bytes())?;
+    put("table_iv.md", t4.to_markdown(false).as_bytes())?;
+    let joint6 = |t: &analysis::ComparisonTable, first: bool| {
+        mean(
+            &t.rows
+                .iter()
+                .filter_map(|r| {
+                    if first {
+                        r.first.get(5)
+                    } else {
+                        r.second.get(5)
+                    }
+                })
+                .copied()
+                .collect::<Vec<_>>(),
+        )
+    };
+    let overall = |t: &analysis::ComparisonTable, first: bool| {
+        mean(
+            &t.rows
+                .iter()
+                .flat_map(|r| {
+                    if first {
+                        r.first.clone()
+                    } else {
+                        r.second.clone()
+                    }
+                })
+                .collect::<Vec<_>>(),
+        )
+    };
+    let findings = Findings {
+        joint6_theta_vs_rho_deg_s: (joint6(&t3, true), joint6(&t3, false)),
+        table_iii_highlights: t3.highlight_counts(),
+        overall_mu03_vs_mu0_deg_s: (overall(&t4, true), overall(&t4, false)),
+        table_iv_highlights: t4.highlight_counts(),
+    };
+    let robot = assets::panda()?;
+    let normal = Vector3::z_axis();
+    let friction_group: Vec<ImpactAnalysis> = match types.iter().find(|t| t.number == Some(4)) {
+        Some(t) => t.analyses.clone(),
+        None => types.iter().flat_map(|t| t.analyses.clone()).collect(),
+    };
+    let friction = analysis::identify_friction(
+        &robot,
+        &friction_group,
+        &normal,
+        InertiaVariant::MotorTheta,
+        (0.0, 1.0),
+        21,
+    )
+    .ok();
+    // figures: velocities of the first repetition of the first type (re-simulated, deterministic), and
+    // the per-joint means of the first type (B_θ vs B_ρ) and of type 4 (μ 0.3 vs 0)
+    let first = &types[0];
+    let ty: u32 = first.number.unwrap_or(1);
+    let rep0 = result
+        .runs
+        .iter()
+        .find(|r| r.experiment_type == ty && r.analysis.is_some())
+        .ok_or(CampaignError::NothingAnalysed)?;
+    let (_, rec) = simulate_run(ty, rep0.rep, result.settings.seed)?;
+    let a0 = rep0
+        .analysis
+        .as_ref()
+        .ok_or(CampaignError::NothingAnalysed)?;
+    let theta = analysis::Variant {
+        inertia: InertiaVariant::MotorTheta,
+        mu: MUS[0],
+    };
+    let rho = analysis::Variant {
+        inertia: InertiaVariant::MotorRho,
+        mu: MUS[0],
+    };
+    let theta0 = analysis::Variant {
+        inertia: InertiaVariant::MotorTheta,
+        mu: 0.0,
+    };
+    for ext in ["png", "svg"] {
+        let p = dir.join(format!("fig_type{ty:02}_velocities.{ext}"));
+        analysis::plot_impact(
+            &rec,
+            a0,
+            &[1, 3, 5],
+            MUS[0],
+            0.1,
+            &format!("type {ty}, repetition {}: joints 2, 4, 6", rep0.rep + 1),
+            &p,
+        )?;
+        files.push(p.display().to_string());
+        let p = dir.join(format!("fig_type{ty:02}_joint6.{ext}"));
+        analysis::plot_impact(
+            &rec,
+            a0,
+            &[5],
+            MUS[0],
+            0.1,
+            &format!("type {ty}, repetition {}: joint 6", rep0.rep + 1),
+            &p,
+        )?;
+        files.push(p.display().to_string());
+        let p = dir.join(format!("fig_type{ty:02}_means_theta_rho.{ext}"));
+        analysis::plot_type_means(first, theta, rho, ["M + B_theta", "M + B_rho"], &p)?;
+        files.push(p.display().to_string());
+        if let Some(t4) = types.iter().find(|t| t.number == Some(4)) {
+            let p = dir.join(format!("fig_type04_means_friction.{ext}"));
+            analysis::plot_type_means(t4, theta, theta0, ["mu = 0.3", "mu = 0"], &p)?;
+            files.push(p.display().to_string());
+        }
+    }
+    let failed_runs: Vec<String> = result
+        .runs
+        .iter()
+        .filter_map(|r| {
+            r.error
+                .as_ref()
+                .map(|e| format!("type {} rep {}: {e}", r.experiment_type, r.rep))
+        })
+        .collect();
+    let summary = serde_json::json!({
+        "settings": result.settings,
+        "noise": { "position_rad": POSITION_NOISE_RAD, "velocity_rad_s": VELOCITY_NOISE_RAD_S, "q_jitter_rad": Q_JITTER_RAD, "force_jitter": FORCE_JITTER },
+        "findings": findings,
+        "friction_identification": friction,
+        "table_iii": t3,
+        "table_iv": t4,
+        "failed_runs": failed_runs,
+        "runs": result.runs,
+    });
+    let p = dir.join("summary.json");
+    let json = serde_json::to_string_pretty(&summary)?;
+    crate::util::write_atomic(&p, json.as_bytes()).map_err(io(&p))?;
+    files.push(p.display().to_string());
+    Ok(Report {
+        findings,
+        friction,
+        files,
+        failed_runs,
+    })
+}

@@ -1,0 +1,87 @@
+//! Splitting a campaign into shards (run in parallel, or on several machines) and merging their
+//! results into one.
+
+use super::{CampaignError, CampaignSettings, RunResult, ShardResult};
+use rayon::prelude::*;
+
+/// All (type, repetition) pairs of a campaign, in order.
+pub fn run_list(s: &CampaignSettings) -> Vec<(u32, usize)> {
+    s.types
+        .iter()
+        .flat_map(|&t| (0..s.reps).map(move |r| (t, r)))
+        .collect()
+}
+
+/// Run shard `index` (1-based) of `count`: the runs whose position in [`run_list`] is `index − 1`
+/// modulo `count`, in parallel; `progress` is called after each run.
+pub fn run_shard(
+    s: &CampaignSettings,
+    index: usize,
+    count: usize,
+    progress: &(dyn Fn() + Sync),
+) -> ShardResult {
+    let runs: Vec<(u32, usize)> = run_list(s)
+        .into_iter()
+        .enumerate()
+        .filter(|(k, _)| k % count == index - 1)
+        .map(|(_, r)| r)
+        .collect();
+    let results = runs
+        .par_iter()
+        .map(|&(t, r)| {
+            let out = super::run::run_one(t, r, s.seed);
+            progress();
+            out
+        })
+        .collect();
+    ShardResult {
+        settings: s.clone(),
+        shard: (index, count),
+        runs: results,
+    }
+}
+
+/// Combine shard results of one campaign (checks that the settings agree and every run is present once).
+pub fn merge(shards: &[ShardResult]) -> Result<ShardResult, CampaignError> {
+    let first = shards.first().ok_or(CampaignError::NoShards)?;
+    let mut runs: Vec<RunResult> = Vec::new();
+    for s in shards {
+        if s.settings != first.settings {
+            return Err(CampaignError::OtherCampaign {
+                shard: s.shard,
+                settings: Box::new(s.settings.clone()),
+                expected: Box::new(first.settings.clone()),
+            });
+        }
+        for r in &s.runs {
+            if runs
+                .iter()
+                .any(|x| x.experiment_type == r.experiment_type && x.rep == r.rep)
+            {
+                return Err(CampaignError::DuplicateRun {
+                    experiment_type: r.experiment_type,
+                    rep: r.rep,
+                });
+            }
+            runs.push(r.clone());
+        }
+    }
+    let missing: Vec<(u32, usize)> = run_list(&first.settings)
+        .into_iter()
+        .filter(|(t, r)| !runs.iter().any(|x| x.experiment_type == *t && x.rep == *r))
+        .collect();
+    if !missing.is_empty() {
+        return Err(CampaignError::MissingRuns(missing));
+    }
+    let order = run_list(&first.settings);
+    runs.sort_by_key(|r| {
+        order
+            .iter()
+            .position(|&(t, p)| t == r.experiment_type && p == r.rep)
+    });
+    Ok(ShardResult {
+        settings: first.settings.clone(),
+        shard: (1, 1),
+        runs,
+    })
+}

@@ -1,0 +1,9 @@
+//! The [`Robot`]: the rigid [`Model`](crate::model::Model), its series-elastic actuators
+//! ([`crate::actuation`], eqs 1–5) and the end-effector contact sphere, loaded from a robot file (TOML)
+//! that references a URDF. This layer sits above `model` and `actuation` and below `dynamics`.
+
+mod error;
+mod robot_file;
+
+pub use error::RobotFileError;
+pub use robot_file::{ContactSpec, Robot};

@@ -1,0 +1,148 @@
+//! The rate schedule shared by both simulators (the flexible-joint simulator and the Rapier world):
+//! the low-level torque loop (eq 4b), the high-level controller and the recorder run every k-th base
+//! step (zero-order holds between), so a run is deterministic. Each rate must be a whole number of base
+//! steps.
+
+use super::SimError;
+use crate::actuation::ActuatorParams;
+
+/// How many base steps apart the three holds fall.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct RateSchedule {
+    /// Base steps per torque-loop period.
+    pub torque_loop_every: u64,
+    /// Base steps per control period.
+    pub control_every: u64,
+    /// Base steps per record period.
+    pub record_every: u64,
+}
+
+/// What falls due at one base step.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Due {
+    /// The controller computes a new command `u`.
+    pub control: bool,
+    /// The torque loop computes a new `τ_act` (eq 4b).
+    pub torque_loop: bool,
+    /// The recorder takes a sample.
+    pub record: bool,
+}
+
+/// Base steps in one period of `rate_hz` for a base step `dt` [s]; an error names `what`.
+pub fn period_steps(rate_hz: f64, dt: f64, what: &'static str) -> Result<u64, SimError> {
+    let k = (1.0 / (rate_hz * dt)).round();
+    if !(rate_hz.is_finite() && rate_hz > 0.0)
+        || !k.is_finite()
+        || k < 1.0
+        || ((k * dt * rate_hz) - 1.0).abs() > 1e-9
+    {
+        return Err(SimError::RateMismatch {
+            what,
+            rate_hz,
+            step_s: dt,
+        });
+    }
+    Ok(k as u64)
+}
+
+/// The torque-loop rate shared by all joints [Hz]; an error names the first joint that differs.
+pub fn torque_loop_hz(actuators: &ActuatorParams) -> Result<f64, SimError> {
+    let first = actuators.joints.first().ok_or(SimError::NoJoints)?;
+    if let Some(j) = actuators
+        .joints
+        .iter()
+        .find(|a| a.torque_loop_hz != first.torque_loop_hz)
+    {
+        return Err(SimError::TorqueLoopRates {
+            joint: j.joint.clone(),
+            rate_hz: j.torque_loop_hz,
+            first_joint: first.joint.clone(),
+            first_hz: first.torque_loop_hz,
+        });
+    }
+    Ok(first.torque_loop_hz)
+}
+
+impl RateSchedule {
+    /// The schedule for base step `dt` [s], the actuators' torque-loop rate and the given control and
+    /// record rates [Hz].
+    pub fn new(
+        actuators: &ActuatorParams,
+        control_hz: f64,
+        record_hz: f64,
+        dt: f64,
+    ) -> Result<Self, SimError> {
+        Ok(Self {
+            torque_loop_every: period_steps(torque_loop_hz(actuators)?, dt, "torque-loop")?,
+            control_every: period_steps(control_hz, dt, "control")?,
+            record_every: period_steps(record_hz, dt, "record")?,
+        })
+    }
+
+    /// What falls due at base step `step`.
+    pub fn due(&self, step: u64) -> Due {
+        Due {
+            control: step.is_multiple_of(self.control_every),
+            torque_loop: step.is_multiple_of(self.torque_loop_every),
+            record: step.is_multiple_of(self.record_every),
+        }
+    }
+}
+
+/// The divergence guard of both simulators: every value finite, speeds within `max_speed` [rad/s].
+/// `channels` are `(name, values, is_speed)`.
+pub fn check_state(
+    time: f64,
+    max_speed: f64,
+    channels: &[(&'static str, &[f64], bool)],
+) -> Result<(), SimError> {
+    for &(name, values, is_speed) in channels {
+        for (j, v) in values.iter().enumerate() {
+            if !v.is_finite() {
+                return Err(SimError::NonFinite {
+                    time,
+                    quantity: format!("{name}[{j}]"),
+                });
+            }
+            if is_speed && v.abs() > max_speed {
+                return Err(SimError::Diverged {
+                    time,
+                    quantity: format!("{name}[{j}]"),
+                    value: *v,
+                    bound: max_speed,
+                });
+            }
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn period_steps_rejects_rates_that_do_not_divide() {
+        assert_eq!(period_steps(1000.0, 5e-5, "control").unwrap(), 20);
+        assert_eq!(period_steps(4000.0, 2.5e-4, "torque-loop").unwrap(), 1);
+        for bad in [3000.0, 0.0, -1.0, f64::NAN, f64::INFINITY, 1e9] {
+            assert!(
+                matches!(
+                    period_steps(bad, 5e-5, "control"),
+                    Err(SimError::RateMismatch { .. })
+                ),
+                "{bad}"
+            );
+        }
+    }
+
+    #[test]
+    fn check_state_names_the_quantity() {
+        let q = [0.0, f64::NAN];
+        let qd = [0.0, 150.0];
+        let e = check_state(0.1, 100.0, &[("q", &q[..1], false), ("qdot", &qd, true)]).unwrap_err();
+        assert!(e.to_string().contains("qdot[1]"), "{e}");
+        let e = check_state(0.1, 100.0, &[("q", &q, false)]).unwrap_err();
+        assert!(e.to_string().contains("q[1] is not finite"), "{e}");
+    }
+}

@@ -1,0 +1,41 @@
+//! README's Rapier embedding snippet is `examples/rapier_embed.rs`, which `cargo test` compiles, and
+//! README's module table lists every top-level module of `src/`.
+
+#[test]
+fn readme_rapier_snippet_is_the_compiled_example() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let readme = std::fs::read_to_string(root.join("README.md")).unwrap();
+    let example = std::fs::read_to_string(root.join("examples/rapier_embed.rs")).unwrap();
+    let block = format!("```rust\n{}\n```", example.trim_end());
+    assert!(
+        readme.contains(&block),
+        "README.md must contain examples/rapier_embed.rs verbatim in a ```rust block"
+    );
+}
+
+#[test]
+fn readme_module_table_lists_every_module() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let readme = std::fs::read_to_string(root.join("README.md")).unwrap();
+    let lib = std::fs::read_to_string(root.join("src/lib.rs")).unwrap();
+    let modules: Vec<&str> = lib
+        .lines()
+        .filter_map(|l| l.trim().strip_prefix("pub mod "))
+        .map(|m| m.trim_end_matches(';'))
+        .collect();
+    assert!(modules.len() >= 15, "{modules:?}");
+    let table: Vec<&str> = readme
+        .lines()
+        .skip_while(|l| !l.starts_with("| module | content | may use |"))
+        .take_while(|l| l.starts_with('|'))
+        .collect();
+    for m in modules {
+        assert!(
+            table.iter().any(|row| row
+                .split('|')
+                .nth(1)
+                .is_some_and(|c| c.contains(&format!("`{m}`")))),
+            "README's module table has no row for `{m}`"
+        );
+    }
+}

@@ -1,0 +1,365 @@
+//! Regression tests for the defects found by reading the code (issue 11), each named after what it
+//! caught. Every one failed (or panicked, or hung) before its fix.
+
+use impact_map::assets;
+use impact_map::control::{AfterImpact, ControlError, Controller, LineApproach};
+use impact_map::dynamics::{self, Data, InputError};
+use impact_map::predictor::{PredictError, PredictorData};
+#[cfg(feature = "rapier")]
+use impact_map::rapier::{
+    ContactMode, ImpactMonitor, MonitorError, RapierError, RapierSettings, RapierWorld,
+};
+use impact_map::sim::{SimError, SimSettings, Stop, SweepError, planar_sweep};
+use nalgebra::{DVector, Vector3};
+use std::path::Path;
+
+#[test]
+#[cfg(feature = "rapier")]
+fn rapier_restitution_outside_the_unit_interval_is_rejected() {
+    let sc = assets::embedded_scenario("panda_type01").unwrap();
+    for bad in [-0.1, 1.5, f64::NAN] {
+        let s = RapierSettings {
+            restitution: bad,
+            ..Default::default()
+        };
+        assert!(
+            matches!(
+                RapierWorld::from_scenario(&sc, s),
+                Err(RapierError::BadSetting {
+                    setting: "restitution",
+                    ..
+                })
+            ),
+            "{bad}"
+        );
+    }
+}
+
+/// The Rapier world used to record at 1 kHz, control at 1 kHz and bound speeds at 100 rad/s whatever
+/// the scenario's `[simulation]` said.
+#[test]
+#[cfg(feature = "rapier")]
+fn rapier_world_takes_the_scenario_record_rate_and_speed_bound() {
+    let mut sc = assets::embedded_scenario("panda_type01").unwrap();
+    sc.settings.record_hz = 500.0;
+    let mut w = RapierWorld::from_scenario(&sc, RapierSettings::default()).unwrap();
+    w.run(0.02).unwrap();
+    let t = &w.recording().t;
+    assert!((t[1] - t[0] - 2e-3).abs() < 1e-12, "500 Hz: {:?}", &t[..3]);
+    sc.settings.record_hz = 1000.0;
+    sc.settings.max_speed = 0.05; // rad/s: the push exceeds it within milliseconds
+    let mut w = RapierWorld::from_scenario(&sc, RapierSettings::default()).unwrap();
+    let e = w.run(0.2).unwrap_err();
+    assert!(
+        matches!(e, RapierError::Sim(SimError::Diverged { bound, .. }) if bound == 0.05),
+        "{e}"
+    );
+    sc.settings.control_hz = 3000.0; // not a whole number of 250 µs periods
+    assert!(matches!(
+        RapierWorld::from_scenario(&sc, RapierSettings::default()),
+        Err(RapierError::Sim(SimError::RateMismatch {
+            what: "control",
+            ..
+        }))
+    ));
+}
+
+/// Both simulators took the torque-loop rate from joint 0 (the Rapier world without checking the
+/// others).
+#[test]
+#[cfg(feature = "rapier")]
+fn joints_with_different_torque_loop_rates_are_rejected_by_both_simulators() {
+    let mut sc = assets::embedded_scenario("panda_type01").unwrap();
+    sc.robot.actuators.joints[3].torque_loop_hz = 2000.0;
+    let e = RapierWorld::from_scenario(&sc, RapierSettings::default())
+        .err()
+        .expect("refused");
+    assert!(
+        matches!(&e, RapierError::Sim(SimError::TorqueLoopRates { joint, .. }) if joint == "panda_joint4"),
+        "{e}"
+    );
+    assert!(matches!(
+        sc.simulator().err(),
+        Some(SimError::TorqueLoopRates { .. })
+    ));
+}
+
+/// The Rapier world passed the current time as the controller's impact time.
+#[test]
+#[cfg(feature = "rapier")]
+fn rapier_impact_time_is_the_first_contact_not_the_current_time() {
+    let sc = assets::embedded_scenario("panda_type03").unwrap();
+    let mut w = RapierWorld::from_scenario(&sc, RapierSettings::default()).unwrap();
+    let events = w.run(1.0).unwrap();
+    let Some(Stop::ContactStarted(first)) = events.first().copied() else {
+        panic!("{events:?}")
+    };
+    assert!(
+        events
+            .iter()
+            .filter(|e| matches!(e, Stop::ContactStarted(_)))
+            .count()
+            >= 2,
+        "type 3 touches twice: {events:?}"
+    );
+    assert_eq!(w.impact_time(), Some(first));
+    assert!(first < 0.5 && w.time() > 0.99);
+}
+
+/// `with_motor_inertias` accepted a negative B, and `predict` then panicked in an `assert!`.
+#[test]
+fn negative_motor_inertia_is_an_error_not_a_panic() {
+    let robot = assets::panda().unwrap();
+    let mut b = robot.actuators.b_theta();
+    b[2] = -0.5;
+    let e =
+        PredictorData::with_motor_inertias(&robot.model, robot.actuators.b_rho(), b).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            PredictError::NegativeMotorInertia {
+                name: "b_theta",
+                joint: 2,
+                ..
+            }
+        ),
+        "{e}"
+    );
+}
+
+/// `forward_dynamics` used nalgebra's Cholesky with an `expect`, although its doc says it uses the
+/// crate's own: a link mass of 1e308 kg panicked (now: an error, never NaN with `Ok`).
+#[test]
+fn forward_dynamics_errors_on_a_mass_matrix_that_is_not_positive_definite() {
+    let robot = assets::planar_rrr().unwrap();
+    let model = &robot.model;
+    let mut data = Data::new(model);
+    let q = DVector::from_vec(vec![0.3, -1.2, 0.4]);
+    let qd = DVector::from_vec(vec![0.1, 0.2, -0.3]);
+    let tau = DVector::from_vec(vec![1.0, -2.0, 0.5]);
+    let qdd = dynamics::forward_dynamics(model, &mut data, &q, &qd, &tau)
+        .unwrap()
+        .clone();
+    let m = dynamics::crba(model, &mut data, &q).unwrap().clone();
+    let h = dynamics::bias_forces(model, &mut data, &q, &qd)
+        .unwrap()
+        .clone();
+    let reference = m.cholesky().unwrap().solve(&(&tau - &h));
+    assert!(
+        (&qdd - &reference).abs().max() < 1e-12,
+        "{qdd} vs {reference}"
+    );
+    let huge =
+        assets::PLANAR_RRR_URDF.replacen("<mass value=\"3.8755\"/>", "<mass value=\"1e308\"/>", 1);
+    let huge = impact_map::model::from_urdf_str(&huge, Path::new("huge.urdf")).unwrap();
+    let mut data = Data::new(&huge);
+    let e = dynamics::forward_dynamics(&huge, &mut data, &q, &qd, &tau).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            InputError::MassMatrixNotPositiveDefinite | InputError::NonFiniteResult { .. }
+        ),
+        "{e}"
+    );
+}
+
+/// The sweep accepted speed or angle 0: the case duration was infinite and `advance(∞)` cast to
+/// `u64::MAX` steps and never returned.
+#[test]
+#[cfg(feature = "rapier")]
+fn sweep_rejects_zero_speed_and_angle_and_advance_rejects_infinity() {
+    let base = assets::embedded_scenario("planar_rrr_30deg").unwrap();
+    assert_eq!(
+        planar_sweep(&base, &[30.0], &[0.0]).unwrap_err(),
+        SweepError::Speed(0.0)
+    );
+    assert_eq!(
+        planar_sweep(&base, &[0.0], &[0.1]).unwrap_err(),
+        SweepError::Angle(0.0)
+    );
+    assert_eq!(
+        planar_sweep(&base, &[90.0], &[0.1]).unwrap_err(),
+        SweepError::Angle(90.0)
+    );
+    let panda = assets::embedded_scenario("panda_type01").unwrap();
+    assert!(matches!(
+        planar_sweep(&panda, &[30.0], &[0.1]).unwrap_err(),
+        SweepError::NotLineApproach(_)
+    ));
+    let mut sim = base.simulator().unwrap();
+    for t in [f64::INFINITY, f64::NAN] {
+        assert!(matches!(
+            sim.advance(t),
+            Err(SimError::BadSetting {
+                setting: "t_end",
+                ..
+            })
+        ));
+    }
+    let mut w = RapierWorld::from_scenario(&base, RapierSettings::default()).unwrap();
+    assert!(w.advance(f64::INFINITY).is_err());
+}
+
+/// `LineApproach` indexed `jac[(0, 2)]` without checking for 3 joints, and silently commanded zero
+/// acceleration on a singular task Jacobian.
+#[test]
+fn line_approach_needs_three_joints_and_reports_a_singular_task() {
+    let panda = assets::panda().unwrap();
+    let q0 = DVector::from_vec(vec![0.0, 0.2, 0.0, -2.0, 0.0, 2.2, 0.785]);
+    let e = LineApproach::new(
+        &panda,
+        &q0,
+        Vector3::x(),
+        0.1,
+        0.1,
+        0.1,
+        400.0,
+        40.0,
+        AfterImpact::Track,
+    )
+    .unwrap_err();
+    assert_eq!(e, ControlError::NotPlanar { joints: 7 });
+    // the planar arm stretched straight: tip x, tip z and φ cannot all be moved
+    let planar = assets::planar_rrr().unwrap();
+    let straight = DVector::zeros(3);
+    let c = LineApproach::new(
+        &planar,
+        &straight,
+        Vector3::x(),
+        0.1,
+        0.1,
+        0.1,
+        400.0,
+        40.0,
+        AfterImpact::Track,
+    )
+    .unwrap();
+    let mut controller = Controller::LineApproach(c);
+    let mut u = DVector::zeros(3);
+    let e = controller
+        .torque(&planar, 0.05, &straight, &DVector::zeros(3), None, &mut u)
+        .unwrap_err();
+    assert!(matches!(e, ControlError::SingularTask { .. }), "{e}");
+}
+
+/// The monitor turned a failed prediction into NaN and silently dropped a failed fit.
+#[test]
+#[cfg(feature = "rapier")]
+fn monitor_keeps_its_failures_instead_of_dropping_them() {
+    let robot = assets::panda().unwrap();
+    let mut m = ImpactMonitor::new(&robot).unwrap();
+    let q = DVector::from_vec(vec![0.0, 0.2, 0.0, -2.0, 0.0, 2.2, 0.785]);
+    let qd = DVector::from_vec(vec![0.0, 0.5, 0.0, 0.3, 0.0, -0.3, 0.0]);
+    assert!(m.contact_started(&robot, 0.1, &q, &qd, Vector3::zeros(), Vector3::z(), 0.3));
+    let mut bad = q.clone();
+    bad[1] = f64::NAN;
+    let mut t = 0.1;
+    let mut reports = 0;
+    while t < 0.21 {
+        t += 2.5e-4;
+        reports += usize::from(m.sample(t, &bad).is_some());
+    }
+    assert_eq!(reports, 0);
+    assert!(
+        matches!(m.failures(), [MonitorError::Fit { time, .. }] if *time == 0.1),
+        "{:?}",
+        m.failures()
+    );
+    // a contact with no normal motion in a singular direction: the predictor's error is kept
+    let mut m = ImpactMonitor::new(&robot).unwrap();
+    assert!(m.contact_started(
+        &robot,
+        0.2,
+        &q,
+        &qd,
+        Vector3::zeros(),
+        Vector3::new(f64::NAN, 0.0, 1.0),
+        0.3
+    ));
+    assert!(matches!(m.failures(), [MonitorError::Predict { .. }]));
+}
+
+/// The README promised errors naming "the joint and line", but `InvalidParameter` carried no line.
+#[test]
+fn robot_file_errors_name_the_joint_and_line() {
+    let text = assets::PANDA_TOML.replacen("stiffness = ", "stiffness = -", 1);
+    let first_joint_line = assets::PANDA_TOML
+        .lines()
+        .position(|l| l.trim() == "[[joint]]")
+        .unwrap()
+        + 1;
+    let e = impact_map::Robot::from_toml_str(&text, Path::new("panda.toml"), |_| {
+        Ok((assets::PANDA_URDF.to_string(), "panda.urdf".into()))
+    })
+    .unwrap_err();
+    let msg = e.to_string();
+    assert!(
+        msg.starts_with(&format!(
+            "panda.toml:{first_joint_line}: joint 'panda_joint1': stiffness"
+        )),
+        "{msg}"
+    );
+}
+
+/// `max_speed = nan` switched the divergence guard off; `0` was accepted and reported as a blow-up.
+#[test]
+fn simulation_settings_are_checked() {
+    for (setting, s) in [
+        (
+            "max_speed",
+            SimSettings {
+                max_speed: f64::NAN,
+                ..Default::default()
+            },
+        ),
+        (
+            "max_speed",
+            SimSettings {
+                max_speed: 0.0,
+                ..Default::default()
+            },
+        ),
+        (
+            "dt",
+            SimSettings {
+                dt: -1e-5,
+                ..Default::default()
+            },
+        ),
+    ] {
+        let mut sc = assets::embedded_scenario("planar_rrr_30deg").unwrap();
+        sc.settings = s;
+        assert!(
+            matches!(sc.simulator().err(), Some(SimError::BadSetting { setting: got, .. }) if got == setting),
+            "{setting}"
+        );
+    }
+}
+
+/// The Hunt–Crossley world in Rapier and the simulator speak the same event contract.
+#[test]
+#[cfg(feature = "rapier")]
+fn both_simulators_report_the_same_contact_events() {
+    let sc = assets::embedded_scenario("panda_type01").unwrap();
+    let mut sim = sc.simulator().unwrap();
+    let a = sim.run(sc.duration).unwrap();
+    let mut w = RapierWorld::from_scenario(
+        &sc,
+        RapierSettings {
+            contact: ContactMode::HuntCrossley,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let b = w.run(sc.duration).unwrap();
+    let kinds = |v: &[Stop]| {
+        v.iter()
+            .map(|e| matches!(e, Stop::ContactStarted(_)))
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(kinds(&a), kinds(&b), "{a:?} vs {b:?}");
+    let (Stop::ContactStarted(ta), Stop::ContactStarted(tb)) = (a[0], b[0]) else {
+        panic!()
+    };
+    assert!((ta - tb).abs() < 1e-3, "{ta} vs {tb}");
+}
