@@ -74,11 +74,11 @@ impl std::ops::AddAssign for Force {
     }
 }
 
-/// Spatial inertia of a rigid body in world coordinates about the world origin: mass `m` [kg], first
+/// Spatial inertia of a rigid body in world coordinates about the world origin: mass `m` \[kg\], first
 /// moment `h = m c` [kg·m] (c the centre of mass), rotational inertia `I_O` about the origin [kg·m²].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SpatialInertia {
-    /// Mass [kg].
+    /// Mass \[kg\].
     pub mass: f64,
     /// First moment of mass `m c` [kg·m].
     pub h: Vector3<f64>,

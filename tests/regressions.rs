@@ -9,7 +9,9 @@ use impact_map::predictor::{PredictError, PredictorData};
 use impact_map::rapier::{
     ContactMode, ImpactMonitor, MonitorError, RapierError, RapierSettings, RapierWorld,
 };
-use impact_map::sim::{SimError, SimSettings, Stop, SweepError, planar_sweep};
+#[cfg(feature = "rapier")]
+use impact_map::sim::Stop;
+use impact_map::sim::{SimError, SimSettings, SweepError, planar_sweep};
 use nalgebra::{DVector, Vector3};
 use std::path::Path;
 
@@ -166,7 +168,6 @@ fn forward_dynamics_errors_on_a_mass_matrix_that_is_not_positive_definite() {
 /// The sweep accepted speed or angle 0: the case duration was infinite and `advance(∞)` cast to
 /// `u64::MAX` steps and never returned.
 #[test]
-#[cfg(feature = "rapier")]
 fn sweep_rejects_zero_speed_and_angle_and_advance_rejects_infinity() {
     let base = assets::embedded_scenario("planar_rrr_30deg").unwrap();
     assert_eq!(
@@ -196,8 +197,11 @@ fn sweep_rejects_zero_speed_and_angle_and_advance_rejects_infinity() {
             })
         ));
     }
-    let mut w = RapierWorld::from_scenario(&base, RapierSettings::default()).unwrap();
-    assert!(w.advance(f64::INFINITY).is_err());
+    #[cfg(feature = "rapier")]
+    {
+        let mut w = RapierWorld::from_scenario(&base, RapierSettings::default()).unwrap();
+        assert!(w.advance(f64::INFINITY).is_err());
+    }
 }
 
 /// `LineApproach` indexed `jac[(0, 2)]` without checking for 3 joints, and silently commanded zero

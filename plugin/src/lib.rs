@@ -212,11 +212,11 @@ impl ImpactMapClock {
     pub fn max_steps_per_run(&self) -> u32 {
         self.max_steps_per_run
     }
-    /// Schedule time fed to the clock since the app started, times the speed [s].
+    /// Schedule time fed to the clock since the app started, times the speed \[s\].
     pub fn elapsed(&self) -> f64 {
         self.elapsed
     }
-    /// Physics periods of `period` [s] due for `delta` [s] of schedule time; the remainder carries.
+    /// Physics periods of `period` \[s\] due for `delta` \[s\] of schedule time; the remainder carries.
     fn take_steps(&mut self, delta: f64, period: f64) -> u32 {
         let dt = self.speed * delta.max(0.0);
         self.elapsed += dt;
@@ -290,7 +290,7 @@ pub struct ImpactMapStatus {
 /// Joint velocities sampled at every fixed step, for plots: a window of the last `capacity` samples.
 #[derive(Resource, Clone, Debug, PartialEq)]
 pub struct ImpactMapTrace {
-    /// Sample times [s].
+    /// Sample times \[s\].
     pub t: std::collections::VecDeque<f64>,
     /// Joint velocities `q̇` per sample, model joint order [rad/s].
     pub qdot: std::collections::VecDeque<Vec<f64>>,
@@ -342,10 +342,10 @@ pub struct RobotLink {
     pub name: String,
 }
 
-/// The plate; its `Transform` is the plate's pose, `half_extents` its half side lengths [m].
+/// The plate; its `Transform` is the plate's pose, `half_extents` its half side lengths \[m\].
 #[derive(Component, Clone, Copy, Debug)]
 pub struct PlateEntity {
-    /// Half side lengths [m].
+    /// Half side lengths \[m\].
     pub half_extents: Vec3,
 }
 

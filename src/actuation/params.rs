@@ -9,9 +9,9 @@
 use super::InertiaVariant;
 use nalgebra::DVector;
 
-/// Default torque-sensor low-pass cut-off [Hz] (the paper's Sec. III: 300 Hz).
+/// Default torque-sensor low-pass cut-off \[Hz\] (the paper's Sec. III: 300 Hz).
 pub const DEFAULT_SENSOR_CUTOFF_HZ: f64 = 300.0;
-/// Default low-level torque-loop rate [Hz] (the paper's Sec. III: 4 kHz).
+/// Default low-level torque-loop rate \[Hz\] (the paper's Sec. III: 4 kHz).
 pub const DEFAULT_TORQUE_LOOP_HZ: f64 = 4000.0;
 
 /// Parameters of one series-elastic, torque-controlled joint.
@@ -29,9 +29,9 @@ pub struct JointActuator {
     pub torque_gain: f64,
     /// Apparent motor inertia `b_θ = b_ρ / (1 + k_T)` [kg·m²], eq (5).
     pub apparent_inertia: f64,
-    /// First-order low-pass cut-off of the torque measurement [Hz]; default 300.
+    /// First-order low-pass cut-off of the torque measurement \[Hz\]; default 300.
     pub sensor_cutoff_hz: f64,
-    /// Rate of the low-level torque loop [Hz] (zero-order hold between updates); default 4000.
+    /// Rate of the low-level torque loop \[Hz\] (zero-order hold between updates); default 4000.
     pub torque_loop_hz: f64,
 }
 
@@ -58,7 +58,7 @@ impl JointActuator {
         }
     }
 
-    /// Derivative torque gain `k_S = k_T d / k` [s], eq (4).
+    /// Derivative torque gain `k_S = k_T d / k` \[s\], eq (4).
     pub fn derivative_gain(&self) -> f64 {
         self.torque_gain * self.damping / self.stiffness
     }

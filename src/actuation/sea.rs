@@ -17,7 +17,7 @@ use nalgebra::DVector;
 /// The motor-side state of all joints.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ActuatorState {
-    /// Motor positions θ (through the gear) [rad].
+    /// Motor positions θ (through the gear) \[rad\].
     pub theta: DVector<f64>,
     /// Motor velocities θ̇ [rad/s].
     pub theta_dot: DVector<f64>,

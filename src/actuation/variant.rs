@@ -1,7 +1,7 @@
 //! The inertia variants of the impact map and a value per variant.
 //!
 //! The impact map (eqs 9–16) is evaluated with one of three joint-space inertias `M_θ`: the link
-//! inertia `M(q)` alone (ref. [1]), `M(q) + B_ρ` (the physical motor inertia, eq 3) or `M(q) + B_θ`
+//! inertia `M(q)` alone (ref. \[1\]), `M(q) + B_ρ` (the physical motor inertia, eq 3) or `M(q) + B_θ`
 //! (the apparent motor inertia under the torque loop, eq 5). The variant belongs with the actuator
 //! parameters, which give its diagonal ([`ActuatorParams::motor_inertia`](super::ActuatorParams::motor_inertia)).
 
@@ -11,7 +11,7 @@ use serde::{Deserialize, Serialize};
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default, Hash)]
 #[serde(rename_all = "snake_case")]
 pub enum InertiaVariant {
-    /// `M(q)`: the link-side inertia only (the earlier rigid predictor, ref. [1]).
+    /// `M(q)`: the link-side inertia only (the earlier rigid predictor, ref. \[1\]).
     Link,
     /// `M(q) + B_ρ`: with the physical motor inertia.
     #[serde(rename = "rho")]

@@ -1,4 +1,4 @@
-//! The quantitative comparison procedure (Sec. IV-A, after ref. [1]): detect the impact, compute the
+//! The quantitative comparison procedure (Sec. IV-A, after ref. \[1\]): detect the impact, compute the
 //! ground truth, predict with every variant (inertia `link | rho | theta` × friction μ) at the detected
 //! impact state, and take the per-joint absolute error of eq (17), `e = |q̇⁺_fit − q̇⁺_pred|`, in °/s.
 
@@ -42,9 +42,9 @@ pub struct VariantResult {
 pub struct ImpactAnalysis {
     /// Impact sample.
     pub impact_index: usize,
-    /// Impact time [s].
+    /// Impact time \[s\].
     pub impact_time: f64,
-    /// Joint positions at the impact [rad].
+    /// Joint positions at the impact \[rad\].
     pub q: Vec<f64>,
     /// Ante-impact velocity [rad/s].
     pub qdot_minus: Vec<f64>,
@@ -52,7 +52,7 @@ pub struct ImpactAnalysis {
     pub ante_method: AnteMethod,
     /// Virtual rigid-body post-impact velocity, polynomial fit [rad/s].
     pub fitted_qdot_plus: Vec<f64>,
-    /// Gross post-impact velocity by the nonlinear fit of ref. [1] [rad/s], when it converged.
+    /// Gross post-impact velocity by the nonlinear fit of ref. \[1\] [rad/s], when it converged.
     pub nls_qdot_plus: Option<Vec<f64>>,
     /// Why the nonlinear fit gave no answer, if it did not.
     pub nls_note: Option<String>,

@@ -17,9 +17,9 @@ use super::JointRecording;
 pub struct DetectorSettings {
     /// How many samples before the rough time the ante-impact window starts; default 15.
     pub ante_offset: usize,
-    /// Length of the ante-impact window [samples]; default 10.
+    /// Length of the ante-impact window \[samples\]; default 10.
     pub ante_window: usize,
-    /// Length of the search window centred on the rough time [samples]; default 10.
+    /// Length of the search window centred on the rough time \[samples\]; default 10.
     pub search_window: usize,
     /// Growth factor of |acceleration| over its ante-impact mean; default 8.
     pub growth: f64,
@@ -44,7 +44,7 @@ impl Default for DetectorSettings {
 pub struct DetectedImpact {
     /// Impact sample index.
     pub index: usize,
-    /// Its time [s].
+    /// Its time \[s\].
     pub time: f64,
     /// The rough index (global acceleration maximum).
     pub rough_index: usize,

@@ -25,7 +25,7 @@ pub enum AnteMethod {
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct GroundTruthSettings {
-    /// Post-impact fit window [s]; default 0.1.
+    /// Post-impact fit window \[s\]; default 0.1.
     pub window: f64,
     /// Post-impact polynomial degree; default 3.
     pub degree: usize,
@@ -46,7 +46,7 @@ impl Default for GroundTruthSettings {
 /// The ground truth at a detected impact.
 #[derive(Clone, Debug, PartialEq)]
 pub struct GroundTruth {
-    /// Joint positions at the impact sample [rad].
+    /// Joint positions at the impact sample \[rad\].
     pub q: DVector<f64>,
     /// Ante-impact joint velocity [rad/s].
     pub qdot_minus: DVector<f64>,
@@ -63,9 +63,9 @@ pub enum GroundTruthError {
     /// The recording ends less than a fit window after the impact.
     #[error("the recording ends {available:.4} s after the impact; the fit needs {window} s")]
     TooShortAfterImpact {
-        /// Recorded time after the impact [s].
+        /// Recorded time after the impact \[s\].
         available: f64,
-        /// Fit window [s].
+        /// Fit window \[s\].
         window: f64,
     },
     /// Too few samples before the impact for the ante-impact fit.

@@ -1,6 +1,6 @@
 //! Analysis of recorded (or simulated) motion around an impact, the paper's Section IV: recordings and
 //! their CSV reader, the impact-time detector, the ground truth (polynomial fit; the nonlinear velocity fit
-//! of ref. [1] for comparison), the comparison procedure with the error of eq (17), Tables III/IV,
+//! of ref. \[1\] for comparison), the comparison procedure with the error of eq (17), Tables III/IV,
 //! friction identification and plots.
 
 mod compare;

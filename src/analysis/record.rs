@@ -1,6 +1,6 @@
 //! Recorded joint motion (real robot logs or simulator output) and its CSV reader.
 //!
-//! Columns are found by name, in any order: `t` [s] and `q1..qn` [rad] are required, `dq1..dqn`
+//! Columns are found by name, in any order: `t` \[s\] and `q1..qn` \[rad\] are required, `dq1..dqn`
 //! [rad/s] and `tau1..taun` [N·m] optional; every other column is kept in [`JointRecording::extra`].
 //! Checks, each an error naming row and column: unparsable or non-finite numbers, a row with the wrong
 //! number of fields, time not strictly increasing, time steps deviating from the median step by more than
@@ -17,9 +17,9 @@ pub const MIN_SAMPLES: usize = 30;
 /// Joint-space samples at a uniform rate.
 #[derive(Clone, Debug, PartialEq)]
 pub struct JointRecording {
-    /// Time stamps [s], strictly increasing, uniform.
+    /// Time stamps \[s\], strictly increasing, uniform.
     pub t: Vec<f64>,
-    /// Joint positions per joint: `q[j][i]` [rad].
+    /// Joint positions per joint: `q[j][i]` \[rad\].
     pub q: Vec<Vec<f64>>,
     /// Measured joint velocities per joint [rad/s], if recorded.
     pub qdot: Option<Vec<Vec<f64>>>,
@@ -128,7 +128,7 @@ impl JointRecording {
     pub fn is_empty(&self) -> bool {
         self.t.is_empty()
     }
-    /// Sample period [s] (median step).
+    /// Sample period \[s\] (median step).
     pub fn dt(&self) -> f64 {
         let mut d: Vec<f64> = self.t.windows(2).map(|w| w[1] - w[0]).collect();
         d.sort_by(|a, b| a.total_cmp(b));

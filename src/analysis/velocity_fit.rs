@@ -1,4 +1,4 @@
-//! The nonlinear least-squares velocity fit of ref. [1] (Aouaj et al., ICRA 2021), kept as the comparison
+//! The nonlinear least-squares velocity fit of ref. \[1\] (Aouaj et al., ICRA 2021), kept as the comparison
 //! method for the polynomial fit of Sec. IV.
 //!
 //! Per joint, the post-impact velocity over the fit window is modelled as a gross motion plus one damped
@@ -44,7 +44,7 @@ pub enum VelocityFitError {
 
 const MAX_ITERATIONS: usize = 400;
 
-/// Fit the model of ref. [1] to every joint; returns the gross post-impact velocities `c` [rad/s].
+/// Fit the model of ref. \[1\] to every joint; returns the gross post-impact velocities `c` [rad/s].
 pub fn nonlinear_velocity_fit(
     rec: &JointRecording,
     impact_index: usize,

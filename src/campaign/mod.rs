@@ -85,11 +85,11 @@ pub enum CampaignError {
     Json(#[from] serde_json::Error),
 }
 
-/// Uniform jitter of the initial joint positions per repetition [rad].
+/// Uniform jitter of the initial joint positions per repetition \[rad\].
 pub const Q_JITTER_RAD: f64 = 0.003;
 /// Relative jitter of the push force per repetition.
 pub const FORCE_JITTER: f64 = 0.05;
-/// Standard deviation of the joint-position noise [rad].
+/// Standard deviation of the joint-position noise \[rad\].
 pub const POSITION_NOISE_RAD: f64 = 3e-6;
 /// Standard deviation of the joint-velocity noise [rad/s].
 pub const VELOCITY_NOISE_RAD_S: f64 = 1e-3;

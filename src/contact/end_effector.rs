@@ -13,9 +13,9 @@ use nalgebra::{DMatrix, DVector, Vector3};
 /// The sphere–plate contact of the end effector, from the robot's kinematics.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct EndEffectorContact {
-    /// Signed penetration δ [m] (> 0 in contact, < 0 the gap).
+    /// Signed penetration δ \[m\] (> 0 in contact, < 0 the gap).
     pub penetration: f64,
-    /// Deepest point of the sphere, world frame [m].
+    /// Deepest point of the sphere, world frame \[m\].
     pub point: Vector3<f64>,
     /// Unit normal out of the plate, world frame.
     pub normal: Vector3<f64>,
@@ -54,7 +54,7 @@ pub fn point_velocity(jac: &DMatrix<f64>, qdot: &DVector<f64>) -> Vector3<f64> {
     v
 }
 
-/// The end-effector contact when the sphere is within `margin` [m] of the plate (0: touching or
+/// The end-effector contact when the sphere is within `margin` \[m\] of the plate (0: touching or
 /// penetrating), with the kinematics in `data` current. `jac` (6 × n) receives the point Jacobian at
 /// the contact point, for applying the contact force as `Jᵀ f`.
 pub fn end_effector_contact(

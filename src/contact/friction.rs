@@ -28,7 +28,7 @@ impl Default for RegularizedCoulomb {
 }
 
 impl RegularizedCoulomb {
-    /// Tangential force [N] (world frame) for normal force `f_n` ≥ 0 [N] and tangential slip velocity
+    /// Tangential force \[N\] (world frame) for normal force `f_n` ≥ 0 \[N\] and tangential slip velocity
     /// `v_t` [m/s] (the contact point's velocity relative to the surface, projected on the tangent plane).
     #[inline]
     pub fn force(&self, f_n: f64, v_t: &Vector3<f64>) -> Vector3<f64> {

@@ -7,7 +7,7 @@
 //!        ⎩ k_c exp((d_c / k_c) δ̇) δ^η     δ ≥ 0, δ̇ < 0     (restitution)
 //! ```
 //!
-//! with penetration δ [m] and its rate δ̇ [m/s] (positive while penetrating deeper). Unlike the classical
+//! with penetration δ \[m\] and its rate δ̇ [m/s] (positive while penetrating deeper). Unlike the classical
 //! Hunt–Crossley law `k_c δ^η + d_c δ^η δ̇`, the force never turns negative (no sticky pull) when the
 //! bodies separate fast (`δ̇ < −k_c/d_c`), and it is continuous at `δ̇ = 0` and at `δ = 0`.
 
@@ -34,7 +34,7 @@ impl Default for HuntCrossley {
 }
 
 impl HuntCrossley {
-    /// Normal force `f_N ≥ 0` [N] for penetration `delta` [m] and penetration rate `delta_dot` [m/s],
+    /// Normal force `f_N ≥ 0` \[N\] for penetration `delta` \[m\] and penetration rate `delta_dot` [m/s],
     /// eq (6).
     #[inline]
     pub fn normal_force(&self, delta: f64, delta_dot: f64) -> f64 {

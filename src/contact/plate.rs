@@ -8,25 +8,25 @@ use parry3d_f64::shape::{Ball, Cuboid};
 /// A fixed cuboid plate.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Plate {
-    /// Pose of the plate's centre in the world [m].
+    /// Pose of the plate's centre in the world \[m\].
     pub pose: IsometryMatrix3<f64>,
-    /// Half side lengths along the plate's axes [m] (all > 0).
+    /// Half side lengths along the plate's axes \[m\] (all > 0).
     pub half_extents: Vector3<f64>,
 }
 
 /// Geometry of a sphere–plate contact.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PlateContact {
-    /// Signed penetration δ [m] (> 0 in contact, < 0 the gap).
+    /// Signed penetration δ \[m\] (> 0 in contact, < 0 the gap).
     pub penetration: f64,
     /// Unit normal out of the plate, towards the sphere (world).
     pub normal: Vector3<f64>,
-    /// Deepest point of the sphere (world) [m]: where the force is applied.
+    /// Deepest point of the sphere (world) \[m\]: where the force is applied.
     pub point: Vector3<f64>,
 }
 
 impl Plate {
-    /// A plate centred at `centre` with full side lengths `size`, oriented by roll-pitch-yaw `rpy` [rad].
+    /// A plate centred at `centre` with full side lengths `size`, oriented by roll-pitch-yaw `rpy` \[rad\].
     pub fn new(centre: Vector3<f64>, size: Vector3<f64>, rpy: Vector3<f64>) -> Self {
         Self {
             pose: IsometryMatrix3::from_parts(
@@ -43,7 +43,7 @@ impl Plate {
     }
 
     /// Contact of a sphere (centre `centre` in the world, radius `radius`) with the plate, if their gap is
-    /// below `prediction` [m] (0: touching or penetrating only).
+    /// below `prediction` \[m\] (0: touching or penetrating only).
     pub fn sphere_contact(
         &self,
         centre: &Vector3<f64>,

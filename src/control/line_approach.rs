@@ -27,17 +27,17 @@ pub enum AfterImpact {
 /// Straight-line approach controller.
 #[derive(Clone, Debug)]
 pub struct LineApproach {
-    /// Start of the line: the tip at t = 0 (world) [m].
+    /// Start of the line: the tip at t = 0 (world) \[m\].
     pub start: Vector3<f64>,
     /// Unit direction of motion (world).
     pub direction: Vector3<f64>,
     /// Cruise speed [m/s].
     pub speed: f64,
-    /// Speed ramp duration `T_a` [s].
+    /// Speed ramp duration `T_a` \[s\].
     pub ramp_time: f64,
-    /// Path length to the end point [m].
+    /// Path length to the end point \[m\].
     pub length: f64,
-    /// Orientation to hold, `q₁ + q₂ + q₃` at t = 0 [rad].
+    /// Orientation to hold, `q₁ + q₂ + q₃` at t = 0 \[rad\].
     pub orientation: f64,
     /// Position gain `K_p` [1/s²].
     pub kp: f64,

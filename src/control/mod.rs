@@ -37,14 +37,14 @@ pub enum ControlError {
     /// commanded task acceleration.
     #[error("t = {time:.6} s: the line-approach task Jacobian is singular at this configuration")]
     SingularTask {
-        /// Time [s].
+        /// Time \[s\].
         time: f64,
     },
 }
 use crate::robot::Robot;
 use nalgebra::DVector;
 
-/// Default control rate [Hz] (the Franka control interface runs at 1 kHz).
+/// Default control rate \[Hz\] (the Franka control interface runs at 1 kHz).
 pub const DEFAULT_CONTROL_HZ: f64 = 1000.0;
 
 /// A configured high-level controller.
@@ -59,7 +59,7 @@ pub enum Controller {
 }
 
 impl Controller {
-    /// Desired link-side torques `u` [N·m] at time `t` [s] from the measured link state;
+    /// Desired link-side torques `u` [N·m] at time `t` \[s\] from the measured link state;
     /// `impact_time` is the first contact time once the simulator has seen it.
     pub fn torque(
         &mut self,

@@ -9,15 +9,15 @@ use nalgebra::{DVector, Vector3};
 /// Virtual-force push.
 #[derive(Clone, Debug)]
 pub struct VirtualForce {
-    /// Force on the end effector (contact frame origin), world frame [N].
+    /// Force on the end effector (contact frame origin), world frame \[N\].
     pub force: Vector3<f64>,
-    /// How long it is applied from t = 0 [s].
+    /// How long it is applied from t = 0 \[s\].
     pub duration: f64,
     data: Data,
 }
 
 impl VirtualForce {
-    /// A push of `force` [N, world] for `duration` [s] on `robot`'s end effector.
+    /// A push of `force` [N, world] for `duration` \[s\] on `robot`'s end effector.
     pub fn new(robot: &Robot, force: Vector3<f64>, duration: f64) -> Self {
         Self {
             force,

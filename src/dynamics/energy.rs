@@ -10,7 +10,7 @@ use super::{
 use crate::model::Model;
 use nalgebra::DVector;
 
-/// Kinetic energy [J] of the link side at `(q, q̇)`.
+/// Kinetic energy \[J\] of the link side at `(q, q̇)`.
 pub fn kinetic_energy(
     model: &Model,
     data: &mut Data,
@@ -33,7 +33,7 @@ pub fn kinetic_energy(
     Ok(t)
 }
 
-/// Gravitational potential energy [J] at `q`.
+/// Gravitational potential energy \[J\] at `q`.
 pub fn potential_energy(
     model: &Model,
     data: &mut Data,

@@ -1,5 +1,5 @@
 //! Rigid-body dynamics of the link side (f64, nalgebra), as free functions on an immutable
-//! [`Model`](crate::model::Model) and a preallocated [`Data`] workspace; no allocation per call.
+//! [`Model`] and a preallocated [`Data`] workspace; no allocation per call.
 //!
 //! All algorithms work in world ("absolute") coordinates at the world origin (Featherstone 2008,
 //! §2.9 and the base-coordinate forms of ch. 5–6): joint motion subspaces, velocities, accelerations,
@@ -12,7 +12,7 @@
 //! | [`crba`](crba()) | composite-rigid-body mass matrix `M(q)` (Featherstone ch. 6) |
 //! | [`rnea`](rnea()) | recursive Newton–Euler inverse dynamics, bias `h(q, q̇)`, gravity `g(q)` (ch. 5) |
 //! | [`forward_dynamics`](forward_dynamics()) | `q̈ = M⁻¹(τ − h)` by Cholesky |
-//! | [`energy`] | kinetic and potential energy |
+//! | `energy` | [`kinetic_energy`], [`potential_energy`] |
 
 pub mod cholesky;
 pub(crate) mod crba;

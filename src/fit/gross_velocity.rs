@@ -4,7 +4,7 @@
 use super::{FitError, fit_polynomial};
 use nalgebra::DVector;
 
-/// The paper's fit window after the impact [s].
+/// The paper's fit window after the impact \[s\].
 pub const DEFAULT_FIT_WINDOW: f64 = 0.1;
 /// The paper's polynomial degree.
 pub const DEFAULT_FIT_DEGREE: usize = 3;

@@ -14,9 +14,9 @@ use nalgebra::{DMatrix, DVector};
 pub struct PolynomialFit {
     /// Coefficients `c_0 … c_d` in the scaled time.
     pub coefficients: Vec<f64>,
-    /// Centre of the fitted window `t_c` [s].
+    /// Centre of the fitted window `t_c` \[s\].
     pub centre: f64,
-    /// Half width of the window `h` [s] (> 0).
+    /// Half width of the window `h` \[s\] (> 0).
     pub half_width: f64,
     /// Root-mean-square residual of the fit [signal units].
     pub rms_residual: f64,

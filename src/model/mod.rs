@@ -68,9 +68,9 @@ pub struct Joint {
 /// Mass properties of a body (the link moved by a joint plus all links fixed to it), in the body frame.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Body {
-    /// Mass [kg], > 0.
+    /// Mass \[kg\], > 0.
     pub mass: f64,
-    /// Centre of mass in the body frame [m].
+    /// Centre of mass in the body frame \[m\].
     pub com: Vector3<f64>,
     /// Barycentric inertia tensor [kg·m²], axes of the body frame (symmetric positive definite).
     pub inertia: Matrix3<f64>,
@@ -93,26 +93,26 @@ pub struct Frame {
 pub enum Geometry {
     /// Box with full side lengths.
     Box {
-        /// Side lengths [m].
+        /// Side lengths \[m\].
         size: Vector3<f64>,
     },
     /// Cylinder along its local z axis, centred.
     Cylinder {
-        /// Radius [m].
+        /// Radius \[m\].
         radius: f64,
-        /// Length [m].
+        /// Length \[m\].
         length: f64,
     },
     /// Capsule along its local z axis, centred (length between the cap centres).
     Capsule {
-        /// Radius [m].
+        /// Radius \[m\].
         radius: f64,
-        /// Length [m].
+        /// Length \[m\].
         length: f64,
     },
     /// Sphere.
     Sphere {
-        /// Radius [m].
+        /// Radius \[m\].
         radius: f64,
     },
     /// A mesh file (kept for completeness; the project's assets use primitives only).
@@ -195,7 +195,7 @@ impl Model {
         self.gravity = gravity;
         self
     }
-    /// Total mass of the moving bodies [kg].
+    /// Total mass of the moving bodies \[kg\].
     pub fn total_mass(&self) -> f64 {
         self.total_mass
     }

@@ -11,8 +11,8 @@
 //! restitution `J_N q̇⁺ = −e J_N q̇⁻`, gives (15) `Λ_N = −(1 + e)(J_N M_θ⁻¹ J̃_μᵀ)⁻¹ J_N q̇⁻` and the
 //! predictor (16) `q̇⁺ = [I − (1 + e) M_θ⁻¹ J̃_μᵀ (J_N M_θ⁻¹ J̃_μᵀ)⁻¹ J_N] q̇⁻` (the paper's for `e = 0`).
 //!
-//! Variants ([`InertiaVariant`]): `M` alone (the earlier rigid predictor of ref. [1]), `M + B_ρ` and
-//! `M + B_θ` (the paper's). `μ = 0` gives the frictionless map of ref. [1].
+//! Variants ([`InertiaVariant`]): `M` alone (the earlier rigid predictor of ref. \[1\]), `M + B_ρ` and
+//! `M + B_θ` (the paper's). `μ = 0` gives the frictionless map of ref. \[1\].
 //!
 //! ## Beyond the paper
 //! * [`FrictionLaw::Coulomb`]: when the paper's sliding solution reverses the tangential velocity
@@ -136,11 +136,11 @@ impl Default for PredictorSettings {
 pub enum ContactPoint {
     /// The origin of a frame (URDF link).
     Frame(usize),
-    /// A point given in a body's frame [m].
+    /// A point given in a body's frame \[m\].
     BodyPoint {
         /// Body index.
         body: usize,
-        /// Point in the body frame [m].
+        /// Point in the body frame \[m\].
         point: Vector3<f64>,
     },
     /// The end-effector sphere of a [`Robot`]: its tip is the origin of `frame` and its centre lies
@@ -148,7 +148,7 @@ pub enum ContactPoint {
     Sphere {
         /// Frame at the sphere's tip.
         frame: usize,
-        /// Radius [m].
+        /// Radius \[m\].
         radius: f64,
     },
 }
@@ -288,7 +288,7 @@ pub struct ImpactPrediction {
     pub impulse_normal: f64,
     /// Tangential impulse in the world frame [N·s] (eq 10: `−μ u_T Λ_N` when sliding).
     pub impulse_tangential: Vector3<f64>,
-    /// Contact point in the world frame [m].
+    /// Contact point in the world frame \[m\].
     pub contact_point: Vector3<f64>,
     /// Contact-point velocity before the impact, world frame [m/s].
     pub contact_velocity_minus: Vector3<f64>,
@@ -300,11 +300,11 @@ pub struct ImpactPrediction {
     pub u_t: Vector3<f64>,
     /// `M_θ` used [kg·m²] (n × n).
     pub mass_matrix: DMatrix<f64>,
-    /// `J_N` (1 × n) [m].
+    /// `J_N` (1 × n) \[m\].
     pub jacobian_normal: DMatrix<f64>,
-    /// `J_T` (2 × n) [m], rows along `t₁`, `t₂` of [`Contact::tangent_basis`].
+    /// `J_T` (2 × n) \[m\], rows along `t₁`, `t₂` of [`Contact::tangent_basis`].
     pub jacobian_tangential: DMatrix<f64>,
-    /// `J̃_μ = J_N − μ u_Tᵀ J_T` (1 × n) [m] (equal to `J_N` unless sliding).
+    /// `J̃_μ = J_N − μ u_Tᵀ J_T` (1 × n) \[m\] (equal to `J_N` unless sliding).
     pub jacobian_tilde: DMatrix<f64>,
     /// The Delassus term `J_N M_θ⁻¹ J̃_μᵀ` [1/kg] used in eq (15) (sticking: `J_N M_θ⁻¹ J_Nᵀ`).
     pub delassus: f64,

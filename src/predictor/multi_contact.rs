@@ -41,7 +41,7 @@ pub struct MultiContactPrediction {
     pub impulses_tangential: Vec<Vector3<f64>>,
     /// Whether each contact carries an impulse.
     pub active: Vec<bool>,
-    /// Contact points, world frame [m].
+    /// Contact points, world frame \[m\].
     pub contact_points: Vec<Vector3<f64>>,
     /// Contact-point velocities before, world frame [m/s].
     pub contact_velocities_minus: Vec<Vector3<f64>>,

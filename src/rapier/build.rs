@@ -8,7 +8,7 @@ use super::{ContactMode, RapierError, RapierSettings};
 use crate::convert::{to_glam_mat, to_glam_pose, to_glam_vec};
 use crate::model::{Geometry, JointKind, Model};
 use crate::robot::Robot;
-use crate::sim::Environment;
+use crate::sim::{Environment, SimError};
 use nalgebra::{DMatrix, DVector, Vector3};
 use rapier3d_f64::math::{Pose, Rotation, Vector};
 use rapier3d_f64::prelude::{
@@ -121,13 +121,15 @@ impl Physics {
                 .ok_or_else(|| RapierError::Joint(j.name.clone()))?;
             mb = Some(h);
         }
-        let mb = mb.ok_or_else(|| RapierError::Sim(crate::sim::SimError::NoJoints))?;
+        let mb = mb.ok_or(RapierError::Sim(SimError::NoJoints))?;
         // the end-effector sphere (the contact spec), and the URDF collision geometry
         let r = robot.contact.radius;
         let cframe = &model.frames()[robot.contact.frame];
-        let cbody = cframe.body.ok_or_else(|| {
-            RapierError::Sim(crate::sim::SimError::ContactFrameFixed(robot.contact.frame))
-        })?;
+        let cbody = cframe
+            .body
+            .ok_or(RapierError::Sim(SimError::ContactFrameFixed(
+                robot.contact.frame,
+            )))?;
         let centre_in_body = cframe.placement * nalgebra::Point3::new(0.0, 0.0, -r);
         let sphere = colliders.insert_with_parent(
             ColliderBuilder::ball(r)
@@ -265,7 +267,7 @@ impl Physics {
         }
     }
 
-    /// Set the joint positions (and zero velocities) of the multibody [rad].
+    /// Set the joint positions (and zero velocities) of the multibody \[rad\].
     pub(super) fn set_configuration(&mut self, model: &Model, q: &DVector<f64>) {
         let (m, _) = self
             .multibody_joints

@@ -13,15 +13,15 @@ use nalgebra::Vector3;
 pub struct ContactState {
     /// Whether the sphere touches the plate now.
     pub active: bool,
-    /// Time of the contact start [s].
+    /// Time of the contact start \[s\].
     pub start_time: f64,
-    /// Contact point on the plate surface, world frame [m].
+    /// Contact point on the plate surface, world frame \[m\].
     pub point: Vector3<f64>,
     /// Unit normal out of the plate, world frame.
     pub normal: Vector3<f64>,
-    /// Penetration depth of the sphere into the plate [m] (positive in contact).
+    /// Penetration depth of the sphere into the plate \[m\] (positive in contact).
     pub penetration: f64,
-    /// Normal contact force of the last pipeline step [N]: Hunt–Crossley (6), or Rapier's normal impulse
+    /// Normal contact force of the last pipeline step \[N\]: Hunt–Crossley (6), or Rapier's normal impulse
     /// divided by the step.
     pub normal_force: f64,
     /// Normal impulse accumulated since the contact start [N·s] (`∫ f_n dt`). Beware comparing it with
@@ -29,7 +29,7 @@ pub struct ContactState {
     /// of `M + B_θ` within 0.5 ms, then the joint springs keep pushing the links onto the plate for a few
     /// ms more (`tests/rapier.rs` prints the history).
     pub impulse: f64,
-    /// End time of the contact [s], `None` while it lasts.
+    /// End time of the contact \[s\], `None` while it lasts.
     pub end_time: Option<f64>,
 }
 
@@ -57,7 +57,7 @@ impl RapierWorld {
     }
 
     /// Update the contact state after a pipeline step of length `h`.
-    /// `t` is the start of the pipeline step [s].
+    /// `t` is the start of the pipeline step \[s\].
     pub(super) fn update_contact_state(
         &mut self,
         t: f64,

@@ -44,7 +44,7 @@ impl CouplingWorkspace {
 impl RapierWorld {
     /// Joint torques τ_J on the links (equal and opposite on parent and child about the world joint
     /// axis) from the motor state `self.act` and, with Hunt–Crossley, the contact force on the sphere's
-    /// link. Returns the normal force applied [N] (0 without Hunt–Crossley or contact).
+    /// link. Returns the normal force applied \[N\] (0 without Hunt–Crossley or contact).
     pub(super) fn apply_forces(&mut self, hc: bool) -> f64 {
         let model = &self.robot.model;
         let tau = &mut self.coupling.tau;

@@ -15,9 +15,9 @@ use crate::robot::Robot;
 use nalgebra::{DVector, Unit, Vector3};
 use serde::Serialize;
 
-/// Separation time [s] below which a new contact start counts as chatter of the previous contact.
+/// Separation time \[s\] below which a new contact start counts as chatter of the previous contact.
 pub const DEBOUNCE_S: f64 = 0.01;
-/// Sampling period of the monitor [s] (the Franka's 1 kHz interface).
+/// Sampling period of the monitor \[s\] (the Franka's 1 kHz interface).
 pub const SAMPLE_S: f64 = 1e-3;
 /// Failures kept by the monitor (the oldest are dropped beyond this).
 pub const MAX_FAILURES: usize = 64;
@@ -25,13 +25,13 @@ pub const MAX_FAILURES: usize = 64;
 /// What the engine did at an impact and what the refined impact map predicted (velocities in rad/s).
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct ImpactReport {
-    /// Contact start time [s].
+    /// Contact start time \[s\].
     pub time: f64,
-    /// Contact point, world [m].
+    /// Contact point, world \[m\].
     pub contact_point: [f64; 3],
     /// Contact normal out of the plate, world.
     pub normal: [f64; 3],
-    /// Joint positions at the impact [rad].
+    /// Joint positions at the impact \[rad\].
     pub q: Vec<f64>,
     /// Ante-impact joint velocity [rad/s].
     pub qdot_minus: Vec<f64>,
@@ -56,7 +56,7 @@ pub enum MonitorError {
     /// The refined map failed at the ante-impact state (e.g. a singular contact).
     #[error("impact at t = {time:.6} s: prediction failed: {source}")]
     Predict {
-        /// Contact start [s].
+        /// Contact start \[s\].
         time: f64,
         /// The predictor's error.
         source: PredictError,
@@ -64,7 +64,7 @@ pub enum MonitorError {
     /// The gross post-impact velocity could not be fitted.
     #[error("impact at t = {time:.6} s: fit of the gross velocity failed: {source}")]
     Fit {
-        /// Contact start [s].
+        /// Contact start \[s\].
         time: f64,
         /// The fit's error.
         source: FitError,
@@ -122,7 +122,7 @@ impl ImpactMonitor {
         self.pending.is_some()
     }
 
-    /// A contact started at time `t` [s] with the ante-impact state `(q, q̇⁻)`, the contact point and the
+    /// A contact started at time `t` \[s\] with the ante-impact state `(q, q̇⁻)`, the contact point and the
     /// plate normal (world). Returns whether it is a new impact.
     #[allow(clippy::too_many_arguments)]
     pub fn contact_started(
@@ -174,7 +174,7 @@ impl ImpactMonitor {
         true
     }
 
-    /// The contact ended at time `t` [s].
+    /// The contact ended at time `t` \[s\].
     pub fn contact_ended(&mut self, t: f64) {
         if self.in_contact {
             self.last_contact_end = Some(t);
@@ -182,7 +182,7 @@ impl ImpactMonitor {
         self.in_contact = false;
     }
 
-    /// Give the monitor the joint positions at time `t` [s] (every physics step); returns the report once
+    /// Give the monitor the joint positions at time `t` \[s\] (every physics step); returns the report once
     /// 100 ms after the impact have been sampled.
     pub fn sample(&mut self, t: f64, q: &DVector<f64>) -> Option<ImpactReport> {
         let p = self.pending.as_mut()?;

@@ -33,7 +33,7 @@ pub enum ContactMode {
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct RapierSettings {
-    /// Physics rate [Hz]; default 4000. The torque loop, controller and recording periods must be multiples.
+    /// Physics rate \[Hz\]; default 4000. The torque loop, controller and recording periods must be multiples.
     pub physics_hz: f64,
     /// Rapier's `num_solver_iterations` (its internal sub-steps) per pipeline step; default 1.
     pub solver_iterations: usize,
@@ -243,7 +243,7 @@ impl RapierWorld {
         })
     }
 
-    /// Simulated time [s].
+    /// Simulated time \[s\].
     pub fn time(&self) -> f64 {
         self.step as f64 / self.settings.physics_hz
     }
@@ -259,7 +259,7 @@ impl RapierWorld {
     pub fn settings(&self) -> &RapierSettings {
         &self.settings
     }
-    /// Joint positions read from the multibody [rad].
+    /// Joint positions read from the multibody \[rad\].
     pub fn q(&self) -> &DVector<f64> {
         &self.q
     }
@@ -275,7 +275,7 @@ impl RapierWorld {
     pub fn contact_starts(&self) -> usize {
         self.contact_starts
     }
-    /// Time of the first contact, once it happened [s].
+    /// Time of the first contact, once it happened \[s\].
     pub fn impact_time(&self) -> Option<f64> {
         self.impact_time
     }
@@ -323,7 +323,7 @@ impl RapierWorld {
             .mass_matrix_from_jacobians(self.robot.model.nv())
     }
 
-    /// Set the joint positions (and zero velocities) of the multibody, for tests [rad].
+    /// Set the joint positions (and zero velocities) of the multibody, for tests \[rad\].
     pub fn set_configuration(&mut self, q: &DVector<f64>) {
         self.physics.set_configuration(&self.robot.model, q);
         self.physics
@@ -452,7 +452,7 @@ impl RapierWorld {
         Ok(event)
     }
 
-    /// Advance until `t_end` [s] or until a contact starts or ends, whichever is first (the
+    /// Advance until `t_end` \[s\] or until a contact starts or ends, whichever is first (the
     /// simulator's [`Stop`] contract). `t_end` must be finite.
     pub fn advance(&mut self, t_end: f64) -> Result<Stop, RapierError> {
         if !t_end.is_finite() {
@@ -472,7 +472,7 @@ impl RapierWorld {
         Ok(Stop::Reached)
     }
 
-    /// Run to `t_end` [s], returning every contact event on the way (reports: [`RapierWorld::take_reports`]).
+    /// Run to `t_end` \[s\], returning every contact event on the way (reports: [`RapierWorld::take_reports`]).
     pub fn run(&mut self, t_end: f64) -> Result<Vec<Stop>, RapierError> {
         let mut events = Vec::new();
         loop {

@@ -8,8 +8,8 @@
 //! end_effector_radius = 0.03       # m; the sphere centre is this far behind the frame along -z
 //!
 //! [actuator_defaults]              # optional; per-joint keys override
-//! sensor_cutoff_hz = 300.0         # torque low-pass cut-off [Hz] (default 300)
-//! torque_loop_hz = 4000.0          # low-level torque loop rate [Hz] (default 4000)
+//! sensor_cutoff_hz = 300.0         # torque low-pass cut-off \[Hz\] (default 300)
+//! torque_loop_hz = 4000.0          # low-level torque loop rate \[Hz\] (default 4000)
 //!
 //! [[joint]]
 //! name = "panda_joint1"
@@ -68,7 +68,7 @@ pub struct ContactSpec {
     pub frame: usize,
     /// Frame name.
     pub frame_name: String,
-    /// Sphere radius [m] (> 0).
+    /// Sphere radius \[m\] (> 0).
     pub radius: f64,
 }
 

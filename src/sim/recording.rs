@@ -6,13 +6,13 @@ use std::fmt::Write;
 /// One record instant, as both simulators push it ([`Recording::push`]); slices of n values.
 #[derive(Clone, Copy, Debug)]
 pub struct Sample<'a> {
-    /// Time [s].
+    /// Time \[s\].
     pub t: f64,
-    /// Link positions [rad].
+    /// Link positions \[rad\].
     pub q: &'a [f64],
     /// Link velocities [rad/s].
     pub qdot: &'a [f64],
-    /// Motor positions [rad].
+    /// Motor positions \[rad\].
     pub theta: &'a [f64],
     /// Motor velocities [rad/s].
     pub theta_dot: &'a [f64],
@@ -20,9 +20,9 @@ pub struct Sample<'a> {
     pub tau_act: &'a [f64],
     /// Held command [N·m].
     pub u: &'a [f64],
-    /// Contact normal force [N].
+    /// Contact normal force \[N\].
     pub normal_force: f64,
-    /// Penetration [m] (negative: the gap).
+    /// Penetration \[m\] (negative: the gap).
     pub penetration: f64,
 }
 
@@ -31,13 +31,13 @@ pub struct Sample<'a> {
 pub struct Recording {
     /// Number of joints.
     pub n: usize,
-    /// Time [s].
+    /// Time \[s\].
     pub t: Vec<f64>,
-    /// Link positions q [rad].
+    /// Link positions q \[rad\].
     pub q: Vec<f64>,
     /// Link velocities q̇ [rad/s].
     pub qdot: Vec<f64>,
-    /// Motor positions θ [rad].
+    /// Motor positions θ \[rad\].
     pub theta: Vec<f64>,
     /// Motor velocities θ̇ [rad/s].
     pub theta_dot: Vec<f64>,
@@ -47,9 +47,9 @@ pub struct Recording {
     pub tau_act: Vec<f64>,
     /// Commanded link torque u (held) [N·m].
     pub u: Vec<f64>,
-    /// Contact normal force [N].
+    /// Contact normal force \[N\].
     pub normal_force: Vec<f64>,
-    /// Penetration δ [m] (negative: the gap).
+    /// Penetration δ \[m\] (negative: the gap).
     pub penetration: Vec<f64>,
 }
 

@@ -4,7 +4,7 @@
 //! ```toml
 //! name = "planar_rrr_30deg"
 //! robot = "../planar_rrr.toml"     # relative to this file
-//! duration = 0.45                  # simulated time [s]
+//! duration = 0.45                  # simulated time \[s\]
 //! [initial]
 //! q = [0.35, -1.3, -0.9]           # rad (qdot = [...] optional, default 0)
 //! [plate]
@@ -33,11 +33,11 @@ use std::path::{Path, PathBuf};
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PlateSpec {
-    /// Centre of the cuboid, world [m].
+    /// Centre of the cuboid, world \[m\].
     pub centre: [f64; 3],
-    /// Full side lengths [m].
+    /// Full side lengths \[m\].
     pub size: [f64; 3],
-    /// Roll-pitch-yaw [rad]; default 0.
+    /// Roll-pitch-yaw \[rad\]; default 0.
     #[serde(default)]
     pub rpy: [f64; 3],
     /// Coulomb friction coefficient [-]; default 0.
@@ -51,21 +51,21 @@ pub struct PlateSpec {
 pub enum ControllerSpec {
     /// Virtual end-effector force + gravity compensation (Sec. IV).
     VirtualForce {
-        /// Force [N], world frame.
+        /// Force \[N\], world frame.
         force: [f64; 3],
-        /// Push duration from t = 0 [s].
+        /// Push duration from t = 0 \[s\].
         duration: f64,
     },
     /// Straight-line approach (Sec. III).
     LineApproach {
-        /// Approach angle below the horizontal [deg].
+        /// Approach angle below the horizontal \[deg\].
         approach_angle_deg: f64,
         /// Cruise speed [m/s].
         speed: f64,
-        /// Speed ramp [s]; default 0.1.
+        /// Speed ramp \[s\]; default 0.1.
         #[serde(default = "default_ramp")]
         ramp_time: f64,
-        /// End point depth below the plate's top [m]; default 0.01.
+        /// End point depth below the plate's top \[m\]; default 0.01.
         #[serde(default = "default_depth")]
         depth: f64,
         /// Position gain [1/s²]; default 400.
@@ -193,9 +193,9 @@ pub struct Scenario {
     pub source: PathBuf,
     /// The robot.
     pub robot: Robot,
-    /// Simulated duration [s].
+    /// Simulated duration \[s\].
     pub duration: f64,
-    /// Initial joint positions [rad].
+    /// Initial joint positions \[rad\].
     pub q0: DVector<f64>,
     /// Initial joint velocities [rad/s].
     pub qdot0: DVector<f64>,

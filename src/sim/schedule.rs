@@ -28,11 +28,10 @@ pub struct Due {
     pub record: bool,
 }
 
-/// Base steps in one period of `rate_hz` for a base step `dt` [s]; an error names `what`.
+/// Base steps in one period of `rate_hz` for a base step `dt` \[s\]; an error names `what`.
 pub fn period_steps(rate_hz: f64, dt: f64, what: &'static str) -> Result<u64, SimError> {
     let k = (1.0 / (rate_hz * dt)).round();
-    if !(rate_hz.is_finite() && rate_hz > 0.0)
-        || !k.is_finite()
+    if !(rate_hz.is_finite() && rate_hz > 0.0 && k.is_finite())
         || k < 1.0
         || ((k * dt * rate_hz) - 1.0).abs() > 1e-9
     {
@@ -45,7 +44,7 @@ pub fn period_steps(rate_hz: f64, dt: f64, what: &'static str) -> Result<u64, Si
     Ok(k as u64)
 }
 
-/// The torque-loop rate shared by all joints [Hz]; an error names the first joint that differs.
+/// The torque-loop rate shared by all joints \[Hz\]; an error names the first joint that differs.
 pub fn torque_loop_hz(actuators: &ActuatorParams) -> Result<f64, SimError> {
     let first = actuators.joints.first().ok_or(SimError::NoJoints)?;
     if let Some(j) = actuators
@@ -64,8 +63,8 @@ pub fn torque_loop_hz(actuators: &ActuatorParams) -> Result<f64, SimError> {
 }
 
 impl RateSchedule {
-    /// The schedule for base step `dt` [s], the actuators' torque-loop rate and the given control and
-    /// record rates [Hz].
+    /// The schedule for base step `dt` \[s\], the actuators' torque-loop rate and the given control and
+    /// record rates \[Hz\].
     pub fn new(
         actuators: &ActuatorParams,
         control_hz: f64,

@@ -14,13 +14,13 @@ use nalgebra::{DMatrix, DVector, DVectorView, DVectorViewMut};
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct SimSettings {
-    /// Base RK4 step [s]; must divide the torque-loop, control and record periods. Default 5e-5.
+    /// Base RK4 step \[s\]; must divide the torque-loop, control and record periods. Default 5e-5.
     pub dt: f64,
     /// RK4 sub-steps per base step while in (or about to be in) contact; default 4.
     pub contact_substeps: usize,
-    /// High-level control rate [Hz]; default 1000.
+    /// High-level control rate \[Hz\]; default 1000.
     pub control_hz: f64,
-    /// Recording rate [Hz]; default 1000.
+    /// Recording rate \[Hz\]; default 1000.
     pub record_hz: f64,
     /// A link or motor speed above this [rad/s] is a divergence; default 100.
     pub max_speed: f64,
@@ -69,9 +69,9 @@ pub struct Environment {
 pub enum Stop {
     /// The requested end time was reached.
     Reached,
-    /// The sphere touched the plate during the last step (time: end of that step) [s].
+    /// The sphere touched the plate during the last step (time: end of that step) \[s\].
     ContactStarted(f64),
-    /// The sphere left the plate during the last step [s].
+    /// The sphere left the plate during the last step \[s\].
     ContactEnded(f64),
 }
 
@@ -82,7 +82,7 @@ pub enum SimError {
     /// NaN or infinity in the state.
     #[error("t = {time:.6} s: {quantity} is not finite")]
     NonFinite {
-        /// Simulated time [s].
+        /// Simulated time \[s\].
         time: f64,
         /// The quantity, e.g. `qdot[3]`.
         quantity: String,
@@ -92,7 +92,7 @@ pub enum SimError {
         "t = {time:.6} s: {quantity} = {value:.3e} exceeds {bound} (energy blow-up; reduce dt or raise contact_substeps)"
     )]
     Diverged {
-        /// Simulated time [s].
+        /// Simulated time \[s\].
         time: f64,
         /// The quantity.
         quantity: String,
@@ -108,9 +108,9 @@ pub enum SimError {
     RateMismatch {
         /// `torque-loop`, `control` or `record`.
         what: &'static str,
-        /// The rate [Hz].
+        /// The rate \[Hz\].
         rate_hz: f64,
-        /// The base step [s].
+        /// The base step \[s\].
         step_s: f64,
     },
     /// Joints with different torque-loop rates (one loop runs all joints).
@@ -120,11 +120,11 @@ pub enum SimError {
     TorqueLoopRates {
         /// The joint that differs.
         joint: String,
-        /// Its rate [Hz].
+        /// Its rate \[Hz\].
         rate_hz: f64,
         /// The first joint.
         first_joint: String,
-        /// Its rate [Hz].
+        /// Its rate \[Hz\].
         first_hz: f64,
     },
     /// A setting out of range.
@@ -160,7 +160,7 @@ pub enum SimError {
     /// `M(q)` could not be factored (e.g. a link mass of 1e308 kg, or a state far out of range).
     #[error("t = {time:.6} s: M(q) is not numerically positive definite")]
     MassMatrix {
-        /// Simulated time [s].
+        /// Simulated time \[s\].
         time: f64,
     },
     /// A state-vector input error.
@@ -192,11 +192,11 @@ struct Workspace {
 /// The blocks of the state vector `y = (q, q̇, θ, θ̇, τ_m)`, n values each.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Part {
-    /// Link positions q [rad].
+    /// Link positions q \[rad\].
     Q = 0,
     /// Link velocities q̇ [rad/s].
     Qdot = 1,
-    /// Motor positions θ [rad].
+    /// Motor positions θ \[rad\].
     Theta = 2,
     /// Motor velocities θ̇ [rad/s].
     ThetaDot = 3,
@@ -242,7 +242,7 @@ pub struct Simulator {
     impact_time: Option<f64>,
     pre_impact: Option<(DVector<f64>, DVector<f64>)>,
     last_contact: ContactEval,
-    /// Gap [m] and closing speed [m/s] at the current state (None: more than 5 cm away).
+    /// Gap \[m\] and closing speed [m/s] at the current state (None: more than 5 cm away).
     gap: Option<(f64, f64)>,
     peak_penetration: f64,
     peak_normal_force: f64,
@@ -346,14 +346,14 @@ impl Simulator {
     pub fn environment(&self) -> &Environment {
         &self.env
     }
-    /// Simulated time [s].
+    /// Simulated time \[s\].
     pub fn time(&self) -> f64 {
         self.step as f64 * self.settings.dt
     }
     fn part(&self, p: Part) -> DVectorView<'_, f64> {
         part(&self.y, self.robot.model.nv(), p)
     }
-    /// Link positions [rad].
+    /// Link positions \[rad\].
     pub fn q(&self) -> DVector<f64> {
         self.part(Part::Q).into_owned()
     }
@@ -361,7 +361,7 @@ impl Simulator {
     pub fn qdot(&self) -> DVector<f64> {
         self.part(Part::Qdot).into_owned()
     }
-    /// Motor positions θ [rad].
+    /// Motor positions θ \[rad\].
     pub fn theta(&self) -> DVector<f64> {
         self.part(Part::Theta).into_owned()
     }
@@ -369,7 +369,7 @@ impl Simulator {
     pub fn theta_dot(&self) -> DVector<f64> {
         self.part(Part::ThetaDot).into_owned()
     }
-    /// Time of the first contact, once it happened [s].
+    /// Time of the first contact, once it happened \[s\].
     pub fn impact_time(&self) -> Option<f64> {
         self.impact_time
     }
@@ -381,11 +381,11 @@ impl Simulator {
     pub fn in_contact(&self) -> bool {
         self.in_contact
     }
-    /// Largest penetration seen at the base steps so far [m] (negative: the smallest gap).
+    /// Largest penetration seen at the base steps so far \[m\] (negative: the smallest gap).
     pub fn peak_penetration(&self) -> f64 {
         self.peak_penetration
     }
-    /// Largest normal force seen at the base steps so far [N].
+    /// Largest normal force seen at the base steps so far \[N\].
     pub fn peak_normal_force(&self) -> f64 {
         self.peak_normal_force
     }
@@ -398,7 +398,7 @@ impl Simulator {
         self.recording
     }
 
-    /// Advance until `t_end` [s] or until a contact starts or ends, whichever is first. `t_end` must
+    /// Advance until `t_end` \[s\] or until a contact starts or ends, whichever is first. `t_end` must
     /// be finite.
     pub fn advance(&mut self, t_end: f64) -> Result<Stop, SimError> {
         if !t_end.is_finite() {

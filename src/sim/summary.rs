@@ -14,11 +14,11 @@ use serde::Serialize;
 /// Summary of the first impact of a simulation (all velocities in rad/s).
 #[derive(Clone, Debug, Serialize)]
 pub struct ImpactSummary {
-    /// Simulated duration [s].
+    /// Simulated duration \[s\].
     pub duration: f64,
-    /// First contact time [s].
+    /// First contact time \[s\].
     pub contact_time: f64,
-    /// Joint positions at the impact [rad].
+    /// Joint positions at the impact \[rad\].
     pub q: Vec<f64>,
     /// Ante-impact joint velocity [rad/s].
     pub qdot_minus: Vec<f64>,
@@ -32,9 +32,9 @@ pub struct ImpactSummary {
     pub relative_error: PerVariant<f64>,
     /// Friction coefficient used in the predictions.
     pub mu: f64,
-    /// Peak penetration over the base steps [m].
+    /// Peak penetration over the base steps \[m\].
     pub peak_penetration: f64,
-    /// Peak normal force over the base steps [N].
+    /// Peak normal force over the base steps \[N\].
     pub peak_normal_force: f64,
 }
 

@@ -11,7 +11,7 @@ use serde::Serialize;
 /// One case of the sweep.
 #[derive(Clone, Debug, Serialize)]
 pub struct SweepRow {
-    /// Approach angle below the horizontal [deg].
+    /// Approach angle below the horizontal \[deg\].
     pub approach_angle_deg: f64,
     /// Approach speed [m/s].
     pub speed: f64,
@@ -46,7 +46,7 @@ pub enum SweepError {
     Empty,
 }
 
-/// Run `base` (a `line_approach` scenario) for every angle × speed. The angles [deg] must lie in
+/// Run `base` (a `line_approach` scenario) for every angle × speed. The angles \[deg\] must lie in
 /// (0, 90) and the speeds [m/s] be finite and > 0; a case that fails to simulate gives a row with its
 /// error.
 pub fn planar_sweep(

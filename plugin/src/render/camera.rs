@@ -7,13 +7,13 @@ use bevy::prelude::*;
 /// Orbit camera state; put it on the `Camera3d` entity. Angles in radians, distances in metres.
 #[derive(Component, Clone, Copy, Debug)]
 pub struct OrbitCamera {
-    /// The point looked at, world frame [m].
+    /// The point looked at, world frame \[m\].
     pub target: Vec3,
-    /// Distance from the target [m].
+    /// Distance from the target \[m\].
     pub radius: f32,
-    /// Azimuth about world z from the +x axis [rad].
+    /// Azimuth about world z from the +x axis \[rad\].
     pub yaw: f32,
-    /// Elevation above the x–y plane [rad].
+    /// Elevation above the x–y plane \[rad\].
     pub pitch: f32,
 }
 

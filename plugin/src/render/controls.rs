@@ -71,7 +71,7 @@ impl TeachingState {
     }
 }
 
-/// Simulated time advanced per frame at most [s]: 0.1 (Bevy's default is 0.25).
+/// Simulated time advanced per frame at most \[s\]: 0.1 (Bevy's default is 0.25).
 pub const MAX_FRAME_TIME_S: f64 = 0.1;
 
 impl Plugin for TeachingControlsPlugin {

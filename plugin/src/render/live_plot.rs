@@ -13,9 +13,9 @@ pub enum LivePlotError {
     BufferSize {
         /// Bytes given.
         got: usize,
-        /// Width [px].
+        /// Width \[px\].
         width: u32,
-        /// Height [px].
+        /// Height \[px\].
         height: u32,
     },
     /// Times and samples of different lengths.
@@ -45,13 +45,13 @@ fn joint_rgb(j: usize) -> RGBColor {
 /// An impact marked on the live velocity plot ([`draw_live_velocities`]).
 #[derive(Clone, Copy, Debug)]
 pub struct LiveImpact<'a> {
-    /// Impact time [s].
+    /// Impact time \[s\].
     pub time: f64,
     /// Fitted gross post-impact velocity per joint [rad/s], drawn dashed over the fit window.
     pub gross: &'a [f64],
     /// A prediction per joint [rad/s], drawn as crosses at the impact time.
     pub predicted: &'a [f64],
-    /// Fit window [s] (the paper's 100 ms).
+    /// Fit window \[s\] (the paper's 100 ms).
     pub fit_window: f64,
 }
 

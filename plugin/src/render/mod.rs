@@ -102,9 +102,9 @@ pub struct ScreenshotPlugin {
     pub path: PathBuf,
     /// Minimum frames before the capture; default 120.
     pub min_frames: u64,
-    /// Simulated time after the first report before the capture [s]; default 0.25.
+    /// Simulated time after the first report before the capture \[s\]; default 0.25.
     pub after_report_s: f64,
-    /// Real-time limit [s]; default 600.
+    /// Real-time limit \[s\]; default 600.
     pub timeout_s: f64,
 }
 
@@ -247,7 +247,7 @@ fn screenshot_when_ready(
 /// frames (shader compilation), print them and exit.
 #[derive(Resource, Clone, Copy, Debug)]
 pub struct MeasurePlugin {
-    /// Measuring time [s].
+    /// Measuring time \[s\].
     pub seconds: f64,
 }
 

@@ -17,7 +17,7 @@ pub struct VisualSettings {
     pub plate_color: Color,
     /// Length of the impulse arrow per unit of normal impulse [m/(N·s)]; default 0.5.
     pub impulse_scale: f32,
-    /// Length of the normal arrow [m]; default 0.12.
+    /// Length of the normal arrow \[m\]; default 0.12.
     pub normal_length: f32,
     /// Draw the contact gizmos; default true.
     pub contact_gizmos: bool,

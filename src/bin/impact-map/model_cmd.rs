@@ -13,7 +13,7 @@ pub struct Args {
     /// Robot file (TOML); default: the embedded Panda (assets/panda.toml).
     #[arg(long)]
     robot: Option<PathBuf>,
-    /// Joint positions [rad], comma-separated, one per joint.
+    /// Joint positions \[rad\], comma-separated, one per joint.
     #[arg(long, allow_hyphen_values = true)]
     q: String,
     /// Joint velocities [rad/s]; adds the bias forces h(q, qdot) and the contact-point velocity.

@@ -15,7 +15,7 @@ pub struct RapierArgs {
     /// Contact law between the sphere and the plate.
     #[arg(long, default_value = "rapier", value_parser = ["rapier", "hunt-crossley"])]
     contact: String,
-    /// Simulated duration [s]; default the scenario's.
+    /// Simulated duration \[s\]; default the scenario's.
     #[arg(long)]
     duration: Option<f64>,
     /// Print {"duration": s, "reports": [...]} as JSON.

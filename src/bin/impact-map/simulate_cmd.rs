@@ -26,7 +26,7 @@ pub struct SimArgs {
 pub struct SweepArgs {
     /// Study: `planar_rrr` (the embedded planar_rrr_30deg scenario re-aimed), or a line_approach scenario file.
     study: String,
-    /// Approach angles below the horizontal [deg], comma-separated.
+    /// Approach angles below the horizontal \[deg\], comma-separated.
     #[arg(long, default_value = "15,30,45,60,75")]
     angles: String,
     /// Approach speeds [m/s], comma-separated.

@@ -72,7 +72,7 @@ impl VariantShown {
 pub struct HudSettings {
     /// The variant(s) shown.
     pub shown: VariantShown,
-    /// Time span of the velocity plot [s]; default 2.
+    /// Time span of the velocity plot \[s\]; default 2.
     pub plot_window_s: f64,
     /// Key legend lines (`key`, `action`).
     pub legend: Vec<(String, String)>,
