@@ -113,7 +113,7 @@ fn motor_responds_with_apparent_inertia_b_theta() {
     let e_theta = rms_error(&ideal, 0.15, 10.0, 0.04);
     let e_rho = rms_error(&ideal, 0.6, 10.0, 0.04);
     assert!(
-        e_theta < 0.02,
+        e_theta < 0.006, // measured 0.0019 (README: 0.2 %)
         "ideal loop: rms error against the b_theta response {e_theta}"
     );
     assert!(e_rho > 0.5, "and far from the b_rho response ({e_rho})");
@@ -143,7 +143,7 @@ fn driven_link_accelerates_with_link_plus_apparent_inertia() {
         "mean acceleration {a:.4} rad/s^2; (I_L + b_theta): {a_theta:.4}, (I_L + b_rho): {a_rho:.4}"
     );
     assert!(
-        (a - a_theta).abs() < 0.02 * a_theta,
+        (a - a_theta).abs() < 0.004 * a_theta, // measured 4.450 vs 4.444 (0.13 %)
         "a = {a}, expected {a_theta} (b_rho would give {a_rho})"
     );
 }

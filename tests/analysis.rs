@@ -290,7 +290,7 @@ fn simulated_planar_impact_analysed_end_to_end() {
             a.ante_method, a.nls_qdot_plus, a.nls_note
         );
         assert!(t < l && t < r);
-        assert!(t < 0.5, "{t}");
+        assert!(t < 0.2, "{t}"); // measured 0.044-0.064 deg/s (README)
         if let Some(nls) = &a.nls_qdot_plus {
             let d: f64 = nls
                 .iter()
@@ -327,7 +327,7 @@ fn tables_highlight_and_friction_identification_recover_mu() {
         "identified mu = {:.3} (error {:.3} deg/s); curve {:?}",
         id.mu, id.mean_abs_error_deg_s, id.curve
     );
-    assert!((id.mu - 0.3).abs() < 0.1, "mu {}", id.mu);
+    assert!((id.mu - 0.3).abs() < 0.004, "mu {}", id.mu); // measured 0.299
     assert!(
         id.curve
             .iter()

@@ -30,7 +30,8 @@ fn multibody_mass_matrix_equals_crba() {
         worst = worst.max((world.mass_matrix_from_jacobians() - m).abs().max());
     }
     println!("max |M_rapier - M_crba| = {worst:.3e} kg m^2");
-    assert!(worst < 1e-9, "{worst}");
+    // measured 1.2e-14 kg m^2 (README)
+    assert!(worst < 4e-14, "{worst}");
 }
 
 fn far_plate(sc: &impact_map::sim::Scenario) -> impact_map::sim::Environment {
@@ -134,7 +135,8 @@ fn explicit_sea_coupling_conserves_energy() {
         "passive SEA arm in Rapier: max |dE| = {worst:.3e} J over 1 s, max kinetic {kin:.3} J"
     );
     assert!(kin > 1.0, "the arm falls");
-    assert!(worst < 1e-3 * kin, "{worst}");
+    // measured 2.4e-4 of the kinetic energy (README)
+    assert!(worst < 7.5e-4 * kin, "{worst}");
 }
 
 /// `panda_type01` and its Rapier world with the contact law `mode`.

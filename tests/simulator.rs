@@ -46,7 +46,8 @@ fn planar_rrr_30deg_reproduces_section_three() {
         s.abs_error_deg_s.link, s.abs_error_deg_s.rho, s.abs_error_deg_s.theta
     );
     assert!(e_theta < e_link && e_theta < e_rho);
-    assert!(e_theta < 0.05, "M + B_theta error {e_theta} of the jump");
+    // README quotes 0.42 %; the bound is about 3x
+    assert!(e_theta < 0.013, "M + B_theta error {e_theta} of the jump");
     assert!(
         e_link > 0.3 && e_rho > 0.2,
         "the other variants are far off ({e_link}, {e_rho})"
@@ -98,7 +99,7 @@ fn gross_theta_error(settings: SimSettings) -> (DVector<f64>, f64) {
 }
 
 #[test]
-fn halving_the_step_changes_the_gross_velocity_by_less_than_one_percent() {
+fn halving_the_step_changes_the_gross_velocity_by_a_few_millionths_of_the_jump() {
     let base = SimSettings::default();
     let half = SimSettings {
         dt: base.dt / 2.0,
@@ -111,7 +112,8 @@ fn halving_the_step_changes_the_gross_velocity_by_less_than_one_percent() {
         "step halving changes the gross velocity by {:.4} % of the jump",
         100.0 * change
     );
-    assert!(change < 0.01, "{change}");
+    // measured 4.1e-5 of the jump (README: 0.004 %)
+    assert!(change < 1.2e-4, "{change}");
 }
 
 #[test]
@@ -215,7 +217,8 @@ fn stiff_spring_limit_approaches_the_rigid_model() {
     println!(
         "|q_flex - q_rigid| / |q travel| at t = {t_end} s: K x1 {e1:.3e}, K x1000 {e1000:.3e}"
     );
-    assert!(e1000 < 1e-3, "K x1000: {e1000}");
+    // measured 3.2e-6 (README)
+    assert!(e1000 < 1e-5, "K x1000: {e1000}");
     assert!(
         e1000 < e1,
         "stiffer springs approach the rigid model ({e1000} vs {e1})"
@@ -267,7 +270,8 @@ fn undamped_passive_sea_arm_conserves_energy() {
         "undamped SEA arm: max |dE| = {max_drift:.3e} J over 1 s (E0 = {e0:.3} J), swing {swing:.3} rad"
     );
     assert!(swing > 0.5, "the arm falls and swings");
-    assert!(max_drift < 1e-6 * e0.abs().max(1.0), "drift {max_drift} J");
+    // measured 6.5e-12 J (README)
+    assert!(max_drift < 2e-11, "drift {max_drift} J");
 }
 
 #[test]
