@@ -44,17 +44,32 @@ pub fn write_png_rgb(path: &Path, width: u32, height: u32, rgb: Vec<u8>) -> std:
 /// Parse a comma-separated list of finite numbers such as `0,0.5,-1.571`.
 ///
 /// Errors name the offending item (1-based) and its text.
-pub fn parse_list(text: &str) -> Result<Vec<f64>, String> {
+pub fn parse_list(text: &str) -> Result<Vec<f64>, ListError> {
     let mut out = Vec::new();
     for (i, item) in text.split(',').enumerate() {
         let item = item.trim();
-        let v: f64 = item
-            .parse()
-            .map_err(|_| format!("item {} ({item:?}) is not a number", i + 1))?;
+        let bad = |problem| ListError {
+            item: i + 1,
+            text: item.to_string(),
+            problem,
+        };
+        let v: f64 = item.parse().map_err(|_| bad("is not a number"))?;
         if !v.is_finite() {
-            return Err(format!("item {} ({item:?}) is not finite", i + 1));
+            return Err(bad("is not finite"));
         }
         out.push(v);
     }
     Ok(out)
+}
+
+/// An item of a comma-separated list that is not a finite number.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("item {item} ({text:?}) {problem}")]
+pub struct ListError {
+    /// 1-based position of the item.
+    pub item: usize,
+    /// Its text.
+    pub text: String,
+    /// What is wrong.
+    pub problem: &'static str,
 }

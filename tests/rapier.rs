@@ -24,7 +24,7 @@ fn multibody_mass_matrix_equals_crba() {
     let mut worst: f64 = 0.0;
     for _ in 0..20 {
         let q = rng.q(model);
-        world.set_configuration(&q);
+        world.set_configuration(&q).unwrap();
         assert!((world.q() - &q).abs().max() < 1e-12);
         let m = dynamics::crba(model, &mut data, &q).unwrap();
         worst = worst.max((world.mass_matrix_from_jacobians() - m).abs().max());

@@ -19,8 +19,18 @@ fn write_atomic_replaces_the_file_and_leaves_no_temporary() {
 #[test]
 fn parse_list_names_the_bad_item() {
     assert_eq!(parse_list("0, -1.5,2e-3").unwrap(), vec![0.0, -1.5, 2e-3]);
-    assert!(parse_list("1,x,3").unwrap_err().contains("item 2"));
-    assert!(parse_list("1,inf").unwrap_err().contains("not finite"));
+    assert!(
+        parse_list("1,x,3")
+            .unwrap_err()
+            .to_string()
+            .contains("item 2")
+    );
+    assert!(
+        parse_list("1,inf")
+            .unwrap_err()
+            .to_string()
+            .contains("not finite")
+    );
 }
 
 /// The screenshot writer: a PNG that decodes to the same pixels; a buffer of the wrong length is an error.

@@ -23,7 +23,7 @@ fn main() -> AppExit {
     let duration = app
         .world()
         .resource::<bevy_impact_map::ImpactMapWorld>()
-        .scenario
+        .scenario()
         .duration;
     let frames = (duration * fixed_hz).round() as usize;
     let start = std::time::Instant::now();

@@ -38,12 +38,16 @@
 //! ```
 #![warn(missing_docs)]
 
+mod clock;
 #[cfg(feature = "render")]
 pub mod render;
+mod systems;
+
+pub use clock::ImpactMapClock;
 
 use bevy::ecs::schedule::{InternedScheduleLabel, ScheduleLabel};
 use bevy::prelude::*;
-use impact_map::dynamics::{self, Data};
+use impact_map::dynamics::Data;
 use impact_map::rapier::{RapierError, RapierSettings, RapierWorld};
 use impact_map::sim::{Scenario, ScenarioError};
 
@@ -53,7 +57,6 @@ pub use impact_map::rapier::ImpactReport;
 /// steps it in its schedule (default `FixedUpdate`) on its own physics clock.
 pub struct ImpactMapPlugin {
     scenario: Scenario,
-    settings: RapierSettings,
     world: std::sync::Mutex<Option<RapierWorld>>,
     clock: ImpactMapClock,
     schedule: InternedScheduleLabel,
@@ -110,7 +113,6 @@ impl ImpactMapPlugin {
         world.set_recording(false);
         Ok(Self {
             scenario,
-            settings,
             world: std::sync::Mutex::new(Some(world)),
             clock: ImpactMapClock::default(),
             schedule: FixedUpdate.intern(),
@@ -153,82 +155,6 @@ impl ImpactMapPlugin {
     }
 }
 
-/// The plugin's physics clock (its own, like Avian's `Time<Physics>`): each run of the plugin's
-/// schedule adds `speed ×` the schedule's delta time, and `Step` runs the physics periods that fit
-/// (at most `max_steps_per_run`; beyond that the world runs in slow motion instead of falling behind).
-/// `Default`: speed 1 (real time), at most 400 periods (0.1 s at 4 kHz) per run.
-#[derive(Resource, Clone, Copy, Debug, PartialEq)]
-pub struct ImpactMapClock {
-    speed: f64,
-    max_steps_per_run: u32,
-    carry: f64,
-    elapsed: f64,
-}
-
-impl Default for ImpactMapClock {
-    fn default() -> Self {
-        Self {
-            speed: 1.0,
-            max_steps_per_run: 400,
-            carry: 0.0,
-            elapsed: 0.0,
-        }
-    }
-}
-
-impl ImpactMapClock {
-    /// A clock running at `speed` × the schedule's time (finite, ≥ 0; 0 holds the world) with at most
-    /// `max_steps_per_run` (≥ 1) physics periods per run.
-    pub fn new(speed: f64, max_steps_per_run: u32) -> Result<Self, PluginError> {
-        let mut c = Self::default();
-        c.set_speed(speed)?;
-        if max_steps_per_run == 0 {
-            return Err(PluginError::Clock {
-                setting: "max_steps_per_run",
-                value: 0.0,
-                expected: "must be >= 1",
-            });
-        }
-        c.max_steps_per_run = max_steps_per_run;
-        Ok(c)
-    }
-    /// Change the speed (finite, ≥ 0).
-    pub fn set_speed(&mut self, speed: f64) -> Result<(), PluginError> {
-        if !(speed.is_finite() && speed >= 0.0) {
-            return Err(PluginError::Clock {
-                setting: "speed",
-                value: speed,
-                expected: "must be finite and >= 0",
-            });
-        }
-        self.speed = speed;
-        Ok(())
-    }
-    /// Relative speed of the physics clock.
-    pub fn speed(&self) -> f64 {
-        self.speed
-    }
-    /// Most physics periods per run of the schedule.
-    pub fn max_steps_per_run(&self) -> u32 {
-        self.max_steps_per_run
-    }
-    /// Schedule time fed to the clock since the app started, times the speed \[s\].
-    pub fn elapsed(&self) -> f64 {
-        self.elapsed
-    }
-    /// Physics periods of `period` \[s\] due for `delta` \[s\] of schedule time; the remainder carries.
-    fn take_steps(&mut self, delta: f64, period: f64) -> u32 {
-        let dt = self.speed * delta.max(0.0);
-        self.elapsed += dt;
-        self.carry += dt;
-        let due = (self.carry / period + 1e-9).floor();
-        let n = due.min(f64::from(self.max_steps_per_run));
-        // a capped run drops the backlog (slow motion) instead of accumulating it
-        self.carry = (self.carry - n * period).clamp(0.0, period);
-        n as u32
-    }
-}
-
 /// Run control read in `Prepare`.
 #[derive(Resource, Clone, Copy, Debug, Default, PartialEq)]
 pub struct ImpactMapControl {
@@ -238,15 +164,11 @@ pub struct ImpactMapControl {
     pub single_step: bool,
 }
 
-/// The Rapier world and its scenario.
+/// The Rapier world and its scenario (read-only outside the plugin: change them with [`RestartWorld`]).
 #[derive(Resource)]
 pub struct ImpactMapWorld {
-    /// The world.
-    pub world: RapierWorld,
-    /// The scenario it was built from.
-    pub scenario: Scenario,
-    /// The settings it was built with.
-    pub settings: RapierSettings,
+    world: RapierWorld,
+    scenario: Scenario,
     /// Reports of the last `Step`, delivered in `Writeback`.
     pending: Vec<ImpactReport>,
     /// Whether `Step` may advance in this fixed step.
@@ -254,6 +176,21 @@ pub struct ImpactMapWorld {
     /// `Step` paused the app because the world diverged; a successful restart resumes it.
     paused_by_divergence: bool,
     data: Data,
+}
+
+impl ImpactMapWorld {
+    /// The world.
+    pub fn world(&self) -> &RapierWorld {
+        &self.world
+    }
+    /// The scenario it was built from.
+    pub fn scenario(&self) -> &Scenario {
+        &self.scenario
+    }
+    /// The settings it was built with.
+    pub fn settings(&self) -> &RapierSettings {
+        self.world.settings()
+    }
 }
 
 /// An impact report, as a Bevy message.
@@ -294,7 +231,8 @@ pub struct ImpactMapTrace {
     pub t: std::collections::VecDeque<f64>,
     /// Joint velocities `q̇` per sample, model joint order [rad/s].
     pub qdot: std::collections::VecDeque<Vec<f64>>,
-    /// Samples kept; default 500 (2 s at the default 250 Hz fixed rate).
+    /// Samples kept, one per run of the plugin's schedule; default 500 (7.8 s at Bevy's default 64 Hz
+    /// fixed rate).
     pub capacity: usize,
 }
 
@@ -375,7 +313,6 @@ impl Plugin for ImpactMapPlugin {
         app.insert_resource(ImpactMapWorld {
             world,
             scenario,
-            settings: self.settings,
             pending: Vec::new(),
             run_this_step: true,
             paused_by_divergence: false,
@@ -397,10 +334,13 @@ impl Plugin for ImpactMapPlugin {
             )
                 .chain(),
         )
-        .add_systems(Startup, spawn_entities)
-        .add_systems(schedule, prepare.in_set(ImpactMapSystems::Prepare))
-        .add_systems(schedule, step.in_set(ImpactMapSystems::Step))
-        .add_systems(schedule, writeback.in_set(ImpactMapSystems::Writeback));
+        .add_systems(Startup, systems::spawn_entities)
+        .add_systems(schedule, systems::prepare.in_set(ImpactMapSystems::Prepare))
+        .add_systems(schedule, systems::step.in_set(ImpactMapSystems::Step))
+        .add_systems(
+            schedule,
+            systems::writeback.in_set(ImpactMapSystems::Writeback),
+        );
     }
 }
 
@@ -411,129 +351,4 @@ pub fn to_transform(iso: &nalgebra::IsometryMatrix3<f64>) -> Transform {
     Transform::from_translation(Vec3::new(t.x as f32, t.y as f32, t.z as f32)).with_rotation(
         Quat::from_xyzw(q.i as f32, q.j as f32, q.k as f32, q.w as f32),
     )
-}
-
-fn spawn_entities(mut commands: Commands, mut w: ResMut<ImpactMapWorld>) {
-    spawn_world_entities(&mut commands, &mut w);
-}
-
-fn spawn_world_entities(commands: &mut Commands, w: &mut ImpactMapWorld) {
-    let model = &w.scenario.robot.model;
-    let q = w.world.q().clone();
-    if dynamics::forward_kinematics(model, &mut w.data, &q).is_err() {
-        return;
-    }
-    for (i, f) in model.frames().iter().enumerate() {
-        commands.spawn((
-            RobotLink {
-                frame: i,
-                name: f.name.clone(),
-            },
-            to_transform(&dynamics::frame_pose(model, &w.data, i)),
-        ));
-    }
-    let plate = &w.scenario.environment.plate;
-    let h = plate.half_extents;
-    commands.spawn((
-        PlateEntity {
-            half_extents: Vec3::new(h.x as f32, h.y as f32, h.z as f32),
-        },
-        to_transform(&plate.pose),
-    ));
-}
-
-#[allow(clippy::too_many_arguments, clippy::type_complexity)]
-fn prepare(
-    mut commands: Commands,
-    mut control: ResMut<ImpactMapControl>,
-    mut w: ResMut<ImpactMapWorld>,
-    mut restarts: MessageReader<RestartWorld>,
-    mut status: ResMut<ImpactMapStatus>,
-    mut history: ResMut<ImpactHistory>,
-    mut trace: ResMut<ImpactMapTrace>,
-    entities: Query<Entity, Or<(With<RobotLink>, With<PlateEntity>)>>,
-) {
-    if let Some(r) = restarts.read().last() {
-        let scenario = r.scenario.clone().unwrap_or_else(|| w.scenario.clone());
-        let settings = r.settings.unwrap_or(w.settings);
-        match RapierWorld::from_scenario(&scenario, settings) {
-            Ok(mut world) => {
-                world.set_recording(false);
-                for e in &entities {
-                    commands.entity(e).despawn();
-                }
-                let w = &mut *w;
-                w.data = Data::new(&scenario.robot.model);
-                w.world = world;
-                w.scenario = scenario;
-                w.settings = settings;
-                w.pending.clear();
-                history.0.clear();
-                trace.clear();
-                status.restarts += 1;
-                status.error = None;
-                if w.paused_by_divergence {
-                    control.paused = false;
-                    w.paused_by_divergence = false;
-                }
-                spawn_world_entities(&mut commands, w);
-            }
-            Err(e) => status.error = Some(format!("restart with {}: {e}", scenario.name)),
-        }
-    }
-    w.run_this_step = !control.paused || control.single_step;
-    control.single_step = false;
-}
-
-fn step(
-    mut w: ResMut<ImpactMapWorld>,
-    mut clock: ResMut<ImpactMapClock>,
-    time: Res<Time>,
-    mut status: ResMut<ImpactMapStatus>,
-    mut control: ResMut<ImpactMapControl>,
-) {
-    if !w.run_this_step {
-        return;
-    }
-    let steps = clock.take_steps(time.delta_secs_f64(), 1.0 / w.settings.physics_hz);
-    for _ in 0..steps {
-        match w.world.step() {
-            Ok(_) => status.physics_steps += 1,
-            Err(e) => {
-                // a diverged world stops: the error is kept and the app is paused (a restart clears it)
-                status.error = Some(e.to_string());
-                control.paused = true;
-                w.paused_by_divergence = true;
-                w.run_this_step = false;
-                break;
-            }
-        }
-    }
-    let reports = w.world.take_reports();
-    w.pending.extend(reports);
-}
-
-fn writeback(
-    mut w: ResMut<ImpactMapWorld>,
-    mut links: Query<(&RobotLink, &mut Transform)>,
-    mut out: MessageWriter<ImpactReportMessage>,
-    mut history: ResMut<ImpactHistory>,
-    mut trace: ResMut<ImpactMapTrace>,
-) {
-    let w = &mut *w;
-    for r in w.pending.drain(..) {
-        history.0.push(r.clone());
-        out.write(ImpactReportMessage(r));
-    }
-    if w.run_this_step {
-        trace.push(w.world.time(), w.world.qdot().as_slice());
-    }
-    let model = &w.scenario.robot.model;
-    let q = w.world.q().clone();
-    if dynamics::forward_kinematics(model, &mut w.data, &q).is_err() {
-        return;
-    }
-    for (link, mut t) in &mut links {
-        *t = to_transform(&dynamics::frame_pose(model, &w.data, link.frame));
-    }
 }

@@ -49,7 +49,7 @@ fn one_report_for_panda_type01_equal_to_the_rapier_integration() {
     let qw = app
         .world()
         .resource::<bevy_impact_map::ImpactMapWorld>()
-        .world
+        .world()
         .q()
         .clone();
     assert!((&qw - &sc.q0).norm() > 0.05, "the robot moved");
@@ -87,13 +87,13 @@ fn pause_and_single_step() {
     let t0 = app
         .world()
         .resource::<bevy_impact_map::ImpactMapWorld>()
-        .world
+        .world()
         .time();
     app.update();
     assert_eq!(
         app.world()
             .resource::<bevy_impact_map::ImpactMapWorld>()
-            .world
+            .world()
             .time(),
         t0,
         "paused"
@@ -105,7 +105,7 @@ fn pause_and_single_step() {
     let t1 = app
         .world()
         .resource::<bevy_impact_map::ImpactMapWorld>()
-        .world
+        .world()
         .time();
     assert!(
         (t1 - t0 - 16.0 / 4000.0).abs() < 1e-12,
@@ -176,9 +176,9 @@ fn restart_world_switches_scenarios_and_respawns_entities() {
     app.update();
     {
         let w = app.world().resource::<ImpactMapWorld>();
-        assert_eq!(w.scenario.name, "panda_type04");
+        assert_eq!(w.scenario().name, "panda_type04");
         assert!(
-            (w.world.time() - 16.0 / 4000.0).abs() < 1e-12,
+            (w.world().time() - 16.0 / 4000.0).abs() < 1e-12,
             "restarted, then one fixed step"
         );
     }
@@ -210,9 +210,9 @@ fn restart_world_switches_scenarios_and_respawns_entities() {
     );
     assert_eq!(status.restarts, 1);
     let w = app.world().resource::<ImpactMapWorld>();
-    assert_eq!(w.scenario.name, "panda_type04");
+    assert_eq!(w.scenario().name, "panda_type04");
     assert!(
-        (w.world.time() - 2.0 * 16.0 / 4000.0).abs() < 1e-12,
+        (w.world().time() - 2.0 * 16.0 / 4000.0).abs() < 1e-12,
         "still running"
     );
 }
@@ -231,7 +231,7 @@ fn trace_keeps_the_last_capacity_samples() {
     assert!((tr.t[9] - 25.0 * 16.0 / 4000.0).abs() < 1e-12);
     assert!(tr.t.iter().zip(tr.t.iter().skip(1)).all(|(a, b)| b > a));
     let w = app.world().resource::<bevy_impact_map::ImpactMapWorld>();
-    assert_eq!(tr.qdot[9].as_slice(), w.world.qdot().as_slice());
+    assert_eq!(tr.qdot[9].as_slice(), w.world().qdot().as_slice());
 }
 
 /// Every torque-loop gain the teaching scenes' `K` key offers runs the type-1 impact in Rapier without
@@ -283,10 +283,10 @@ fn divergence_pauses_and_a_restart_resumes() {
         "{status:?}"
     );
     assert!(app.world().resource::<ImpactMapControl>().paused);
-    let t = app.world().resource::<ImpactMapWorld>().world.time();
+    let t = app.world().resource::<ImpactMapWorld>().world().time();
     app.update();
     assert_eq!(
-        app.world().resource::<ImpactMapWorld>().world.time(),
+        app.world().resource::<ImpactMapWorld>().world().time(),
         t,
         "paused"
     );
@@ -300,7 +300,7 @@ fn divergence_pauses_and_a_restart_resumes() {
     assert!(!app.world().resource::<ImpactMapControl>().paused);
     let w = app.world().resource::<ImpactMapWorld>();
     assert!(
-        (w.world.time() - 16.0 / 4000.0).abs() < 1e-12,
+        (w.world().time() - 16.0 / 4000.0).abs() < 1e-12,
         "running again"
     );
 }
@@ -326,9 +326,9 @@ fn the_plugin_leaves_time_fixed_alone_and_runs_in_a_chosen_schedule() {
     let w = app.world().resource::<bevy_impact_map::ImpactMapWorld>();
     // the first update has zero delta; two updates of 10 ms = 80 periods of 250 µs
     assert!(
-        (w.world.time() - 0.02).abs() < 1e-12,
+        (w.world().time() - 0.02).abs() < 1e-12,
         "{} s after two 10 ms frames",
-        w.world.time()
+        w.world().time()
     );
     assert!(bevy_impact_map::ImpactMapClock::new(f64::NAN, 10).is_err());
     assert!(bevy_impact_map::ImpactMapClock::new(1.0, 0).is_err());

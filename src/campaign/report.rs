@@ -6,7 +6,7 @@ use super::{
     VELOCITY_NOISE_RAD_S, simulate_run,
 };
 use crate::actuation::InertiaVariant;
-use crate::analysis::{self, ExperimentType, ImpactAnalysis};
+use crate::analysis::{self, ComparisonTable, ExperimentType, ImpactAnalysis};
 use crate::assets;
 use nalgebra::Vector3;
 use serde::Serialize;
@@ -52,6 +52,8 @@ pub struct Report {
     pub findings: Findings,
     /// Identified friction coefficient (type 4 if present, else all types).
     pub friction: Option<analysis::FrictionIdentification>,
+    /// Why the identification failed, if it did.
+    pub friction_error: Option<String>,
     /// Files written.
     pub files: Vec<String>,
     /// Runs that failed, with the reason.
@@ -60,6 +62,105 @@ pub struct Report {
 
 fn mean(v: &[f64]) -> f64 {
     v.iter().sum::<f64>() / v.len().max(1) as f64
+}
+
+/// The headline numbers from Table III (`t3`: `B_θ` first, `B_ρ` second) and Table IV (`t4`: μ first,
+/// μ = 0 second).
+fn findings(t3: &ComparisonTable, t4: &ComparisonTable) -> Findings {
+    fn column(t: &ComparisonTable, first: bool) -> Vec<&Vec<f64>> {
+        t.rows
+            .iter()
+            .map(|r| if first { &r.first } else { &r.second })
+            .collect()
+    }
+    let joint6 = |t: &ComparisonTable, first: bool| {
+        mean(
+            &column(t, first)
+                .iter()
+                .filter_map(|v| v.get(5).copied())
+                .collect::<Vec<_>>(),
+        )
+    };
+    let overall = |t: &ComparisonTable, first: bool| {
+        mean(
+            &column(t, first)
+                .iter()
+                .flat_map(|v| v.iter().copied())
+                .collect::<Vec<_>>(),
+        )
+    };
+    Findings {
+        joint6_theta_vs_rho_deg_s: (joint6(t3, true), joint6(t3, false)),
+        table_iii_highlights: t3.highlight_counts(),
+        overall_mu03_vs_mu0_deg_s: (overall(t4, true), overall(t4, false)),
+        table_iv_highlights: t4.highlight_counts(),
+    }
+}
+
+/// μ identified on type 4 (all types if type 4 is absent), with `M + B_θ` on the embedded Panda.
+fn identify(types: &[ExperimentType]) -> Result<analysis::FrictionIdentification, CampaignError> {
+    let robot = assets::panda()?;
+    let group: Vec<ImpactAnalysis> = match types.iter().find(|t| t.number == Some(4)) {
+        Some(t) => t.analyses.clone(),
+        None => types.iter().flat_map(|t| t.analyses.clone()).collect(),
+    };
+    analysis::identify_friction(
+        &robot,
+        &group,
+        &Vector3::z_axis(),
+        InertiaVariant::MotorTheta,
+        (0.0, 1.0),
+        21,
+    )
+    .map_err(|e| CampaignError::Analysis(e.into()))
+}
+
+/// The figures (PNG and SVG): velocities of the first repetition of the first type (re-simulated,
+/// deterministic), and the per-joint means of the first type (`B_θ` vs `B_ρ`) and of type 4 (μ 0.3 vs
+/// 0). Returns the files written.
+fn write_figures(
+    dir: &Path,
+    result: &ShardResult,
+    types: &[ExperimentType],
+) -> Result<Vec<String>, CampaignError> {
+    let first = &types[0];
+    let ty: u32 = first.number.unwrap_or(1);
+    let rep0 = result
+        .runs
+        .iter()
+        .find(|r| r.experiment_type == ty && r.analysis.is_some())
+        .ok_or(CampaignError::NothingAnalysed)?;
+    let a0 = rep0
+        .analysis
+        .as_ref()
+        .ok_or(CampaignError::NothingAnalysed)?;
+    let (_, rec) = simulate_run(ty, rep0.rep, result.settings.seed)?;
+    let variant = |inertia, mu| analysis::Variant { inertia, mu };
+    let theta = variant(InertiaVariant::MotorTheta, MUS[0]);
+    let rho = variant(InertiaVariant::MotorRho, MUS[0]);
+    let theta0 = variant(InertiaVariant::MotorTheta, 0.0);
+    let mut files = Vec::new();
+    let mut done = |p: std::path::PathBuf| files.push(p.display().to_string());
+    for ext in ["png", "svg"] {
+        for (joints, what, name) in [
+            (&[1, 3, 5][..], "joints 2, 4, 6", "velocities"),
+            (&[5][..], "joint 6", "joint6"),
+        ] {
+            let p = dir.join(format!("fig_type{ty:02}_{name}.{ext}"));
+            let title = format!("type {ty}, repetition {}: {what}", rep0.rep + 1);
+            analysis::plot_impact(&rec, a0, joints, MUS[0], 0.1, &title, &p)?;
+            done(p);
+        }
+        let p = dir.join(format!("fig_type{ty:02}_means_theta_rho.{ext}"));
+        analysis::plot_type_means(first, theta, rho, ["M + B_theta", "M + B_rho"], &p)?;
+        done(p);
+        if let Some(t4) = types.iter().find(|t| t.number == Some(4)) {
+            let p = dir.join(format!("fig_type04_means_friction.{ext}"));
+            analysis::plot_type_means(t4, theta, theta0, ["mu = 0.3", "mu = 0"], &p)?;
+            done(p);
+        }
+    }
+    Ok(files)
 }
 
 /// Write `table_iii.md`, `table_iv.md`, `summary.json` and the figures (PNG and SVG) into `dir`.
@@ -76,122 +177,20 @@ pub fn write_report(dir: &Path, result: &ShardResult) -> Result<Report, Campaign
     let t3 = analysis::table_iii(&types, MUS[0]);
     let t4 = analysis::table_iv(&types, MUS[0]);
     let mut files = Vec::new();
-    let mut put = |name: &str, bytes: &[u8]| -> Result<(), CampaignError> {
+    for (name, text) in [
+        ("table_iii.md", t3.to_markdown(true)),
+        ("table_iv.md", t4.to_markdown(false)),
+    ] {
         let p = dir.join(name);
-        crate::util::write_atomic(&p, bytes).map_err(io(&p))?;
+        crate::util::write_atomic(&p, text.as_bytes()).map_err(io(&p))?;
         files.push(p.display().to_string());
-        Ok(())
-    };
-    put("table_iii.md", t3.to_markdown(true).as_bytes())?;
-    put("table_iv.md", t4.to_markdown(false).as_bytes())?;
-    let joint6 = |t: &analysis::ComparisonTable, first: bool| {
-        mean(
-            &t.rows
-                .iter()
-                .filter_map(|r| {
-                    if first {
-                        r.first.get(5)
-                    } else {
-                        r.second.get(5)
-                    }
-                })
-                .copied()
-                .collect::<Vec<_>>(),
-        )
-    };
-    let overall = |t: &analysis::ComparisonTable, first: bool| {
-        mean(
-            &t.rows
-                .iter()
-                .flat_map(|r| {
-                    if first {
-                        r.first.clone()
-                    } else {
-                        r.second.clone()
-                    }
-                })
-                .collect::<Vec<_>>(),
-        )
-    };
-    let findings = Findings {
-        joint6_theta_vs_rho_deg_s: (joint6(&t3, true), joint6(&t3, false)),
-        table_iii_highlights: t3.highlight_counts(),
-        overall_mu03_vs_mu0_deg_s: (overall(&t4, true), overall(&t4, false)),
-        table_iv_highlights: t4.highlight_counts(),
-    };
-    let robot = assets::panda()?;
-    let normal = Vector3::z_axis();
-    let friction_group: Vec<ImpactAnalysis> = match types.iter().find(|t| t.number == Some(4)) {
-        Some(t) => t.analyses.clone(),
-        None => types.iter().flat_map(|t| t.analyses.clone()).collect(),
-    };
-    let friction = analysis::identify_friction(
-        &robot,
-        &friction_group,
-        &normal,
-        InertiaVariant::MotorTheta,
-        (0.0, 1.0),
-        21,
-    )
-    .ok();
-    // figures: velocities of the first repetition of the first type (re-simulated, deterministic), and
-    // the per-joint means of the first type (B_θ vs B_ρ) and of type 4 (μ 0.3 vs 0)
-    let first = &types[0];
-    let ty: u32 = first.number.unwrap_or(1);
-    let rep0 = result
-        .runs
-        .iter()
-        .find(|r| r.experiment_type == ty && r.analysis.is_some())
-        .ok_or(CampaignError::NothingAnalysed)?;
-    let (_, rec) = simulate_run(ty, rep0.rep, result.settings.seed)?;
-    let a0 = rep0
-        .analysis
-        .as_ref()
-        .ok_or(CampaignError::NothingAnalysed)?;
-    let theta = analysis::Variant {
-        inertia: InertiaVariant::MotorTheta,
-        mu: MUS[0],
-    };
-    let rho = analysis::Variant {
-        inertia: InertiaVariant::MotorRho,
-        mu: MUS[0],
-    };
-    let theta0 = analysis::Variant {
-        inertia: InertiaVariant::MotorTheta,
-        mu: 0.0,
-    };
-    for ext in ["png", "svg"] {
-        let p = dir.join(format!("fig_type{ty:02}_velocities.{ext}"));
-        analysis::plot_impact(
-            &rec,
-            a0,
-            &[1, 3, 5],
-            MUS[0],
-            0.1,
-            &format!("type {ty}, repetition {}: joints 2, 4, 6", rep0.rep + 1),
-            &p,
-        )?;
-        files.push(p.display().to_string());
-        let p = dir.join(format!("fig_type{ty:02}_joint6.{ext}"));
-        analysis::plot_impact(
-            &rec,
-            a0,
-            &[5],
-            MUS[0],
-            0.1,
-            &format!("type {ty}, repetition {}: joint 6", rep0.rep + 1),
-            &p,
-        )?;
-        files.push(p.display().to_string());
-        let p = dir.join(format!("fig_type{ty:02}_means_theta_rho.{ext}"));
-        analysis::plot_type_means(first, theta, rho, ["M + B_theta", "M + B_rho"], &p)?;
-        files.push(p.display().to_string());
-        if let Some(t4) = types.iter().find(|t| t.number == Some(4)) {
-            let p = dir.join(format!("fig_type04_means_friction.{ext}"));
-            analysis::plot_type_means(t4, theta, theta0, ["mu = 0.3", "mu = 0"], &p)?;
-            files.push(p.display().to_string());
-        }
     }
+    let findings = findings(&t3, &t4);
+    let (friction, friction_error) = match identify(&types) {
+        Ok(f) => (Some(f), None),
+        Err(e) => (None, Some(e.to_string())),
+    };
+    files.extend(write_figures(dir, result, &types)?);
     let failed_runs: Vec<String> = result
         .runs
         .iter()
@@ -206,6 +205,7 @@ pub fn write_report(dir: &Path, result: &ShardResult) -> Result<Report, Campaign
         "noise": { "position_rad": POSITION_NOISE_RAD, "velocity_rad_s": VELOCITY_NOISE_RAD_S, "q_jitter_rad": Q_JITTER_RAD, "force_jitter": FORCE_JITTER },
         "findings": findings,
         "friction_identification": friction,
+        "friction_identification_error": friction_error,
         "table_iii": t3,
         "table_iv": t4,
         "failed_runs": failed_runs,
@@ -218,6 +218,7 @@ pub fn write_report(dir: &Path, result: &ShardResult) -> Result<Report, Campaign
     Ok(Report {
         findings,
         friction,
+        friction_error,
         files,
         failed_runs,
     })

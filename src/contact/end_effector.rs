@@ -7,6 +7,7 @@
 
 use super::Plate;
 use crate::dynamics::{Data, frame_pose, point_jacobian};
+use crate::model::Model;
 use crate::robot::Robot;
 use nalgebra::{DMatrix, DVector, Vector3};
 
@@ -32,15 +33,26 @@ impl EndEffectorContact {
     }
 }
 
+/// The sphere's centre in its contact frame: `radius` behind the tip along −z \[m\].
+pub fn sphere_centre_in_frame(radius: f64) -> Vector3<f64> {
+    -Vector3::z() * radius
+}
+
+/// Centre (world frame, m) of a sphere of `radius` whose tip is the origin of `frame`, with the
+/// kinematics in `data` current.
+pub fn sphere_centre_at(model: &Model, data: &Data, frame: usize, radius: f64) -> Vector3<f64> {
+    let pose = frame_pose(model, data, frame);
+    pose.translation.vector + pose.rotation * sphere_centre_in_frame(radius)
+}
+
 /// Centre of the end-effector sphere (world frame, m) and the body carrying it. The kinematics in
 /// `data` must be current. `None` when the contact frame is fixed to the base (the robot loader
 /// rejects such a robot; a hand-built one can have it).
 pub fn sphere_centre(robot: &Robot, data: &Data) -> Option<(Vector3<f64>, usize)> {
     let frame = robot.contact.frame;
     let body = robot.model.frames().get(frame)?.body?;
-    let pose = frame_pose(&robot.model, data, frame);
     Some((
-        pose.translation.vector - pose.rotation * Vector3::z() * robot.contact.radius,
+        sphere_centre_at(&robot.model, data, frame, robot.contact.radius),
         body,
     ))
 }

@@ -7,7 +7,10 @@ mod friction;
 mod hunt_crossley;
 mod plate;
 
-pub use end_effector::{EndEffectorContact, end_effector_contact, point_velocity, sphere_centre};
+pub use end_effector::{
+    EndEffectorContact, end_effector_contact, point_velocity, sphere_centre, sphere_centre_at,
+    sphere_centre_in_frame,
+};
 pub use friction::RegularizedCoulomb;
 pub use hunt_crossley::{ContactLawError, HuntCrossley};
 pub use plate::{Plate, PlateContact};

@@ -9,6 +9,7 @@
 
 use super::ControlError;
 use crate::actuation::InertiaVariant;
+use crate::contact::point_velocity;
 use crate::dynamics::{self, Data};
 use crate::robot::Robot;
 use nalgebra::{DVector, Matrix3, Vector3};
@@ -141,11 +142,7 @@ impl LineApproach {
             [jac[(0, 0)], jac[(0, 1)], jac[(0, 2)]],
             [jac[(2, 0)], jac[(2, 1)], jac[(2, 2)]],
         ];
-        let v = Vector3::new(
-            (0..3).map(|j| jac[(0, j)] * qdot[j]).sum::<f64>(),
-            (0..3).map(|j| jac[(1, j)] * qdot[j]).sum::<f64>(),
-            (0..3).map(|j| jac[(2, j)] * qdot[j]).sum::<f64>(),
-        );
+        let v = point_velocity(jac, qdot);
         let (s, sd, sdd) = self.reference(t);
         let (xd, vd, ad) = (
             self.start + self.direction * s,

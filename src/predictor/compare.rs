@@ -26,7 +26,8 @@ pub struct VariantPredictions {
 pub struct JumpComparison {
     /// Per-joint absolute error of each prediction, eq (17) [°/s].
     pub abs_error_deg_s: PerVariant<Vec<f64>>,
-    /// `|q̇⁺_pred − q̇⁺_obs| / |q̇⁺_obs − q̇⁻|` per variant [-] (infinite when there is no jump).
+    /// `|q̇⁺_pred − q̇⁺_obs| / |q̇⁺_obs − q̇⁻|` per variant [-] (with no jump: infinite, or NaN where the
+    /// prediction is exact too).
     pub relative_error: PerVariant<f64>,
 }
 

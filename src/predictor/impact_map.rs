@@ -16,10 +16,11 @@
 //! (sticking if the frictionless impact would create slip that the cone can stop).
 
 use super::{
-    Contact, ContactPoint, DELASSUS_RELATIVE_TOLERANCE, FrictionLaw, FrictionMode,
+    BadContactPoint, Contact, ContactPoint, DELASSUS_RELATIVE_TOLERANCE, FrictionLaw, FrictionMode,
     ImpactPrediction, InertiaVariant, Outcome, PredictError, PredictorData, PredictorSettings,
     SINGULAR_INVERSE_MASS,
 };
+use crate::contact::{point_velocity, sphere_centre_at};
 use crate::dynamics::{
     check_vector, cholesky, crba::crba_after_kinematics, frame_pose,
     kinematics::forward_kinematics_unchecked, point_jacobian,
@@ -57,14 +58,13 @@ pub fn predict<'a>(
         &data.b_rho,
         &data.b_theta,
     );
-    let mut v = Vector3::zeros();
     for j in 0..nv {
         let col = Vector3::new(data.jac[(0, j)], data.jac[(1, j)], data.jac[(2, j)]);
         out.jacobian_normal[(0, j)] = n_vec.dot(&col);
         out.jacobian_tangential[(0, j)] = t1.dot(&col);
         out.jacobian_tangential[(1, j)] = t2.dot(&col);
-        v += col * qdot_minus[j];
     }
+    let v = point_velocity(&data.jac, qdot_minus);
     out.contact_velocity_minus = v;
     let v_n = n_vec.dot(&v);
     let v_t = v - n_vec * v_n;
@@ -145,7 +145,7 @@ pub fn predict<'a>(
     for j in 0..nv {
         out.qdot_plus[j] = qdot_minus[j] + data.y[j] * lambda_n;
     }
-    out.contact_velocity_plus = jac_times(&data.jac, &out.qdot_plus);
+    out.contact_velocity_plus = point_velocity(&data.jac, &out.qdot_plus);
 
     if settings.friction_law == FrictionLaw::Coulomb && settings.mu > 0.0 {
         let vt_plus = out.contact_velocity_plus - n_vec * n_vec.dot(&out.contact_velocity_plus);
@@ -219,18 +219,10 @@ fn try_sticking(
     out.u_t = Vector3::zeros();
     out.jacobian_tilde.copy_from(&out.jacobian_normal);
     out.delassus = w[(0, 0)];
-    out.contact_velocity_plus = jac_times(&data.jac, &out.qdot_plus);
+    out.contact_velocity_plus = point_velocity(&data.jac, &out.qdot_plus);
 }
 
 /// Linear rows of a 6 × n Jacobian times a joint vector.
-fn jac_times(jac: &DMatrix<f64>, qd: &DVector<f64>) -> Vector3<f64> {
-    let mut v = Vector3::zeros();
-    for j in 0..qd.len() {
-        v += Vector3::new(jac[(0, j)], jac[(1, j)], jac[(2, j)]) * qd[j];
-    }
-    v
-}
-
 /// `u_T` of eq (11): the unit direction of the ante-impact tangential contact velocity `v_t`, or zero
 /// when friction is off (`μ = 0`) or the slip is below the threshold (friction term dropped).
 pub(crate) fn slip_direction(v_t: &Vector3<f64>, settings: &PredictorSettings) -> Vector3<f64> {
@@ -313,11 +305,16 @@ pub(crate) fn resolve_point(
     contact: &Contact,
 ) -> Result<(usize, Vector3<f64>), PredictError> {
     let frame_body = |f: usize| -> Result<usize, PredictError> {
-        let fr = model.frames().get(f).ok_or_else(|| {
-            PredictError::BadContactPoint(format!("frame index {f} out of range"))
-        })?;
+        let fr = model.frames().get(f).ok_or(PredictError::BadContactPoint(
+            BadContactPoint::FrameIndex {
+                frame: f,
+                frames: model.frames().len(),
+            },
+        ))?;
         fr.body.ok_or_else(|| {
-            PredictError::BadContactPoint(format!("frame '{}' is fixed to the base", fr.name))
+            PredictError::BadContactPoint(BadContactPoint::FixedToBase {
+                frame: fr.name.clone(),
+            })
         })
     };
     match contact.point {
@@ -327,9 +324,11 @@ pub(crate) fn resolve_point(
         }
         ContactPoint::BodyPoint { body, point } => {
             if body >= model.nv() || !point.iter().all(|x| x.is_finite()) {
-                return Err(PredictError::BadContactPoint(format!(
-                    "body {body}, point {point:?}"
-                )));
+                return Err(PredictError::BadContactPoint(BadContactPoint::BodyPoint {
+                    body,
+                    bodies: model.nv(),
+                    point: [point.x, point.y, point.z],
+                }));
             }
             Ok((
                 body,
@@ -338,13 +337,12 @@ pub(crate) fn resolve_point(
         }
         ContactPoint::Sphere { frame, radius } => {
             if !(radius.is_finite() && radius >= 0.0) {
-                return Err(PredictError::BadContactPoint(format!(
-                    "sphere radius {radius}"
+                return Err(PredictError::BadContactPoint(BadContactPoint::Radius(
+                    radius,
                 )));
             }
             let b = frame_body(frame)?;
-            let pose = frame_pose(model, &data.dynamics, frame);
-            let centre = pose.translation.vector - pose.rotation * Vector3::z() * radius;
+            let centre = sphere_centre_at(model, &data.dynamics, frame, radius);
             Ok((b, centre - contact.normal.into_inner() * radius))
         }
     }

@@ -219,7 +219,7 @@ pub enum PredictError {
     },
     /// A frame, body or sphere that the model does not have or that is fixed to the base.
     #[error("contact point: {0}")]
-    BadContactPoint(String),
+    BadContactPoint(BadContactPoint),
     /// `J_N M_θ⁻¹ J_Nᵀ` vanishes: the configuration is singular along the normal.
     #[error(
         "singular contact: J_N M_theta^-1 J_N^T = {value:.3e} 1/kg (below {threshold:.0e}); the configuration cannot move the contact point along the normal"
@@ -275,6 +275,39 @@ pub enum PredictError {
         /// Limit.
         max: usize,
     },
+}
+
+/// What is wrong with a [`ContactPoint`].
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum BadContactPoint {
+    /// A frame index the model does not have.
+    #[error("frame index {frame} out of range (the model has {frames} frames)")]
+    FrameIndex {
+        /// The index given.
+        frame: usize,
+        /// Frames of the model.
+        frames: usize,
+    },
+    /// A frame fixed to the base: it cannot move into contact.
+    #[error("frame '{frame}' is fixed to the base")]
+    FixedToBase {
+        /// The frame's name.
+        frame: String,
+    },
+    /// A body index out of range, or a point that is not finite.
+    #[error("body {body} (the model has {bodies}), point {point:?} m")]
+    BodyPoint {
+        /// The body index.
+        body: usize,
+        /// Bodies of the model.
+        bodies: usize,
+        /// The point in the body frame \[m\].
+        point: [f64; 3],
+    },
+    /// A sphere radius that is negative or not finite.
+    #[error("sphere radius {0} m must be finite and >= 0")]
+    Radius(f64),
 }
 
 /// Result of one impact prediction (lives in [`PredictorData`]; copy what you keep).

@@ -130,7 +130,8 @@ impl Physics {
             .ok_or(RapierError::Sim(SimError::ContactFrameFixed(
                 robot.contact.frame,
             )))?;
-        let centre_in_body = cframe.placement * nalgebra::Point3::new(0.0, 0.0, -r);
+        let centre_in_body =
+            cframe.placement * nalgebra::Point3::from(crate::contact::sphere_centre_in_frame(r));
         let sphere = colliders.insert_with_parent(
             ColliderBuilder::ball(r)
                 .translation(to_glam_vec(&centre_in_body.coords))

@@ -1,6 +1,11 @@
 //! The impact monitor: at a contact start it captures the ante-impact state and the three refined
 //! predictions, then samples the joint positions at 1 kHz for 100 ms and fits the gross post-impact
-//! velocity with the Sec. IV cubic ([`gross_velocity`](crate::analysis::gross_velocity)), and reports.
+//! velocity with the Sec. IV cubic ([`gross_velocity`]), and compares them
+//! ([`compare_jump`], eq 17).
+//!
+//! An impact whose prediction fails (the three variants are predicted together, so one failing
+//! variant drops the report) or whose fit fails gives no report; its [`MonitorError`] is kept
+//! ([`ImpactMonitor::failures`]).
 //!
 //! One report per impact: a contact start while a report is being sampled, or within
 //! [`DEBOUNCE_S`] of the end of the previous contact (contact chatter of a resting sphere), is not a new

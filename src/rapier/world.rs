@@ -10,7 +10,7 @@ use crate::convert::to_glam_vec;
 use crate::dynamics::{self, Data, InputError};
 use crate::predictor::PredictError;
 use crate::robot::Robot;
-use crate::sim::schedule::{RateSchedule, check_state};
+use crate::sim::schedule::{self, BaseStepper, RateSchedule, check_link_and_motor};
 use crate::sim::{Environment, Recording, Sample, Scenario, SimError, SimSettings, Stop};
 use nalgebra::{DMatrix, DVector};
 use rapier3d_f64::prelude::{RigidBodyHandle, RigidBodySet};
@@ -199,6 +199,7 @@ impl RapierWorld {
         dynamics::check_vector(model, "qdot0", qdot0)?;
         settings.validate()?;
         rates.validate()?;
+        crate::sim::check_robot(&robot)?;
         let schedule = RateSchedule::new(
             &robot.actuators,
             rates.control_hz,
@@ -324,10 +325,12 @@ impl RapierWorld {
     }
 
     /// Set the joint positions (and zero velocities) of the multibody, for tests \[rad\].
-    pub fn set_configuration(&mut self, q: &DVector<f64>) {
+    pub fn set_configuration(&mut self, q: &DVector<f64>) -> Result<(), RapierError> {
+        dynamics::check_vector(&self.robot.model, "q", q)?;
         self.physics.set_configuration(&self.robot.model, q);
         self.physics
             .read_state(&self.robot.model, &mut self.q, &mut self.qd);
+        Ok(())
     }
 
     /// Advance one physics period (1/physics_hz). Returns the contact event of the period, if any
@@ -455,48 +458,22 @@ impl RapierWorld {
     /// Advance until `t_end` \[s\] or until a contact starts or ends, whichever is first (the
     /// simulator's [`Stop`] contract). `t_end` must be finite.
     pub fn advance(&mut self, t_end: f64) -> Result<Stop, RapierError> {
-        if !t_end.is_finite() {
-            return Err(SimError::BadSetting {
-                setting: "t_end",
-                value: t_end,
-                expected: "must be finite (s)",
-            }
-            .into());
-        }
-        let end_step = (t_end * self.settings.physics_hz - 1e-9).ceil().max(0.0) as u64;
-        while self.step < end_step {
-            if let Some(stop) = self.step()? {
-                return Ok(stop);
-            }
-        }
-        Ok(Stop::Reached)
+        schedule::advance(self, t_end)
     }
 
-    /// Run to `t_end` \[s\], returning every contact event on the way (reports: [`RapierWorld::take_reports`]).
+    /// Run to `t_end` \[s\], returning every contact event on the way (reports:
+    /// [`RapierWorld::take_reports`]).
     pub fn run(&mut self, t_end: f64) -> Result<Vec<Stop>, RapierError> {
-        let mut events = Vec::new();
-        loop {
-            match self.advance(t_end)? {
-                Stop::Reached => {
-                    self.record_sample();
-                    return Ok(events);
-                }
-                e => events.push(e),
-            }
-        }
+        schedule::run(self, t_end)
     }
 
     fn check(&self) -> Result<(), RapierError> {
-        Ok(check_state(
+        Ok(check_link_and_motor(
             self.time(),
             self.rates.max_speed,
-            &[
-                ("q", self.q.as_slice(), false),
-                ("qdot", self.qd.as_slice(), true),
-                ("theta", self.act.theta.as_slice(), false),
-                ("theta_dot", self.act.theta_dot.as_slice(), true),
-                ("tau_measured", self.act.tau_measured.as_slice(), false),
-            ],
+            self.q.as_slice(),
+            self.qd.as_slice(),
+            &self.act,
         )?)
     }
 
@@ -518,5 +495,21 @@ impl RapierWorld {
             },
             &self.robot.actuators,
         );
+    }
+}
+
+impl BaseStepper for RapierWorld {
+    type Error = RapierError;
+    fn base_period(&self) -> f64 {
+        1.0 / self.settings.physics_hz
+    }
+    fn steps_taken(&self) -> u64 {
+        self.step
+    }
+    fn base_step(&mut self) -> Result<Option<Stop>, RapierError> {
+        self.step()
+    }
+    fn finish_run(&mut self) {
+        self.record_sample();
     }
 }

@@ -20,12 +20,15 @@
 mod recording;
 mod scenario;
 pub mod schedule;
+mod settings;
 mod simulator;
 mod summary;
 mod sweep;
 
 pub use recording::{Recording, Sample};
 pub use scenario::{ControllerSpec, PlateSpec, Scenario, ScenarioError, SimulationSpec};
-pub use simulator::{Environment, JointFriction, SimError, SimSettings, Simulator, Stop};
+pub use settings::{Environment, JointFriction, SimError, SimSettings, Stop};
+pub use simulator::Simulator;
+pub(crate) use simulator::check_robot;
 pub use summary::{ImpactSummary, SummaryError, summarize};
 pub use sweep::{SweepError, SweepRow, planar_sweep};

@@ -3,8 +3,8 @@
 //! step (zero-order holds between), so a run is deterministic. Each rate must be a whole number of base
 //! steps.
 
-use super::SimError;
-use crate::actuation::ActuatorParams;
+use super::{SimError, Stop};
+use crate::actuation::{ActuatorParams, ActuatorState};
 
 /// How many base steps apart the three holds fall.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -86,6 +86,76 @@ impl RateSchedule {
             record: step.is_multiple_of(self.record_every),
         }
     }
+}
+
+/// A simulator advanced in fixed base steps (both simulators are): what [`advance`] and [`run`] need.
+pub trait BaseStepper {
+    /// The simulator's error (it must hold a [`SimError`]).
+    type Error: From<SimError>;
+    /// Length of one base step [s].
+    fn base_period(&self) -> f64;
+    /// Base steps taken so far.
+    fn steps_taken(&self) -> u64;
+    /// Take one base step; the contact event of that step, if any.
+    fn base_step(&mut self) -> Result<Option<Stop>, Self::Error>;
+    /// Called once when a run reaches its end time (the simulators record a final sample).
+    fn finish_run(&mut self);
+}
+
+/// Advance until `t_end` \[s\] or until a contact starts or ends, whichever is first. `t_end` must be
+/// finite.
+pub fn advance<S: BaseStepper>(sim: &mut S, t_end: f64) -> Result<Stop, S::Error> {
+    if !t_end.is_finite() {
+        return Err(SimError::BadSetting {
+            setting: "t_end",
+            value: t_end,
+            expected: "must be finite (s)",
+        }
+        .into());
+    }
+    let end_step = (t_end / sim.base_period() - 1e-9).ceil().max(0.0) as u64;
+    while sim.steps_taken() < end_step {
+        if let Some(stop) = sim.base_step()? {
+            return Ok(stop);
+        }
+    }
+    Ok(Stop::Reached)
+}
+
+/// Run to `t_end` \[s\], returning every contact event on the way.
+pub fn run<S: BaseStepper>(sim: &mut S, t_end: f64) -> Result<Vec<Stop>, S::Error> {
+    let mut events = Vec::new();
+    loop {
+        match advance(sim, t_end)? {
+            Stop::Reached => {
+                sim.finish_run();
+                return Ok(events);
+            }
+            e => events.push(e),
+        }
+    }
+}
+
+/// The divergence guard on the full state of either simulator: link `q`, `q̇` and the motor side
+/// `θ`, `θ̇`, `τ_m` finite, and the speeds `q̇`, `θ̇` within `max_speed` \[rad/s\].
+pub fn check_link_and_motor(
+    time: f64,
+    max_speed: f64,
+    q: &[f64],
+    qdot: &[f64],
+    act: &ActuatorState,
+) -> Result<(), SimError> {
+    check_state(
+        time,
+        max_speed,
+        &[
+            ("q", q, false),
+            ("qdot", qdot, true),
+            ("theta", act.theta.as_slice(), false),
+            ("theta_dot", act.theta_dot.as_slice(), true),
+            ("tau_measured", act.tau_measured.as_slice(), false),
+        ],
+    )
 }
 
 /// The divergence guard of both simulators: every value finite, speeds within `max_speed` [rad/s].

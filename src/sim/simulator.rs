@@ -1,175 +1,14 @@
 //! The [`Simulator`]: state, workspace and the RK4 step (see the module docs for the scheme).
 
-use super::schedule::{RateSchedule, check_state};
+use super::schedule::{self, BaseStepper, RateSchedule, check_link_and_motor};
+use super::{Environment, SimError, SimSettings, Stop};
 use super::{Recording, Sample};
 use crate::actuation::{ActuatorState, link_torque, motor_derivatives, torque_loop_update};
-use crate::contact::{HuntCrossley, Plate, RegularizedCoulomb, end_effector_contact};
-use crate::control::{ControlError, Controller};
-use crate::dynamics::{self, Data, InputError, cholesky};
+use crate::contact::end_effector_contact;
+use crate::control::Controller;
+use crate::dynamics::{self, Data, cholesky};
 use crate::robot::Robot;
 use nalgebra::{DMatrix, DVector, DVectorView, DVectorViewMut};
-
-/// Integration and sampling settings. `Default`: dt 5e-5 s, 4 contact sub-steps, 1 kHz control and
-/// recording, divergence bound 100 rad/s.
-#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct SimSettings {
-    /// Base RK4 step \[s\]; must divide the torque-loop, control and record periods. Default 5e-5.
-    pub dt: f64,
-    /// RK4 sub-steps per base step while in (or about to be in) contact; default 4.
-    pub contact_substeps: usize,
-    /// High-level control rate \[Hz\]; default 1000.
-    pub control_hz: f64,
-    /// Recording rate \[Hz\]; default 1000.
-    pub record_hz: f64,
-    /// A link or motor speed above this [rad/s] is a divergence; default 100.
-    pub max_speed: f64,
-}
-
-impl Default for SimSettings {
-    fn default() -> Self {
-        Self {
-            dt: 5e-5,
-            contact_substeps: 4,
-            control_hz: 1000.0,
-            record_hz: 1000.0,
-            max_speed: 100.0,
-        }
-    }
-}
-
-/// Optional joint friction on the link side (off by default): `τ_f = f_v q̇ + f_c tanh(q̇ / ω_s)`.
-#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct JointFriction {
-    /// Viscous coefficients `f_v` [N·m·s/rad], one per joint.
-    pub viscous: Vec<f64>,
-    /// Coulomb levels `f_c` [N·m], one per joint.
-    pub coulomb: Vec<f64>,
-    /// Regularisation speed `ω_s` [rad/s] (> 0); e.g. 0.01.
-    pub coulomb_speed: f64,
-}
-
-/// What the robot hits.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Environment {
-    /// The plate.
-    pub plate: Plate,
-    /// Normal contact law, eq (6).
-    pub contact_law: HuntCrossley,
-    /// Tangential friction.
-    pub friction: RegularizedCoulomb,
-    /// Joint friction (None: off).
-    pub joint_friction: Option<JointFriction>,
-}
-
-/// Why a step or an advance of either simulator returned ([`Simulator::advance`],
-/// `RapierWorld::advance`): the event contract both simulators speak.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Stop {
-    /// The requested end time was reached.
-    Reached,
-    /// The sphere touched the plate during the last step (time: end of that step) \[s\].
-    ContactStarted(f64),
-    /// The sphere left the plate during the last step \[s\].
-    ContactEnded(f64),
-}
-
-/// A simulation that cannot go on.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[non_exhaustive]
-pub enum SimError {
-    /// NaN or infinity in the state.
-    #[error("t = {time:.6} s: {quantity} is not finite")]
-    NonFinite {
-        /// Simulated time \[s\].
-        time: f64,
-        /// The quantity, e.g. `qdot[3]`.
-        quantity: String,
-    },
-    /// A speed above the divergence bound (energy blow-up: the step is too large for the contact).
-    #[error(
-        "t = {time:.6} s: {quantity} = {value:.3e} exceeds {bound} (energy blow-up; reduce dt or raise contact_substeps)"
-    )]
-    Diverged {
-        /// Simulated time \[s\].
-        time: f64,
-        /// The quantity.
-        quantity: String,
-        /// Its value.
-        value: f64,
-        /// The bound.
-        bound: f64,
-    },
-    /// A rate that is not a whole number of base steps.
-    #[error(
-        "simulation settings: {what} period 1/{rate_hz} s is not a whole number of base steps of {step_s} s"
-    )]
-    RateMismatch {
-        /// `torque-loop`, `control` or `record`.
-        what: &'static str,
-        /// The rate \[Hz\].
-        rate_hz: f64,
-        /// The base step \[s\].
-        step_s: f64,
-    },
-    /// Joints with different torque-loop rates (one loop runs all joints).
-    #[error(
-        "simulation settings: joint '{joint}' has torque_loop_hz = {rate_hz}, joint '{first_joint}' {first_hz}; all joints share one torque loop"
-    )]
-    TorqueLoopRates {
-        /// The joint that differs.
-        joint: String,
-        /// Its rate \[Hz\].
-        rate_hz: f64,
-        /// The first joint.
-        first_joint: String,
-        /// Its rate \[Hz\].
-        first_hz: f64,
-    },
-    /// A setting out of range.
-    #[error("simulation settings: {setting} = {value} {expected}")]
-    BadSetting {
-        /// The setting, e.g. `dt`.
-        setting: &'static str,
-        /// Its value.
-        value: f64,
-        /// The valid range.
-        expected: &'static str,
-    },
-    /// Joint-friction vectors of the wrong length, or a bad regularisation speed.
-    #[error(
-        "joint_friction: needs {expected} viscous and coulomb values (got {viscous} and {coulomb}) and coulomb_speed > 0 (got {coulomb_speed})"
-    )]
-    JointFriction {
-        /// Joints of the robot.
-        expected: usize,
-        /// Viscous values given.
-        viscous: usize,
-        /// Coulomb values given.
-        coulomb: usize,
-        /// The regularisation speed [rad/s].
-        coulomb_speed: f64,
-    },
-    /// The robot has no joint.
-    #[error("the robot has no moving joint")]
-    NoJoints,
-    /// The contact frame is fixed to the base (a hand-built robot), so it cannot make contact.
-    #[error("the contact frame {0} does not move with any body")]
-    ContactFrameFixed(usize),
-    /// `M(q)` could not be factored (e.g. a link mass of 1e308 kg, or a state far out of range).
-    #[error("t = {time:.6} s: M(q) is not numerically positive definite")]
-    MassMatrix {
-        /// Simulated time \[s\].
-        time: f64,
-    },
-    /// A state-vector input error.
-    #[error(transparent)]
-    Input(#[from] InputError),
-    /// The controller cannot produce a command.
-    #[error(transparent)]
-    Control(#[from] ControlError),
-}
 
 /// Preallocated buffers of the derivative evaluation.
 #[derive(Clone, Debug)]
@@ -266,9 +105,7 @@ impl Simulator {
         dynamics::check_vector(model, "q0", &q0)?;
         dynamics::check_vector(model, "qdot0", &qdot0)?;
         settings.validate()?;
-        if model.frames()[robot.contact.frame].body.is_none() {
-            return Err(SimError::ContactFrameFixed(robot.contact.frame));
-        }
+        check_robot(&robot)?;
         let schedule = RateSchedule::new(
             &robot.actuators,
             settings.control_hz,
@@ -401,34 +238,12 @@ impl Simulator {
     /// Advance until `t_end` \[s\] or until a contact starts or ends, whichever is first. `t_end` must
     /// be finite.
     pub fn advance(&mut self, t_end: f64) -> Result<Stop, SimError> {
-        if !t_end.is_finite() {
-            return Err(SimError::BadSetting {
-                setting: "t_end",
-                value: t_end,
-                expected: "must be finite (s)",
-            });
-        }
-        let end_step = (t_end / self.settings.dt - 1e-9).ceil().max(0.0) as u64;
-        while self.step < end_step {
-            if let Some(stop) = self.base_step()? {
-                return Ok(stop);
-            }
-        }
-        Ok(Stop::Reached)
+        schedule::advance(self, t_end)
     }
 
     /// Run to `t_end`, returning every contact event on the way.
     pub fn run(&mut self, t_end: f64) -> Result<Vec<Stop>, SimError> {
-        let mut events = Vec::new();
-        loop {
-            match self.advance(t_end)? {
-                Stop::Reached => {
-                    self.record_sample();
-                    return Ok(events);
-                }
-                e => events.push(e),
-            }
-        }
+        schedule::run(self, t_end)
     }
 
     fn base_step(&mut self) -> Result<Option<Stop>, SimError> {
@@ -468,8 +283,8 @@ impl Simulator {
             self.rk4(h)?;
         }
         self.step += 1;
-        self.check_state()?;
         self.load_actuator_state();
+        self.check_state()?;
         let ce = self.measure_contact();
         self.last_contact = ce;
         self.peak_penetration = self.peak_penetration.max(ce.penetration);
@@ -615,25 +430,15 @@ impl Simulator {
         Ok(())
     }
 
+    /// The divergence guard on the state just loaded into the workspace (`load_actuator_state`).
     fn check_state(&self) -> Result<(), SimError> {
-        let slice = |p: Part| self.part(p);
-        let (q, qd, th, thd, tm) = (
-            slice(Part::Q),
-            slice(Part::Qdot),
-            slice(Part::Theta),
-            slice(Part::ThetaDot),
-            slice(Part::TauMeasured),
-        );
-        check_state(
+        let ws = &self.ws;
+        check_link_and_motor(
             self.time(),
             self.settings.max_speed,
-            &[
-                ("q", q.as_slice(), false),
-                ("qdot", qd.as_slice(), true),
-                ("theta", th.as_slice(), false),
-                ("theta_dot", thd.as_slice(), true),
-                ("tau_measured", tm.as_slice(), false),
-            ],
+            ws.q.as_slice(),
+            ws.qd.as_slice(),
+            &ws.act,
         )
     }
 
@@ -664,6 +469,38 @@ impl Simulator {
     }
 }
 
+/// The checks a hand-built [`Robot`] (public fields) needs before a simulator indexes it: one actuator
+/// per joint, a contact frame that exists and moves.
+pub(crate) fn check_robot(robot: &Robot) -> Result<(), SimError> {
+    let n = robot.model.nv();
+    if robot.actuators.joints.len() != n {
+        return Err(SimError::ActuatorCount {
+            expected: n,
+            got: robot.actuators.joints.len(),
+        });
+    }
+    match robot.model.frames().get(robot.contact.frame) {
+        Some(f) if f.body.is_some() => Ok(()),
+        _ => Err(SimError::ContactFrameFixed(robot.contact.frame)),
+    }
+}
+
+impl BaseStepper for Simulator {
+    type Error = SimError;
+    fn base_period(&self) -> f64 {
+        self.settings.dt
+    }
+    fn steps_taken(&self) -> u64 {
+        self.step
+    }
+    fn base_step(&mut self) -> Result<Option<Stop>, SimError> {
+        Simulator::base_step(self)
+    }
+    fn finish_run(&mut self) {
+        self.record_sample();
+    }
+}
+
 impl Workspace {
     /// Copy the blocks of `y` into the named buffers.
     fn load(&mut self, y: &DVector<f64>, n: usize) {
@@ -674,35 +511,5 @@ impl Workspace {
         self.act
             .tau_measured
             .copy_from(&part(y, n, Part::TauMeasured));
-    }
-}
-
-impl SimSettings {
-    /// Check the ranges: `dt` finite and > 0, `contact_substeps` ≥ 1, rates finite and > 0,
-    /// `max_speed` finite and > 0.
-    pub fn validate(&self) -> Result<(), SimError> {
-        let positive = |setting: &'static str, value: f64| {
-            if value.is_finite() && value > 0.0 {
-                Ok(())
-            } else {
-                Err(SimError::BadSetting {
-                    setting,
-                    value,
-                    expected: "must be finite and > 0",
-                })
-            }
-        };
-        positive("dt", self.dt)?;
-        positive("control_hz", self.control_hz)?;
-        positive("record_hz", self.record_hz)?;
-        positive("max_speed", self.max_speed)?;
-        if self.contact_substeps == 0 {
-            return Err(SimError::BadSetting {
-                setting: "contact_substeps",
-                value: 0.0,
-                expected: "must be >= 1",
-            });
-        }
-        Ok(())
     }
 }

@@ -95,7 +95,7 @@ fn remember_base(
     mut state: ResMut<TeachingState>,
     hud: Option<ResMut<HudSettings>>,
 ) {
-    state.base = Some(world.scenario.clone());
+    state.base = Some(world.scenario().clone());
     if let Some(mut h) = hud {
         h.note = state.note();
     }

@@ -166,7 +166,7 @@ fn screenshot_when_ready(
                 b.0,
                 (b.0 - a.0) as f64 / dt,
                 (b.2 - a.2) as f64 / dt,
-                (b.2 - a.2) as f64 / dt / world.settings.physics_hz
+                (b.2 - a.2) as f64 / dt / world.settings().physics_hz
             )
         }
         _ => format!("{} frames in {:.1} s", now.0, now.1),
@@ -211,7 +211,7 @@ fn screenshot_when_ready(
     let ready = history
         .0
         .first()
-        .is_some_and(|r| world.world.time() >= r.time + 0.1 + cfg.after_report_s);
+        .is_some_and(|r| world.world().time() >= r.time + 0.1 + cfg.after_report_s);
     if ready && state.paused_at_frame.is_none() {
         control.paused = true;
         state.paused_at_frame = Some(frames);
@@ -282,12 +282,12 @@ fn measure(
             let steps = (now.2 - a.2) as f64 / dt;
             println!(
                 "{}: {:.2} frames/s, {steps:.0} physics steps/s ({:.2}x real time) over {dt:.1} s (frames {}..{}), simulated t = {:.3} s",
-                world.scenario.name,
+                world.scenario().name,
                 (now.0 - a.0) as f64 / dt,
-                steps / world.settings.physics_hz,
+                steps / world.settings().physics_hz,
                 a.0,
                 now.0,
-                world.world.time()
+                world.world().time()
             );
             exit.write(AppExit::Success);
         }

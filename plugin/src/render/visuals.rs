@@ -59,7 +59,7 @@ fn add_link_meshes(
     mut meshes: ResMut<Assets<Mesh>>,
     mut materials: ResMut<Assets<StandardMaterial>>,
 ) {
-    let model = &world.scenario.robot.model;
+    let model = &world.scenario().robot.model;
     for (entity, link) in &links {
         for shape in model.visuals().iter().filter(|s| s.frame == link.frame) {
             let (mesh, extra): (Mesh, Quat) = match &shape.geometry {
@@ -195,7 +195,7 @@ fn contact_gizmos(
     if !settings.contact_gizmos {
         return;
     }
-    let Some(c) = world.world.contact() else {
+    let Some(c) = world.world().contact() else {
         return;
     };
     let p = v3(&c.point);

@@ -17,19 +17,46 @@ pub use type_means::plot_type_means;
 use super::JointRecording;
 use plotters::coord::Shift;
 use plotters::prelude::*;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 static FONT: &[u8] = include_bytes!("../../../assets/fonts/DejaVuSans.ttf");
 pub(super) const SIZE: (u32, u32) = (1100, 650);
 
 /// A figure that could not be drawn or written.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("{path}: {message}")]
-pub struct PlotError {
-    /// The output path.
-    pub path: String,
-    /// What failed.
-    pub message: String,
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum PlotError {
+    /// The file name ends in neither `.png` nor `.svg`.
+    #[error("{}: the file name must end in .png or .svg", path.display())]
+    Format {
+        /// The output path.
+        path: PathBuf,
+    },
+    /// plotters could not draw the figure (its error types are generic over the backend, so the
+    /// message is kept as text).
+    #[error("{}: drawing: {message}", path.display())]
+    Draw {
+        /// The output path.
+        path: PathBuf,
+        /// plotters' message.
+        message: String,
+    },
+    /// The PNG could not be encoded.
+    #[error("{}: PNG encoding: {source}", path.display())]
+    Encode {
+        /// The output path.
+        path: PathBuf,
+        /// The encoder's error.
+        source: image::ImageError,
+    },
+    /// The file could not be written.
+    #[error("{}: {source}", path.display())]
+    Io {
+        /// The output path.
+        path: PathBuf,
+        /// The I/O error.
+        source: std::io::Error,
+    },
 }
 
 /// Register the embedded DejaVu Sans as plotters' `sans-serif` (once per process).
@@ -51,16 +78,14 @@ trait Figure {
 /// Render `fig` into `path` (`.png` or `.svg`), atomically.
 fn render(path: &Path, fig: &impl Figure) -> Result<(), PlotError> {
     register_font();
-    let err = |message: String| PlotError {
-        path: path.display().to_string(),
-        message,
-    };
+    let p = || path.to_path_buf();
+    let draw = |message: String| PlotError::Draw { path: p(), message };
     let bytes = match path.extension().and_then(|e| e.to_str()) {
         Some("svg") => {
             let mut s = String::new();
             {
                 let root = SVGBackend::with_string(&mut s, SIZE).into_drawing_area();
-                fig.draw(root).map_err(|e| err(e.to_string()))?;
+                fig.draw(root).map_err(|e| draw(e.to_string()))?;
             }
             s.into_bytes()
         }
@@ -68,18 +93,18 @@ fn render(path: &Path, fig: &impl Figure) -> Result<(), PlotError> {
             let mut buf = vec![0u8; (SIZE.0 * SIZE.1 * 3) as usize];
             {
                 let root = BitMapBackend::with_buffer(&mut buf, SIZE).into_drawing_area();
-                fig.draw(root).map_err(|e| err(e.to_string()))?;
+                fig.draw(root).map_err(|e| draw(e.to_string()))?;
             }
             let img = image::RgbImage::from_raw(SIZE.0, SIZE.1, buf)
-                .ok_or_else(|| err("image buffer size".into()))?;
+                .ok_or_else(|| draw("image buffer size".into()))?;
             let mut out = std::io::Cursor::new(Vec::new());
             img.write_to(&mut out, image::ImageOutputFormat::Png)
-                .map_err(|e| err(e.to_string()))?;
+                .map_err(|source| PlotError::Encode { path: p(), source })?;
             out.into_inner()
         }
-        _ => return Err(err("the file name must end in .png or .svg".into())),
+        _ => return Err(PlotError::Format { path: p() }),
     };
-    crate::util::write_atomic(path, &bytes).map_err(|e| err(e.to_string()))
+    crate::util::write_atomic(path, &bytes).map_err(|source| PlotError::Io { path: p(), source })
 }
 
 pub(super) fn velocity(rec: &JointRecording, j: usize) -> Vec<f64> {

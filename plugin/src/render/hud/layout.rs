@@ -7,7 +7,7 @@ pub(super) fn spawn_hud(
     mut images: ResMut<Assets<Image>>,
     world: Res<ImpactMapWorld>,
 ) {
-    let n = world.scenario.robot.model.nv();
+    let n = world.scenario().robot.model.nv();
     let white = Color::srgb(0.92, 0.93, 0.95);
     let dim = Color::srgb(0.65, 0.67, 0.72);
     // status, top left
@@ -25,7 +25,7 @@ pub(super) fn spawn_hud(
             Text::new(""),
             TextFont::from_font_size(15.0),
             TextColor(white),
-            StatusText
+            HudText::Status
         )],
     ));
     // key legend, bottom left
@@ -38,7 +38,7 @@ pub(super) fn spawn_hud(
             ..default()
         },
         BackgroundColor(PANEL),
-        children![(text("", 13.0, dim), LegendText)],
+        children![(text("", 13.0, dim), HudText::Legend)],
     ));
     // per-joint comparison, top right
     let panel = commands
@@ -141,7 +141,7 @@ pub(super) fn spawn_hud(
                     for v in InertiaVariant::ALL {
                         row.spawn((
                             cell("", 13.0, variant_color(v), ERR_PX),
-                            ErrorCell {
+                            HudText::Error {
                                 joint: j,
                                 variant: v,
                             },
@@ -149,8 +149,8 @@ pub(super) fn spawn_hud(
                     }
                 });
         }
-        p.spawn((text("", 12.0, dim), ScaleText));
-        p.spawn((text("", 13.0, white), NormText));
+        p.spawn((text("", 12.0, dim), HudText::Scale));
+        p.spawn((text("", 13.0, white), HudText::Norm));
     });
     // velocity plot, bottom right
     let size = Extent3d {

@@ -204,23 +204,29 @@ const ERR_PX: f32 = 62.0;
 const PLOT_SIZE: (u32, u32) = (500, 210);
 const PANEL: Color = Color::srgba(0.05, 0.06, 0.08, 0.78);
 
-#[derive(Component)]
-struct StatusText;
-#[derive(Component)]
-struct ScaleText;
-#[derive(Component)]
-struct NormText;
-#[derive(Component)]
-struct LegendText;
+/// What a HUD text node shows (one component for all, so each update system needs one query).
+#[derive(Component, Clone, Copy, Debug, PartialEq, Eq)]
+enum HudText {
+    /// The status panel.
+    Status,
+    /// The key legend.
+    Legend,
+    /// The bars' scale line.
+    Scale,
+    /// The error norms per variant.
+    Norm,
+    /// The eq (17) error of one variant on one joint.
+    Error {
+        joint: usize,
+        variant: InertiaVariant,
+    },
+}
+
+/// A per-joint marker on a velocity track.
 #[derive(Component)]
 struct Marker {
     joint: usize,
     kind: MarkerKind,
-}
-#[derive(Component)]
-struct ErrorCell {
-    joint: usize,
-    variant: InertiaVariant,
 }
 
 /// The velocity plot's image and its RGB drawing buffer.

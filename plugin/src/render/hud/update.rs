@@ -28,11 +28,10 @@ pub(super) fn update_status(
     history: Res<ImpactHistory>,
     settings: Res<HudSettings>,
     stats: Res<FrameStats>,
-    mut texts: Query<&mut Text, (With<StatusText>, Without<LegendText>)>,
-    mut legend: Query<&mut Text, (With<LegendText>, Without<StatusText>)>,
+    mut texts: Query<(&HudText, &mut Text)>,
 ) {
-    let w = &world.world;
-    let sc = &world.scenario;
+    let w = world.world();
+    let sc = &world.scenario();
     let mut s = format!(
         "{}: {}\nt = {:.3} s   {}   contacts: {}   mu = {:.2}\n",
         sc.name,
@@ -77,36 +76,37 @@ pub(super) fn update_status(
         "{:.1} frames/s   {:.0} physics steps/s ({:.2}x real time)",
         stats.fps,
         stats.physics_steps_per_s,
-        stats.physics_steps_per_s / world.settings.physics_hz
+        stats.physics_steps_per_s / world.settings().physics_hz
     );
-    for mut t in &mut texts {
-        t.0.clone_from(&s);
-    }
     let l = settings
         .legend
         .iter()
         .map(|(k, a)| format!("{k:>6}  {a}"))
         .collect::<Vec<_>>()
         .join("\n");
-    for mut t in &mut legend {
-        if t.0 != l {
-            t.0.clone_from(&l);
+    for (kind, mut t) in &mut texts {
+        match kind {
+            HudText::Status => t.0.clone_from(&s),
+            HudText::Legend if t.0 != l => t.0.clone_from(&l),
+            _ => {}
         }
     }
 }
 
-#[allow(clippy::type_complexity)]
 pub(super) fn update_bars(
     world: Res<ImpactMapWorld>,
     history: Res<ImpactHistory>,
     settings: Res<HudSettings>,
     mut markers: Query<(&Marker, &mut Node, &mut Visibility)>,
-    mut cells: Query<(&ErrorCell, &mut Text), (Without<ScaleText>, Without<NormText>)>,
-    mut scale: Query<&mut Text, (With<ScaleText>, Without<NormText>, Without<ErrorCell>)>,
-    mut norm: Query<&mut Text, (With<NormText>, Without<ScaleText>, Without<ErrorCell>)>,
+    mut texts: Query<(&HudText, &mut Text)>,
 ) {
     let report = history.0.last();
-    let live: Vec<f64> = world.world.qdot().iter().map(|v| v.to_degrees()).collect();
+    let live: Vec<f64> = world
+        .world()
+        .qdot()
+        .iter()
+        .map(|v| v.to_degrees())
+        .collect();
     let deg = |v: &[f64]| v.iter().map(|x| x.to_degrees()).collect::<Vec<f64>>();
     // the values of a marker kind per joint in °/s (before any impact: the live velocity only)
     let values = |kind: MarkerKind| -> Option<Vec<f64>> {
@@ -156,42 +156,39 @@ pub(super) fn update_bars(
             }
         }
     }
-    for (e, mut t) in &mut cells {
-        let s = match report {
-            Some(r) if settings.shown.shows(e.variant) => {
-                format!("{:6.2}", r.abs_error_deg_s[e.variant][e.joint])
-            }
-            Some(_) => String::new(),
-            None if e.variant == InertiaVariant::Link => "  --".to_string(),
-            None => String::new(),
-        };
-        if t.0 != s {
-            t.0 = s;
+    let cell = |joint: usize, variant: InertiaVariant| match report {
+        Some(r) if settings.shown.shows(variant) => {
+            format!("{:6.2}", r.abs_error_deg_s[variant][joint])
         }
-    }
+        Some(_) => String::new(),
+        None if variant == InertiaVariant::Link => "  --".to_string(),
+        None => String::new(),
+    };
     let scale_text = format!(
         "bars: -{scale_deg:.0} .. 0 .. +{scale_deg:.0} deg/s; |e| = |predicted - simulated q'+| (17)"
     );
-    for mut t in &mut scale {
-        if t.0 != scale_text {
-            t.0.clone_from(&scale_text);
-        }
-    }
     let norm_text = match report {
         Some(r) => {
-            let n = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
+            let n = r
+                .abs_error_deg_s
+                .map(|_, v| v.iter().map(|x| x * x).sum::<f64>().sqrt());
             format!(
                 "norm of |e|: M {:.2}  M+B_rho {:.2}  M+B_theta {:.2} deg/s",
-                n(&r.abs_error_deg_s.link),
-                n(&r.abs_error_deg_s.rho),
-                n(&r.abs_error_deg_s.theta)
+                n.link, n.rho, n.theta
             )
         }
         None => String::new(),
     };
-    for mut t in &mut norm {
-        if t.0 != norm_text {
-            t.0.clone_from(&norm_text);
+    for (kind, mut t) in &mut texts {
+        let s = match *kind {
+            HudText::Error { joint, variant } => cell(joint, variant),
+            HudText::Scale => scale_text.clone(),
+            HudText::Norm => norm_text.clone(),
+            _ => continue,
+        };
+        // assign only on change: a write marks the UI for a new layout
+        if t.0 != s {
+            t.0 = s;
         }
     }
 }

@@ -1,0 +1,83 @@
+//! The plugin's own physics clock: the app's `Time<Fixed>` is left alone.
+
+use crate::PluginError;
+use bevy::prelude::*;
+
+/// The plugin's physics clock (its own, like Avian's `Time<Physics>`): each run of the plugin's
+/// schedule adds `speed ×` the schedule's delta time, and `Step` runs the physics periods that fit
+/// (at most `max_steps_per_run`; beyond that the world runs in slow motion instead of falling behind).
+/// `Default`: speed 1 (real time), at most 400 periods (0.1 s at 4 kHz) per run.
+#[derive(Resource, Clone, Copy, Debug, PartialEq)]
+pub struct ImpactMapClock {
+    speed: f64,
+    max_steps_per_run: u32,
+    carry: f64,
+    elapsed: f64,
+}
+
+impl Default for ImpactMapClock {
+    fn default() -> Self {
+        Self {
+            speed: 1.0,
+            max_steps_per_run: 400,
+            carry: 0.0,
+            elapsed: 0.0,
+        }
+    }
+}
+
+impl ImpactMapClock {
+    /// A clock running at `speed` × the schedule's time (finite, ≥ 0; 0 holds the world) with at most
+    /// `max_steps_per_run` (≥ 1) physics periods per run.
+    pub fn new(speed: f64, max_steps_per_run: u32) -> Result<Self, PluginError> {
+        let mut c = Self::default();
+        c.set_speed(speed)?;
+        if max_steps_per_run == 0 {
+            return Err(PluginError::Clock {
+                setting: "max_steps_per_run",
+                value: 0.0,
+                expected: "must be >= 1",
+            });
+        }
+        c.max_steps_per_run = max_steps_per_run;
+        Ok(c)
+    }
+    /// Change the speed (finite, ≥ 0).
+    pub fn set_speed(&mut self, speed: f64) -> Result<(), PluginError> {
+        if !(speed.is_finite() && speed >= 0.0) {
+            return Err(PluginError::Clock {
+                setting: "speed",
+                value: speed,
+                expected: "must be finite and >= 0",
+            });
+        }
+        self.speed = speed;
+        Ok(())
+    }
+    /// Relative speed of the physics clock.
+    pub fn speed(&self) -> f64 {
+        self.speed
+    }
+    /// Most physics periods per run of the schedule.
+    pub fn max_steps_per_run(&self) -> u32 {
+        self.max_steps_per_run
+    }
+    /// Schedule time fed to the clock since the app started, times the speed \[s\].
+    pub fn elapsed(&self) -> f64 {
+        self.elapsed
+    }
+    /// Physics periods of `period` \[s\] due for `delta` \[s\] of schedule time; the remainder carries.
+    pub(crate) fn take_steps(&mut self, delta: f64, period: f64) -> u32 {
+        if !(period.is_finite() && period > 0.0) {
+            return 0;
+        }
+        let dt = self.speed * delta.max(0.0);
+        self.elapsed += dt;
+        self.carry += dt;
+        let due = (self.carry / period + 1e-9).floor();
+        let n = due.min(f64::from(self.max_steps_per_run));
+        // a capped run drops the backlog (slow motion) instead of accumulating it
+        self.carry = (self.carry - n * period).clamp(0.0, period);
+        n as u32
+    }
+}

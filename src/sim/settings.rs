@@ -1,0 +1,208 @@
+//! What a simulation runs with: the integration and sampling settings (`[simulation]` of a scenario),
+//! the environment (plate, contact law, friction, joint friction), and the errors and stop reasons
+//! both simulators share.
+
+use crate::contact::{HuntCrossley, Plate, RegularizedCoulomb};
+use crate::control::ControlError;
+use crate::dynamics::InputError;
+
+/// Integration and sampling settings. `Default`: dt 5e-5 s, 4 contact sub-steps, 1 kHz control and
+/// recording, divergence bound 100 rad/s.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SimSettings {
+    /// Base RK4 step \[s\]; must divide the torque-loop, control and record periods. Default 5e-5.
+    pub dt: f64,
+    /// RK4 sub-steps per base step while in (or about to be in) contact; default 4.
+    pub contact_substeps: usize,
+    /// High-level control rate \[Hz\]; default 1000.
+    pub control_hz: f64,
+    /// Recording rate \[Hz\]; default 1000.
+    pub record_hz: f64,
+    /// A link or motor speed above this [rad/s] is a divergence; default 100.
+    pub max_speed: f64,
+}
+
+impl Default for SimSettings {
+    fn default() -> Self {
+        Self {
+            dt: 5e-5,
+            contact_substeps: 4,
+            control_hz: 1000.0,
+            record_hz: 1000.0,
+            max_speed: 100.0,
+        }
+    }
+}
+
+/// Optional joint friction on the link side (off by default): `τ_f = f_v q̇ + f_c tanh(q̇ / ω_s)`.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct JointFriction {
+    /// Viscous coefficients `f_v` [N·m·s/rad], one per joint.
+    pub viscous: Vec<f64>,
+    /// Coulomb levels `f_c` [N·m], one per joint.
+    pub coulomb: Vec<f64>,
+    /// Regularisation speed `ω_s` [rad/s] (> 0); e.g. 0.01.
+    pub coulomb_speed: f64,
+}
+
+/// What the robot hits.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Environment {
+    /// The plate.
+    pub plate: Plate,
+    /// Normal contact law, eq (6).
+    pub contact_law: HuntCrossley,
+    /// Tangential friction.
+    pub friction: RegularizedCoulomb,
+    /// Joint friction (None: off).
+    pub joint_friction: Option<JointFriction>,
+}
+
+/// Why a step or an advance of either simulator returned ([`Simulator::advance`],
+/// `RapierWorld::advance`): the event contract both simulators speak.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Stop {
+    /// The requested end time was reached.
+    Reached,
+    /// The sphere touched the plate during the last step (time: end of that step) \[s\].
+    ContactStarted(f64),
+    /// The sphere left the plate during the last step \[s\].
+    ContactEnded(f64),
+}
+
+/// A simulation that cannot go on.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum SimError {
+    /// NaN or infinity in the state.
+    #[error("t = {time:.6} s: {quantity} is not finite")]
+    NonFinite {
+        /// Simulated time \[s\].
+        time: f64,
+        /// The quantity, e.g. `qdot[3]`.
+        quantity: String,
+    },
+    /// A speed above the divergence bound (energy blow-up: the step is too large for the contact).
+    #[error(
+        "t = {time:.6} s: {quantity} = {value:.3e} exceeds max_speed = {bound} (energy blow-up: the step is too large for the contact or the joint springs)"
+    )]
+    Diverged {
+        /// Simulated time \[s\].
+        time: f64,
+        /// The quantity.
+        quantity: String,
+        /// Its value.
+        value: f64,
+        /// The bound.
+        bound: f64,
+    },
+    /// A rate that is not a whole number of base steps.
+    #[error(
+        "simulation settings: {what} period 1/{rate_hz} s is not a whole number of base steps of {step_s} s"
+    )]
+    RateMismatch {
+        /// `torque-loop`, `control` or `record`.
+        what: &'static str,
+        /// The rate \[Hz\].
+        rate_hz: f64,
+        /// The base step \[s\].
+        step_s: f64,
+    },
+    /// Joints with different torque-loop rates (one loop runs all joints).
+    #[error(
+        "simulation settings: joint '{joint}' has torque_loop_hz = {rate_hz}, joint '{first_joint}' {first_hz}; all joints share one torque loop"
+    )]
+    TorqueLoopRates {
+        /// The joint that differs.
+        joint: String,
+        /// Its rate \[Hz\].
+        rate_hz: f64,
+        /// The first joint.
+        first_joint: String,
+        /// Its rate \[Hz\].
+        first_hz: f64,
+    },
+    /// A setting out of range.
+    #[error("simulation settings: {setting} = {value} {expected}")]
+    BadSetting {
+        /// The setting, e.g. `dt`.
+        setting: &'static str,
+        /// Its value.
+        value: f64,
+        /// The valid range.
+        expected: &'static str,
+    },
+    /// Joint-friction vectors of the wrong length, or a bad regularisation speed.
+    #[error(
+        "joint_friction: needs {expected} viscous and coulomb values (got {viscous} and {coulomb}) and coulomb_speed > 0 (got {coulomb_speed})"
+    )]
+    JointFriction {
+        /// Joints of the robot.
+        expected: usize,
+        /// Viscous values given.
+        viscous: usize,
+        /// Coulomb values given.
+        coulomb: usize,
+        /// The regularisation speed [rad/s].
+        coulomb_speed: f64,
+    },
+    /// The robot has no joint.
+    #[error("the robot has no moving joint")]
+    NoJoints,
+    /// The contact frame does not exist or is fixed to the base (a hand-built robot), so it cannot
+    /// make contact.
+    #[error("the contact frame {0} is not a frame of the model that moves with a body")]
+    ContactFrameFixed(usize),
+    /// A robot with another number of actuators than joints (a hand-built robot).
+    #[error("the robot has {got} actuators for {expected} joints")]
+    ActuatorCount {
+        /// Joints of the model.
+        expected: usize,
+        /// Actuators given.
+        got: usize,
+    },
+    /// `M(q)` could not be factored (e.g. a link mass of 1e308 kg, or a state far out of range).
+    #[error("t = {time:.6} s: M(q) is not numerically positive definite")]
+    MassMatrix {
+        /// Simulated time \[s\].
+        time: f64,
+    },
+    /// A state-vector input error.
+    #[error(transparent)]
+    Input(#[from] InputError),
+    /// The controller cannot produce a command.
+    #[error(transparent)]
+    Control(#[from] ControlError),
+}
+
+impl SimSettings {
+    /// Check the ranges: `dt` finite and > 0, `contact_substeps` ≥ 1, rates finite and > 0,
+    /// `max_speed` finite and > 0.
+    pub fn validate(&self) -> Result<(), SimError> {
+        let positive = |setting: &'static str, value: f64| {
+            if value.is_finite() && value > 0.0 {
+                Ok(())
+            } else {
+                Err(SimError::BadSetting {
+                    setting,
+                    value,
+                    expected: "must be finite and > 0",
+                })
+            }
+        };
+        positive("dt", self.dt)?;
+        positive("control_hz", self.control_hz)?;
+        positive("record_hz", self.record_hz)?;
+        positive("max_speed", self.max_speed)?;
+        if self.contact_substeps == 0 {
+            return Err(SimError::BadSetting {
+                setting: "contact_substeps",
+                value: 0.0,
+                expected: "must be >= 1",
+            });
+        }
+        Ok(())
+    }
+}
