@@ -596,3 +596,78 @@ fn two_symmetric_contacts_give_a_symmetric_answer() {
         );
     }
 }
+
+/// The Coulomb law never reports a slip-reversing answer (regression: when the paper's sliding
+/// reversed the slip and the sticking impulse left the cone, the reversed sliding answer was kept).
+/// Over random Panda configurations, velocities and μ, every answer satisfies its mode: sticking stops
+/// the slip inside the cone, sliding keeps the slip's sense, and redirected sliding lies on the cone
+/// and opposes the post-impact slip; the normal law `J_N q̇⁺ = 0` holds throughout. Each of the three
+/// modes occurs.
+#[test]
+fn coulomb_law_is_consistent_in_every_mode() {
+    let robot = assets::panda().unwrap();
+    let model = &robot.model;
+    let mut data = PredictorData::new(&robot).unwrap();
+    let contact = Contact::end_effector_on_horizontal(&robot);
+    let mut rng = Rng(2027);
+    let mut counts = [0usize; 3];
+    for _ in 0..3000 {
+        let q = rng.q(model);
+        let qd = rng.vec(7, 1.5);
+        let s = PredictorSettings {
+            inertia: InertiaVariant::MotorTheta,
+            mu: rng.range(0.2, 1.5),
+            friction_law: FrictionLaw::Coulomb,
+            ..Default::default()
+        };
+        let Ok(p) = predictor::predict(model, &mut data, &q, &qd, &contact, &s) else {
+            continue;
+        };
+        if p.outcome != impact_map::predictor::Outcome::Impact {
+            continue;
+        }
+        let n = Vector3::z();
+        let v = p.contact_velocity_plus;
+        let vt = v - n * n.dot(&v);
+        let scale = p.contact_velocity_minus.norm().max(1e-3);
+        assert!(n.dot(&v).abs() < 1e-9 * scale, "J_N qdot+ = {}", n.dot(&v));
+        let (ln, lt) = (p.impulse_normal, p.impulse_tangential);
+        assert!(ln > 0.0);
+        match p.friction_mode {
+            FrictionMode::Sticking => {
+                counts[0] += 1;
+                assert!(vt.norm() < 1e-9 * scale, "sticking slips: {vt}");
+                assert!(lt.norm() <= s.mu * ln * (1.0 + 1e-9));
+            }
+            FrictionMode::Sliding => {
+                counts[1] += 1;
+                assert!(
+                    p.u_t.dot(&vt) >= -1e-12 * scale,
+                    "sliding reversed the slip"
+                );
+                assert!((lt.norm() - s.mu * ln).abs() < 1e-9 * ln);
+            }
+            FrictionMode::SlidingRedirected => {
+                counts[2] += 1;
+                assert!((lt.norm() - s.mu * ln).abs() < 1e-9 * ln, "on the cone");
+                assert!(
+                    lt.dot(&vt) <= 1e-12 * scale * ln,
+                    "friction opposes the slip"
+                );
+                assert!(
+                    lt.cross(&vt).norm() < 1e-6 * ln * scale,
+                    "and is parallel to it: {lt} vs {vt}"
+                );
+            }
+            m => panic!("unexpected mode {m:?}"),
+        }
+    }
+    println!(
+        "Coulomb modes over 3000 random impacts: sticking {}, sliding {}, redirected {}",
+        counts[0], counts[1], counts[2]
+    );
+    assert!(
+        counts.iter().all(|&c| c > 0),
+        "every mode occurs: {counts:?}"
+    );
+}

@@ -367,3 +367,38 @@ fn both_simulators_report_the_same_contact_events() {
     };
     assert!((ta - tb).abs() < 1e-3, "{ta} vs {tb}");
 }
+
+/// The Rapier monitor's first fit sample paired the contact time with the ante-impact positions (one
+/// physics period earlier). On a motion linear in time the cubic fit must return its slope exactly.
+#[test]
+#[cfg(feature = "rapier")]
+fn monitor_fit_samples_carry_the_time_of_their_positions() {
+    let robot = assets::panda().unwrap();
+    let mut m = ImpactMonitor::new(&robot).unwrap();
+    let a = DVector::from_vec(vec![0.0, 0.2, 0.0, -2.0, 0.0, 2.2, 0.785]);
+    let b = DVector::from_vec(vec![0.1, -0.4, 0.2, 0.3, -0.1, 0.5, 0.05]);
+    let (t0, dt) = (0.1, 2.5e-4);
+    let q_at = |t: f64| &a + &b * (t - t0);
+    let qd = DVector::from_vec(vec![0.0, 0.5, 0.0, 0.3, 0.0, -0.3, 0.0]);
+    // the world passes the state at the start of the contact step, one period before the contact time
+    assert!(m.contact_started(
+        &robot,
+        t0,
+        &q_at(t0 - dt),
+        &qd,
+        Vector3::zeros(),
+        Vector3::z(),
+        0.3
+    ));
+    let mut report = None;
+    let mut k = 0;
+    while report.is_none() && k < 1000 {
+        let t = t0 + k as f64 * dt;
+        report = m.sample(t, &q_at(t));
+        k += 1;
+    }
+    let r = report.expect("a report after 100 ms");
+    for (got, want) in r.simulated_qdot_plus.iter().zip(b.iter()) {
+        assert!((got - want).abs() < 1e-9, "{got} vs {want}");
+    }
+}

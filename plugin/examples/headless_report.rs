@@ -2,7 +2,8 @@
 //! hand) runs `panda_type01` for the scenario's duration, prints the first impact report as JSON, and
 //! prints the app's rate with physics alone (frames = app updates; each runs one fixed step, Bevy's
 //! default 64 Hz, which the plugin's clock turns into 62.5 physics periods on average) to stderr.
-//! Run: `cargo run --release -p bevy_impact_map --example headless_report`
+//! Run: `cargo run --release -p bevy_impact_map --no-default-features --example headless_report`
+//! (the headless configuration: no window, no GPU; a few minutes to build in release instead of 18)
 
 use bevy::prelude::*;
 use bevy_impact_map::{ImpactHistory, ImpactMapPlugin, ImpactMapStatus};

@@ -1,4 +1,4 @@
-//! The single-contact refined impact map, eqs (9)–(16), with the Coulomb-consistent sticking check.
+//! The single-contact refined impact map, eqs (9)–(16), with the Coulomb-consistent tangential law.
 //!
 //! Steps (paper Sec. II-C): forward kinematics; the contact point `p` and its linear Jacobian `J`;
 //! `J_N = nᵀ J`, `J_T = [t₁ t₂]ᵀ J`; `M_θ = M(q) + B` (B = 0, `B_ρ` or `B_θ`); `v⁻ = J q̇⁻`.
@@ -12,8 +12,9 @@
 //! reversed the slip, which sliding friction cannot do), solve the sticking case: the 3 × 3 Delassus
 //! matrix `W = G M_θ⁻¹ Gᵀ`, `G = [n t₁ t₂]ᵀ J`, and `W Λ = (−(1 + e) v_n⁻, −v_t1⁻, −v_t2⁻)` (normal law,
 //! zero tangential velocity). If `Λ_N > 0` and `|Λ_t| ≤ μ Λ_N` the answer is sticking; otherwise the
-//! sliding answer is kept. With no ante-impact slip, the frictionless answer is checked the same way
-//! (sticking if the frictionless impact would create slip that the cone can stop).
+//! impulse lies on the cone and opposes the post-impact slip (`Λ_T = −μ Λ_N d`, `v_t⁺ = s d`, `s ≥ 0`),
+//! found by a scan and bisection over the direction `d` (mode `SlidingRedirected`): never a
+//! slip-reversing answer. With no ante-impact slip, the frictionless answer is checked the same way.
 
 use super::{
     BadContactPoint, Contact, ContactPoint, DELASSUS_RELATIVE_TOLERANCE, FrictionLaw, FrictionMode,
@@ -26,7 +27,7 @@ use crate::dynamics::{
     kinematics::forward_kinematics_unchecked, point_jacobian,
 };
 use crate::model::Model;
-use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
+use nalgebra::{DMatrix, DVector, Matrix2, Matrix3, Vector2, Vector3};
 
 /// Predict the post-impact velocity at `(q, q̇⁻)` for one contact, eqs (9)–(16); the result is
 /// written into `data.prediction` and returned. Allocation-free.
@@ -155,25 +156,22 @@ pub fn predict<'a>(
             vt_plus.norm() >= settings.tangential_speed_threshold
         };
         if reversed {
-            try_sticking(data, qdot_minus, t1, t2, v_n, v_t, settings);
+            let w = contact_space(data, nv);
+            if !try_sticking(data, &w, qdot_minus, t1, t2, v_n, v_t, settings) {
+                let hint = if sliding { u_t } else { v_t };
+                slide_against_post_impact_slip(
+                    data, &w, qdot_minus, t1, t2, v_n, v_t, hint, settings,
+                )?;
+            }
         }
     }
     Ok(&data.prediction)
 }
 
-/// Sticking solution of the Coulomb law; replaces the prediction if its impulse is inside the cone.
-#[allow(clippy::too_many_arguments)]
-fn try_sticking(
-    data: &mut PredictorData,
-    qdot_minus: &DVector<f64>,
-    t1: Vector3<f64>,
-    t2: Vector3<f64>,
-    v_n: f64,
-    v_t: Vector3<f64>,
-    settings: &PredictorSettings,
-) {
-    let nv = qdot_minus.len();
-    let out = &mut data.prediction;
+/// The contact-space inverse inertia `W = G M_θ⁻¹ Gᵀ` (3 × 3, rows `n, t₁, t₂`) with `G = [J_N; J_T]`,
+/// leaving `Y₃ = M_θ⁻¹ Gᵀ` (n × 3) in `data.y3`; `data.chol` holds the factor of `M_θ`.
+fn contact_space(data: &mut PredictorData, nv: usize) -> Matrix3<f64> {
+    let out = &data.prediction;
     for j in 0..nv {
         data.g3[(0, j)] = out.jacobian_normal[(0, j)];
         data.g3[(1, j)] = out.jacobian_tangential[(0, j)];
@@ -192,34 +190,154 @@ fn try_sticking(
             w[(r, c)] = (0..nv).map(|j| data.g3[(r, j)] * data.y3[(j, c)]).sum();
         }
     }
+    w
+}
+
+/// Write `q̇⁺ = q̇⁻ + Y₃ λ` for the contact impulse `λ = (Λ_N, Λ_t₁, Λ_t₂)` into the prediction.
+fn apply_contact_impulse(
+    data: &mut PredictorData,
+    qdot_minus: &DVector<f64>,
+    lambda: &Vector3<f64>,
+    t1: Vector3<f64>,
+    t2: Vector3<f64>,
+) {
+    let out = &mut data.prediction;
+    for j in 0..qdot_minus.len() {
+        out.qdot_plus[j] = qdot_minus[j]
+            + data.y3[(j, 0)] * lambda[0]
+            + data.y3[(j, 1)] * lambda[1]
+            + data.y3[(j, 2)] * lambda[2];
+    }
+    out.impulse_normal = lambda[0];
+    out.impulse_tangential = t1 * lambda[1] + t2 * lambda[2];
+    out.contact_velocity_plus = point_velocity(&data.jac, &out.qdot_plus);
+}
+
+/// Sticking solution of the Coulomb law (`v_t⁺ = 0`); replaces the prediction and returns `true` if its
+/// impulse is inside the cone.
+#[allow(clippy::too_many_arguments)]
+fn try_sticking(
+    data: &mut PredictorData,
+    w: &Matrix3<f64>,
+    qdot_minus: &DVector<f64>,
+    t1: Vector3<f64>,
+    t2: Vector3<f64>,
+    v_n: f64,
+    v_t: Vector3<f64>,
+    settings: &PredictorSettings,
+) -> bool {
     let rhs = Vector3::new(
         -(1.0 + settings.restitution) * v_n,
         -v_t.dot(&t1),
         -v_t.dot(&t2),
     );
     let Some(lambda) = w.lu().solve(&rhs) else {
-        return;
+        return false;
     };
     let (ln, lt) = (
         lambda[0],
         (lambda[1] * lambda[1] + lambda[2] * lambda[2]).sqrt(),
     );
     if !(ln > 0.0 && lt <= settings.mu * ln && lambda.iter().all(|x| x.is_finite())) {
-        return;
+        return false;
     }
-    for j in 0..nv {
-        out.qdot_plus[j] = qdot_minus[j]
-            + data.y3[(j, 0)] * lambda[0]
-            + data.y3[(j, 1)] * lambda[1]
-            + data.y3[(j, 2)] * lambda[2];
-    }
-    out.impulse_normal = ln;
-    out.impulse_tangential = t1 * lambda[1] + t2 * lambda[2];
+    apply_contact_impulse(data, qdot_minus, &lambda, t1, t2);
+    let out = &mut data.prediction;
     out.friction_mode = FrictionMode::Sticking;
     out.u_t = Vector3::zeros();
     out.jacobian_tilde.copy_from(&out.jacobian_normal);
     out.delassus = w[(0, 0)];
-    out.contact_velocity_plus = point_velocity(&data.jac, &out.qdot_plus);
+    true
+}
+
+/// Directions scanned on the tangent circle by [`slide_against_post_impact_slip`] before bisection.
+const SLIP_DIRECTION_SAMPLES: usize = 720;
+
+/// The consistent sliding solution of the Coulomb law when neither the paper's sliding (it reverses
+/// the slip) nor sticking (its impulse leaves the cone) is: the tangential impulse lies on the cone,
+/// `Λ_T = −μ Λ_N d`, opposing the *post-impact* slip, `v_t⁺ = s d` with `s ≥ 0` (maximal dissipation).
+/// In contact coordinates `w⁺ = w⁻ + W λ`, the normal row gives
+/// `Λ_N(d) = −(1 + e) v_n / (W_nn − μ W_nt d)` and the tangential rows `v_t⁺(d)`; the unit direction
+/// `d(φ)` is found by scanning `φ` and bisecting `v_t⁺ × d = 0` with `v_t⁺ · d ≥ 0`. Where several
+/// directions qualify (strongly coupled contacts), the one nearest `hint` (the ante-impact slip) is
+/// taken. The mode is [`FrictionMode::SlidingRedirected`].
+#[allow(clippy::too_many_arguments)]
+fn slide_against_post_impact_slip(
+    data: &mut PredictorData,
+    w: &Matrix3<f64>,
+    qdot_minus: &DVector<f64>,
+    t1: Vector3<f64>,
+    t2: Vector3<f64>,
+    v_n: f64,
+    v_t: Vector3<f64>,
+    hint: Vector3<f64>,
+    settings: &PredictorSettings,
+) -> Result<(), PredictError> {
+    let mu = settings.mu;
+    let wt_minus = Vector2::new(v_t.dot(&t1), v_t.dot(&t2));
+    let w_tn = Vector2::new(w[(1, 0)], w[(2, 0)]);
+    let w_nt = Vector2::new(w[(0, 1)], w[(0, 2)]);
+    let w_tt = Matrix2::new(w[(1, 1)], w[(1, 2)], w[(2, 1)], w[(2, 2)]);
+    let floor = DELASSUS_RELATIVE_TOLERANCE * w[(0, 0)];
+    // Λ_N, v_t⁺ and d for the direction angle φ (None: no positive normal impulse)
+    let at = |phi: f64| -> Option<(f64, Vector2<f64>, Vector2<f64>)> {
+        let d = Vector2::new(phi.cos(), phi.sin());
+        let denom = w[(0, 0)] - mu * w_nt.dot(&d);
+        if denom <= floor || denom.is_nan() {
+            return None;
+        }
+        let ln = -(1.0 + settings.restitution) * v_n / denom;
+        if ln <= 0.0 || !ln.is_finite() {
+            return None;
+        }
+        Some((ln, wt_minus + (w_tn - w_tt * d * mu) * ln, d))
+    };
+    let cross = |phi: f64| at(phi).map(|(_, wt, d)| wt.x * d.y - wt.y * d.x);
+    let hint_t = Vector2::new(hint.dot(&t1), hint.dot(&t2));
+    let step = std::f64::consts::TAU / SLIP_DIRECTION_SAMPLES as f64;
+    let mut best: Option<(f64, f64)> = None; // (φ, −cos to the hint)
+    for k in 0..SLIP_DIRECTION_SAMPLES {
+        let (mut a, mut b) = (k as f64 * step, (k + 1) as f64 * step);
+        let (Some(mut fa), Some(fb)) = (cross(a), cross(b)) else {
+            continue;
+        };
+        if fa * fb > 0.0 {
+            continue;
+        }
+        for _ in 0..60 {
+            let m = 0.5 * (a + b);
+            let Some(fm) = cross(m) else { break };
+            if fa * fm <= 0.0 {
+                b = m;
+            } else {
+                a = m;
+                fa = fm;
+            }
+        }
+        let phi = 0.5 * (a + b);
+        let Some((_, wt, d)) = at(phi) else { continue };
+        if wt.dot(&d) < 0.0 {
+            continue; // the slip would run along +Λ_T: not dissipative
+        }
+        let score = -d.dot(&hint_t);
+        if best.is_none_or(|(_, s)| score < s) {
+            best = Some((phi, score));
+        }
+    }
+    let (phi, _) = best.ok_or(PredictError::NoConsistentFriction { mu })?;
+    let (ln, _, d) = at(phi).ok_or(PredictError::NoConsistentFriction { mu })?;
+    let lambda = Vector3::new(ln, -mu * ln * d.x, -mu * ln * d.y);
+    apply_contact_impulse(data, qdot_minus, &lambda, t1, t2);
+    let out = &mut data.prediction;
+    let nv = qdot_minus.len();
+    for j in 0..nv {
+        out.jacobian_tilde[(0, j)] = out.jacobian_normal[(0, j)]
+            - mu * (d.x * out.jacobian_tangential[(0, j)] + d.y * out.jacobian_tangential[(1, j)]);
+    }
+    out.u_t = t1 * d.x + t2 * d.y;
+    out.delassus = w[(0, 0)] - mu * w_nt.dot(&d);
+    out.friction_mode = FrictionMode::SlidingRedirected;
+    Ok(())
 }
 
 /// Linear rows of a 6 × n Jacobian times a joint vector.

@@ -17,7 +17,8 @@
 //! ## Beyond the paper
 //! * [`FrictionLaw::Coulomb`]: when the paper's sliding solution reverses the tangential velocity
 //!   (`u_T · v_t⁺ < 0`), the sticking solution (`v_t⁺ = 0`) is used if its impulse lies in the friction
-//!   cone (see [`predict`]).
+//!   cone, and otherwise the sliding solution on the cone that opposes the post-impact slip (see
+//!   [`predict`]); the answer is always consistent with Coulomb's law at the impulse level.
 //! * [`predict_multi`]: several simultaneous contacts as a small linear complementarity problem.
 //!
 //! All functions are allocation-free except [`predict_multi`].
@@ -61,7 +62,8 @@ pub enum FrictionLaw {
     #[serde(rename = "paper")]
     PaperSliding,
     /// Coulomb: sliding as in the paper unless that reverses the tangential velocity; then sticking if
-    /// the sticking impulse lies inside the friction cone.
+    /// the sticking impulse lies inside the friction cone, else sliding on the cone against the
+    /// post-impact slip ([`FrictionMode::SlidingRedirected`]). Never a slip-reversing answer.
     Coulomb,
 }
 
@@ -76,6 +78,10 @@ pub enum FrictionMode {
     Sliding,
     /// Tangential contact velocity brought to zero, impulse inside the cone (Coulomb law).
     Sticking,
+    /// Coulomb law where the paper's sliding would reverse the slip and sticking would leave the cone
+    /// (coupled contacts): sliding on the cone against the post-impact slip direction `u_t`, which
+    /// differs from the ante-impact one.
+    SlidingRedirected,
     /// Ante-impact tangential speed below the threshold: `u_T` undefined, friction term dropped.
     NoTangentialMotion,
 }
@@ -87,6 +93,7 @@ impl FrictionMode {
             FrictionMode::Frictionless => "frictionless",
             FrictionMode::Sliding => "sliding",
             FrictionMode::Sticking => "sticking",
+            FrictionMode::SlidingRedirected => "sliding_redirected",
             FrictionMode::NoTangentialMotion => "no_tangential_motion",
         }
     }
@@ -248,6 +255,13 @@ pub enum PredictError {
         /// Number of contacts.
         contacts: usize,
     },
+    /// The Coulomb law found no consistent tangential impulse (neither sticking inside the cone nor
+    /// sliding on it against the post-impact slip).
+    #[error("Coulomb friction (mu = {mu}): no consistent sticking or sliding impulse found")]
+    NoConsistentFriction {
+        /// The friction coefficient.
+        mu: f64,
+    },
     /// A combination of settings that is not supported.
     #[error("unsupported: {0}")]
     Unsupported(&'static str),
@@ -329,7 +343,8 @@ pub struct ImpactPrediction {
     pub contact_velocity_plus: Vector3<f64>,
     /// Tangential law that applied.
     pub friction_mode: FrictionMode,
-    /// `u_T` of eq (11) in the world frame (zero when undefined or unused).
+    /// `u_T` of eq (11) in the world frame (zero when undefined or unused; with
+    /// [`FrictionMode::SlidingRedirected`] the post-impact slip direction the friction opposes).
     pub u_t: Vector3<f64>,
     /// `M_θ` used [kg·m²] (n × n).
     pub mass_matrix: DMatrix<f64>,

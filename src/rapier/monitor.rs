@@ -24,6 +24,8 @@ use serde::Serialize;
 pub const DEBOUNCE_S: f64 = 0.01;
 /// Sampling period of the monitor \[s\] (the Franka's 1 kHz interface).
 pub const SAMPLE_S: f64 = 1e-3;
+/// Samples in one fit window (100 ms at 1 kHz, both ends).
+const FIT_SAMPLES: usize = 101;
 /// Failures kept by the monitor (the oldest are dropped beyond this).
 pub const MAX_FAILURES: usize = 64;
 
@@ -173,8 +175,10 @@ impl ImpactMonitor {
             predicted: p.qdot_plus,
             impulse: p.impulse_normal,
             mu,
-            t: vec![t],
-            samples: q.iter().map(|&x| vec![x]).collect(),
+            // the first fit sample is the positions at the contact time itself, taken by `sample`
+            // (regression: the ante-impact positions were paired with the contact time)
+            t: Vec::with_capacity(FIT_SAMPLES),
+            samples: vec![Vec::with_capacity(FIT_SAMPLES); q.len()],
         });
         true
     }

@@ -92,7 +92,7 @@ impl RateSchedule {
 pub trait BaseStepper {
     /// The simulator's error (it must hold a [`SimError`]).
     type Error: From<SimError>;
-    /// Length of one base step [s].
+    /// Length of one base step \[s\].
     fn base_period(&self) -> f64;
     /// Base steps taken so far.
     fn steps_taken(&self) -> u64;

@@ -60,7 +60,7 @@ pub struct Environment {
     pub joint_friction: Option<JointFriction>,
 }
 
-/// Why a step or an advance of either simulator returned ([`Simulator::advance`],
+/// Why a step or an advance of either simulator returned ([`Simulator::advance`](super::Simulator::advance),
 /// `RapierWorld::advance`): the event contract both simulators speak.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Stop {
