@@ -402,3 +402,54 @@ fn monitor_fit_samples_carry_the_time_of_their_positions() {
         assert!((got - want).abs() < 1e-9, "{got} vs {want}");
     }
 }
+
+/// The Rapier world ignored the scenario's joint friction. With Gaz et al.'s Panda friction on both
+/// simulators (free motion, 0.2 s), Rapier follows the simulator as closely as without friction, and
+/// the friction moves both by much more than their difference.
+#[test]
+#[cfg(feature = "rapier")]
+fn rapier_world_applies_the_scenario_joint_friction_like_the_simulator() {
+    use impact_map::contact::Plate;
+    use impact_map::sim::{JointFriction, Simulator};
+    let sc = assets::embedded_scenario("panda_type01").unwrap();
+    let mut env = sc.environment.clone();
+    env.plate = Plate::new(
+        Vector3::new(0.0, 0.0, -5.0),
+        Vector3::new(1.0, 1.0, 0.1),
+        Vector3::zeros(),
+    );
+    let run_rapier = |env: &impact_map::sim::Environment| {
+        let mut w = RapierWorld::new(
+            sc.robot.clone(),
+            env.clone(),
+            sc.build_controller().unwrap(),
+            &sc.q0,
+            &sc.qdot0,
+            &SimSettings::default(),
+            RapierSettings::default(),
+        )
+        .unwrap();
+        w.run(0.2).unwrap();
+        w.q().clone()
+    };
+    let free = run_rapier(&env);
+    env.joint_friction = Some(JointFriction::gaz2019_panda());
+    let rapier = run_rapier(&env);
+    let mut sim = Simulator::new(
+        sc.robot.clone(),
+        env.clone(),
+        sc.build_controller().unwrap(),
+        sc.q0.clone(),
+        sc.qdot0.clone(),
+        SimSettings::default(),
+    )
+    .unwrap();
+    sim.run(0.2).unwrap();
+    let d = (&rapier - sim.q()).abs().max();
+    let effect = (&rapier - &free).abs().max();
+    println!(
+        "joint friction over 0.2 s: moves q by {effect:.3e} rad; Rapier vs simulator {d:.3e} rad"
+    );
+    assert!(d < 2e-3, "{d}");
+    assert!(effect > 3.0 * d, "friction applied: {effect} vs {d}");
+}

@@ -316,6 +316,7 @@ fn viscous_joint_friction_dissipates() {
         viscous: vec![2.0; 3],
         coulomb: vec![0.0; 3],
         coulomb_speed: 0.01,
+        sigmoid: None,
     });
     let q0 = DVector::from_vec(vec![0.3, -1.2, -0.8]);
     // gravity-compensating virtual force of zero: the arm is held; give it an initial spin instead

@@ -1,5 +1,5 @@
 //! The series-elastic coupling of the Rapier world: the joint torques `τ_J = K(θ − q) + D(θ̇ − q̇)`
-//! (eq 2) applied to the links as equal and opposite torques (forces for prismatic joints) about the
+//! (eq 2), less the joint friction, applied to the links as equal and opposite torques (forces for prismatic joints) about the
 //! world joint axis, the Hunt–Crossley contact force (eq 6) when Rapier's contact is replaced, and the
 //! motor side `(θ, θ̇, τ_m)` (eq 3 and the sensor low-pass) integrated by RK4 against the mid-step
 //! link state, with the simulator's functions. No allocation per step.
@@ -49,6 +49,13 @@ impl RapierWorld {
         let model = &self.robot.model;
         let tau = &mut self.coupling.tau;
         link_torque(&self.robot.actuators, &self.q, &self.qd, &self.act, tau);
+        // joint friction on the link side, as in the simulator (regression: the Rapier world ignored
+        // the scenario's joint friction)
+        if let Some(f) = &self.env.joint_friction {
+            for (i, t) in tau.iter_mut().enumerate() {
+                *t -= f.torque(i, self.qd[i]);
+            }
+        }
         dynamics::kinematics::forward_kinematics_unchecked(model, &mut self.ws.data, &self.q);
         let ph = &mut self.physics;
         for h in &ph.links {

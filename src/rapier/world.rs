@@ -200,6 +200,9 @@ impl RapierWorld {
         settings.validate()?;
         rates.validate()?;
         crate::sim::check_robot(&robot)?;
+        if let Some(f) = &env.joint_friction {
+            f.validate(n).map_err(SimError::from)?;
+        }
         let schedule = RateSchedule::new(
             &robot.actuators,
             rates.control_hz,

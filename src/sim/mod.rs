@@ -17,6 +17,7 @@
 //! end-effector contact geometry ([`crate::contact::end_effector_contact`]) are shared with the Rapier
 //! world, which speaks the same [`Stop`] contract.
 
+mod joint_friction;
 mod recording;
 mod scenario;
 pub mod schedule;
@@ -27,8 +28,11 @@ mod sweep;
 
 pub use recording::{Recording, Sample};
 pub use scenario::{ControllerSpec, PlateSpec, Scenario, ScenarioError, SimulationSpec};
-pub use settings::{Environment, JointFriction, SimError, SimSettings, Stop};
+pub use settings::{
+    Environment, JointFriction, JointFrictionError, SigmoidFriction, SimError, SimSettings, Stop,
+};
 pub use simulator::Simulator;
+#[cfg(feature = "rapier")]
 pub(crate) use simulator::check_robot;
 pub use summary::{ImpactSummary, SummaryError, summarize};
 pub use sweep::{SweepError, SweepRow, planar_sweep};

@@ -18,6 +18,8 @@
 //! approach_angle_deg = 30.0
 //! speed = 0.1
 //! [simulation]                     # optional: dt, contact_substeps, control_hz, record_hz, max_speed
+//! [joint_friction]                 # optional, link side: viscous = [...], coulomb = [...],
+//!                                  # coulomb_speed = 0.01; [joint_friction.sigmoid] phi1/phi2/phi3 (Gaz 2019)
 //! ```
 
 use super::{Environment, JointFriction, SimError, SimSettings, Simulator};

@@ -6,6 +6,8 @@ use crate::contact::{HuntCrossley, Plate, RegularizedCoulomb};
 use crate::control::ControlError;
 use crate::dynamics::InputError;
 
+pub use super::joint_friction::{JointFriction, JointFrictionError, SigmoidFriction};
+
 /// Integration and sampling settings. `Default`: dt 5e-5 s, 4 contact sub-steps, 1 kHz control and
 /// recording, divergence bound 100 rad/s.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -33,18 +35,6 @@ impl Default for SimSettings {
             max_speed: 100.0,
         }
     }
-}
-
-/// Optional joint friction on the link side (off by default): `τ_f = f_v q̇ + f_c tanh(q̇ / ω_s)`.
-#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct JointFriction {
-    /// Viscous coefficients `f_v` [N·m·s/rad], one per joint.
-    pub viscous: Vec<f64>,
-    /// Coulomb levels `f_c` [N·m], one per joint.
-    pub coulomb: Vec<f64>,
-    /// Regularisation speed `ω_s` [rad/s] (> 0); e.g. 0.01.
-    pub coulomb_speed: f64,
 }
 
 /// What the robot hits.
@@ -134,20 +124,9 @@ pub enum SimError {
         /// The valid range.
         expected: &'static str,
     },
-    /// Joint-friction vectors of the wrong length, or a bad regularisation speed.
-    #[error(
-        "joint_friction: needs {expected} viscous and coulomb values (got {viscous} and {coulomb}) and coulomb_speed > 0 (got {coulomb_speed})"
-    )]
-    JointFriction {
-        /// Joints of the robot.
-        expected: usize,
-        /// Viscous values given.
-        viscous: usize,
-        /// Coulomb values given.
-        coulomb: usize,
-        /// The regularisation speed [rad/s].
-        coulomb_speed: f64,
-    },
+    /// Joint-friction parameters that do not fit the robot.
+    #[error(transparent)]
+    JointFriction(#[from] JointFrictionError),
     /// The robot has no joint.
     #[error("the robot has no moving joint")]
     NoJoints,

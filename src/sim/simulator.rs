@@ -112,18 +112,8 @@ impl Simulator {
             settings.record_hz,
             settings.dt,
         )?;
-        if let Some(f) = &env.joint_friction
-            && (f.viscous.len() != n
-                || f.coulomb.len() != n
-                || !f.coulomb_speed.is_finite()
-                || f.coulomb_speed <= 0.0)
-        {
-            return Err(SimError::JointFriction {
-                expected: n,
-                viscous: f.viscous.len(),
-                coulomb: f.coulomb.len(),
-                coulomb_speed: f.coulomb_speed,
-            });
+        if let Some(f) = &env.joint_friction {
+            f.validate(n)?;
         }
         let mut u = DVector::zeros(n);
         controller.torque(&robot, 0.0, &q0, &qdot0, None, &mut u)?;
@@ -380,8 +370,7 @@ impl Simulator {
         link_torque(&self.robot.actuators, &ws.q, &ws.qd, &ws.act, &mut ws.tau);
         if let Some(f) = &self.env.joint_friction {
             for i in 0..n {
-                ws.tau[i] -=
-                    f.viscous[i] * ws.qd[i] + f.coulomb[i] * (ws.qd[i] / f.coulomb_speed).tanh();
+                ws.tau[i] -= f.torque(i, ws.qd[i]);
             }
         }
         // contact: τ_ext = Jᵀ (f_N n + f_t), eq (6)
