@@ -9,6 +9,7 @@ fn bench(c: &mut Criterion) {
     let s = CampaignSettings {
         types: (1..=10).collect(),
         reps: 5,
+        world: Default::default(),
         seed: 1,
     };
     let mut g = c.benchmark_group("campaign_50");

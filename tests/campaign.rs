@@ -7,6 +7,7 @@ fn small_campaign_runs_and_shards_merge_to_the_same_tables() {
     let s = CampaignSettings {
         types: vec![1, 4],
         reps: 2,
+        world: Default::default(),
         seed: 7,
     };
     let whole = campaign::run_shard(&s, 1, 1, &|| {});
@@ -40,6 +41,7 @@ fn small_campaign_runs_and_shards_merge_to_the_same_tables() {
     );
     let other = campaign::run_shard(
         &CampaignSettings {
+            world: Default::default(),
             seed: 8,
             ..s.clone()
         },
@@ -79,4 +81,63 @@ fn small_campaign_runs_and_shards_merge_to_the_same_tables() {
         fr.mu
     );
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// A campaign can simulate a world that differs from what the predictor assumes, so that its tables do
+/// not only show what they were built with: the simulated plate μ, `k_T` and `b_ρ` change the recording,
+/// while the scenario the analysis predicts with stays nominal.
+#[test]
+fn a_varied_world_changes_the_simulation_not_the_predictor() {
+    use impact_map::campaign::WorldVariation;
+    let world = WorldVariation {
+        plate_mu: Some(0.2),
+        torque_gain_factor: 0.5,
+        motor_inertia_factor: 1.5,
+    };
+    let (nominal, rec_nominal) =
+        campaign::simulate_run(4, 0, 3, &WorldVariation::default()).unwrap();
+    let (sc, rec) = campaign::simulate_run(4, 0, 3, &world).unwrap();
+    assert_eq!(
+        sc.robot.actuators, nominal.robot.actuators,
+        "the analysis sees the nominal robot"
+    );
+    assert_eq!(sc.environment.friction.mu, 0.3);
+    let sim = campaign::simulated_world(&sc, &world).unwrap();
+    assert_eq!(sim.environment.friction.mu, 0.2);
+    for (j, n) in sim
+        .robot
+        .actuators
+        .joints
+        .iter()
+        .zip(&sc.robot.actuators.joints)
+    {
+        assert!((j.motor_inertia - 1.5 * n.motor_inertia).abs() < 1e-12);
+        assert!((j.torque_gain - 0.5 * n.torque_gain).abs() < 1e-12);
+        assert!(
+            (j.apparent_inertia - j.motor_inertia / (1.0 + j.torque_gain)).abs() < 1e-12,
+            "eq 5"
+        );
+    }
+    let diff = rec
+        .q
+        .iter()
+        .zip(&rec_nominal.q)
+        .map(|(a, b)| (a.last().unwrap() - b.last().unwrap()).abs())
+        .fold(0.0, f64::max);
+    assert!(
+        diff > 1e-3,
+        "the varied world moves differently ({diff} rad)"
+    );
+    for bad in [
+        WorldVariation {
+            torque_gain_factor: 0.0,
+            ..Default::default()
+        },
+        WorldVariation {
+            plate_mu: Some(f64::NAN),
+            ..Default::default()
+        },
+    ] {
+        assert!(bad.validate().is_err());
+    }
 }

@@ -14,7 +14,7 @@ mod run;
 mod shard;
 
 pub use report::{Findings, Report, experiment_types, write_report};
-pub use run::{simulate_run, varied_scenario};
+pub use run::{simulate_run, simulated_world, varied_scenario};
 pub use shard::{merge, run_list, run_shard};
 
 use crate::analysis::{AnalysisError, ImpactAnalysis, PlotError};
@@ -27,6 +27,16 @@ use std::path::PathBuf;
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum CampaignError {
+    /// A world variation out of range.
+    #[error("world variation: {parameter} = {value} {expected}")]
+    BadVariation {
+        /// The parameter.
+        parameter: &'static str,
+        /// Its value.
+        value: f64,
+        /// The valid range.
+        expected: &'static str,
+    },
     /// An experiment type outside Table II's 1–10.
     #[error("experiment type {0}: the paper's Table II has types 1-10")]
     UnknownType(u32),
@@ -105,6 +115,66 @@ pub struct CampaignSettings {
     pub reps: usize,
     /// Seed of the variations and noise.
     pub seed: u64,
+    /// How the simulated world departs from what the predictor assumes; default: not at all.
+    #[serde(default)]
+    pub world: WorldVariation,
+}
+
+/// A simulated world that differs from the predictor's assumptions, so that a campaign does not show
+/// only what it was built with. The analysis always predicts with the nominal robot file and μ of
+/// [`MUS`]; only the *simulated* plate and robot change. `Default`: the nominal world (plate μ of the
+/// scenario, 0.3; robot as in `panda.toml`).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct WorldVariation {
+    /// Friction coefficient of the simulated plate \[-\] (`None`: the scenario's).
+    pub plate_mu: Option<f64>,
+    /// Factor on the simulated robot's torque-loop gains `k_T` \[-\] (`b_θ` follows, eq 5); default 1.
+    pub torque_gain_factor: f64,
+    /// Factor on the simulated robot's motor inertias `b_ρ` \[-\] (`b_θ` follows, eq 5); default 1.
+    pub motor_inertia_factor: f64,
+}
+
+impl Default for WorldVariation {
+    fn default() -> Self {
+        Self {
+            plate_mu: None,
+            torque_gain_factor: 1.0,
+            motor_inertia_factor: 1.0,
+        }
+    }
+}
+
+impl WorldVariation {
+    /// Check the ranges: μ finite and ≥ 0; the factors finite and > 0.
+    pub fn validate(&self) -> Result<(), CampaignError> {
+        let bad = |parameter: &'static str, value: f64, expected: &'static str| {
+            Err(CampaignError::BadVariation {
+                parameter,
+                value,
+                expected,
+            })
+        };
+        if let Some(mu) = self.plate_mu
+            && !(mu.is_finite() && mu >= 0.0)
+        {
+            return bad("plate_mu", mu, "must be finite and >= 0");
+        }
+        for (p, v) in [
+            ("torque_gain_factor", self.torque_gain_factor),
+            ("motor_inertia_factor", self.motor_inertia_factor),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return bad(p, v, "must be finite and > 0");
+            }
+        }
+        Ok(())
+    }
+
+    /// Whether the world is the nominal one.
+    pub fn is_nominal(&self) -> bool {
+        *self == Self::default()
+    }
 }
 
 /// One simulated and analysed repetition.

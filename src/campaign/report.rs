@@ -54,6 +54,8 @@ pub struct Report {
     pub friction: Option<analysis::FrictionIdentification>,
     /// Why the identification failed, if it did.
     pub friction_error: Option<String>,
+    /// μ identified with `M + B_ρ` instead (the paper identified with both).
+    pub friction_rho: Option<analysis::FrictionIdentification>,
     /// Files written.
     pub files: Vec<String>,
     /// Runs that failed, with the reason.
@@ -97,22 +99,19 @@ fn findings(t3: &ComparisonTable, t4: &ComparisonTable) -> Findings {
     }
 }
 
-/// μ identified on type 4 (all types if type 4 is absent), with `M + B_θ` on the embedded Panda.
-fn identify(types: &[ExperimentType]) -> Result<analysis::FrictionIdentification, CampaignError> {
+/// μ identified on type 4 (all types if type 4 is absent) with the inertia `variant` on the embedded
+/// (nominal) Panda, as the paper did with `B_θ` and `B_ρ`.
+fn identify(
+    types: &[ExperimentType],
+    variant: InertiaVariant,
+) -> Result<analysis::FrictionIdentification, CampaignError> {
     let robot = assets::panda()?;
     let group: Vec<ImpactAnalysis> = match types.iter().find(|t| t.number == Some(4)) {
         Some(t) => t.analyses.clone(),
         None => types.iter().flat_map(|t| t.analyses.clone()).collect(),
     };
-    analysis::identify_friction(
-        &robot,
-        &group,
-        &Vector3::z_axis(),
-        InertiaVariant::MotorTheta,
-        (0.0, 1.0),
-        21,
-    )
-    .map_err(|e| CampaignError::Analysis(e.into()))
+    analysis::identify_friction(&robot, &group, &Vector3::z_axis(), variant, (0.0, 1.0), 21)
+        .map_err(|e| CampaignError::Analysis(e.into()))
 }
 
 /// The figures (PNG and SVG): velocities of the first repetition of the first type (re-simulated,
@@ -134,7 +133,7 @@ fn write_figures(
         .analysis
         .as_ref()
         .ok_or(CampaignError::NothingAnalysed)?;
-    let (_, rec) = simulate_run(ty, rep0.rep, result.settings.seed)?;
+    let (_, rec) = simulate_run(ty, rep0.rep, result.settings.seed, &result.settings.world)?;
     let variant = |inertia, mu| analysis::Variant { inertia, mu };
     let theta = variant(InertiaVariant::MotorTheta, MUS[0]);
     let rho = variant(InertiaVariant::MotorRho, MUS[0]);
@@ -186,10 +185,11 @@ pub fn write_report(dir: &Path, result: &ShardResult) -> Result<Report, Campaign
         files.push(p.display().to_string());
     }
     let findings = findings(&t3, &t4);
-    let (friction, friction_error) = match identify(&types) {
+    let (friction, friction_error) = match identify(&types, InertiaVariant::MotorTheta) {
         Ok(f) => (Some(f), None),
         Err(e) => (None, Some(e.to_string())),
     };
+    let friction_rho = identify(&types, InertiaVariant::MotorRho).ok();
     files.extend(write_figures(dir, result, &types)?);
     let failed_runs: Vec<String> = result
         .runs
@@ -206,6 +206,7 @@ pub fn write_report(dir: &Path, result: &ShardResult) -> Result<Report, Campaign
         "findings": findings,
         "friction_identification": friction,
         "friction_identification_error": friction_error,
+        "friction_identification_rho": friction_rho,
         "table_iii": t3,
         "table_iv": t4,
         "failed_runs": failed_runs,
@@ -219,6 +220,7 @@ pub fn write_report(dir: &Path, result: &ShardResult) -> Result<Report, Campaign
         findings,
         friction,
         friction_error,
+        friction_rho,
         files,
         failed_runs,
     })

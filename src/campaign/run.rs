@@ -3,7 +3,7 @@
 
 use super::{
     CampaignError, FORCE_JITTER, MUS, POSITION_NOISE_RAD, Q_JITTER_RAD, RunResult,
-    VELOCITY_NOISE_RAD_S,
+    VELOCITY_NOISE_RAD_S, WorldVariation,
 };
 use crate::analysis::{self, AnalysisSettings, JointRecording};
 use crate::assets;
@@ -65,14 +65,40 @@ pub fn varied_scenario(ty: u32, rep: usize, seed: u64) -> Result<Scenario, Campa
     Ok(sc)
 }
 
-/// Simulate one repetition and return its noisy recording.
+/// The simulated world of a scenario under `world`: the plate's μ and the robot's `k_T` and `b_ρ`
+/// changed (`b_θ = b_ρ / (1 + k_T)` follows, eq 5).
+pub fn simulated_world(sc: &Scenario, world: &WorldVariation) -> Result<Scenario, CampaignError> {
+    world.validate()?;
+    let mut sim = sc.clone();
+    if let Some(mu) = world.plate_mu {
+        sim.environment.friction.mu = mu;
+    }
+    for j in &mut sim.robot.actuators.joints {
+        j.motor_inertia *= world.motor_inertia_factor;
+        j.apparent_inertia = j.motor_inertia / (1.0 + j.torque_gain);
+    }
+    sim.robot.actuators = sim
+        .robot
+        .actuators
+        .with_torque_gain_scaled(world.torque_gain_factor)
+        .map_err(|_| CampaignError::BadVariation {
+            parameter: "torque_gain_factor",
+            value: world.torque_gain_factor,
+            expected: "must be finite and > 0",
+        })?;
+    Ok(sim)
+}
+
+/// Simulate one repetition in the `world` and return the nominal scenario (what the analysis
+/// assumes) with the noisy recording.
 pub fn simulate_run(
     ty: u32,
     rep: usize,
     seed: u64,
+    world: &WorldVariation,
 ) -> Result<(Scenario, JointRecording), CampaignError> {
     let sc = varied_scenario(ty, rep, seed)?;
-    let mut sim = sc.simulator()?;
+    let mut sim = simulated_world(&sc, world)?.simulator()?;
     sim.run(sc.duration)?;
     let mut rec = JointRecording::from_simulation(sim.recording());
     let mut rng = Stream::new(seed, ty, rep, Purpose::Noise);
@@ -89,8 +115,8 @@ pub fn simulate_run(
     Ok((sc, rec))
 }
 
-pub(super) fn run_one(ty: u32, rep: usize, seed: u64) -> RunResult {
-    let r = simulate_run(ty, rep, seed).and_then(|(sc, rec)| {
+pub(super) fn run_one(ty: u32, rep: usize, seed: u64, world: &WorldVariation) -> RunResult {
+    let r = simulate_run(ty, rep, seed, world).and_then(|(sc, rec)| {
         let normal =
             nalgebra::Unit::new_normalize(sc.environment.plate.pose.rotation * Vector3::z());
         Ok(analysis::analyze(

@@ -29,7 +29,7 @@ pub fn run_shard(
     let results = runs
         .par_iter()
         .map(|&(t, r)| {
-            let out = super::run::run_one(t, r, s.seed);
+            let out = super::run::run_one(t, r, s.seed, &s.world);
             progress();
             out
         })

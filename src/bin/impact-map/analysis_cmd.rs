@@ -2,7 +2,7 @@
 
 use crate::common::load_robot;
 use impact_map::analysis::{self, AnalysisSettings, JointRecording};
-use impact_map::campaign::{self, CampaignSettings, ShardResult};
+use impact_map::campaign::{self, CampaignSettings, ShardResult, WorldVariation};
 use indicatif::{ProgressBar, ProgressStyle};
 use nalgebra::{Unit, Vector3};
 use serde_json::json;
@@ -52,6 +52,15 @@ pub struct CampaignArgs {
     /// Combine the partial results found in these directories into the tables (no simulation).
     #[arg(long, num_args = 1..)]
     merge: Vec<PathBuf>,
+    /// Friction coefficient of the simulated plate (the predictions keep mu = 0.3 and 0).
+    #[arg(long)]
+    plate_mu: Option<f64>,
+    /// Factor on the simulated robot's torque-loop gains K_T (the predictions keep panda.toml's).
+    #[arg(long, default_value_t = 1.0)]
+    kt_factor: f64,
+    /// Factor on the simulated robot's motor inertias b_rho (the predictions keep panda.toml's).
+    #[arg(long, default_value_t = 1.0)]
+    b_rho_factor: f64,
 }
 
 fn parse_types(s: &str) -> Result<Vec<u32>, String> {
@@ -178,7 +187,13 @@ pub fn run_campaign(a: &CampaignArgs) -> Result<ExitCode, String> {
             types: parse_types(&a.types)?,
             reps: a.reps,
             seed: a.seed,
+            world: WorldVariation {
+                plate_mu: a.plate_mu,
+                torque_gain_factor: a.kt_factor,
+                motor_inertia_factor: a.b_rho_factor,
+            },
         };
+        settings.world.validate().map_err(|e| e.to_string())?;
         if settings.reps == 0 {
             return Err("--reps must be at least 1".into());
         }
@@ -257,8 +272,24 @@ pub fn run_campaign(a: &CampaignArgs) -> Result<ExitCode, String> {
     );
     if let Some(fr) = &report.friction {
         println!(
-            "identified friction coefficient: mu = {:.3} (mean |error| {:.2} deg/s)",
+            "identified friction coefficient (M + B_theta): mu = {:.3} (mean |error| {:.2} deg/s)",
             fr.mu, fr.mean_abs_error_deg_s
+        );
+    }
+    if let Some(fr) = &report.friction_rho {
+        println!(
+            "identified friction coefficient (M + B_rho): mu = {:.3} (mean |error| {:.2} deg/s)",
+            fr.mu, fr.mean_abs_error_deg_s
+        );
+    }
+    let w = &result.settings.world;
+    if !w.is_nominal() {
+        println!(
+            "simulated world: plate mu {}, K_T x{}, b_rho x{} (the predictions assume mu 0.3 / 0 and panda.toml)",
+            w.plate_mu
+                .map_or("as the scenario".into(), |m| m.to_string()),
+            w.torque_gain_factor,
+            w.motor_inertia_factor
         );
     }
     println!(
