@@ -174,3 +174,35 @@ fn analyze_reads_a_recording_and_prints_json() {
     assert!(err.contains("/nope.csv"));
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// Writing to stdout failed with a panic and exit 101 (`> /dev/full`, or a pipe closed by the reader).
+/// Now: one line on stderr naming stdout, exit 2.
+#[test]
+fn a_failed_stdout_write_is_an_error_not_a_panic() {
+    let full = std::path::Path::new("/dev/full");
+    if !full.exists() {
+        return; // not Linux: nothing to check here
+    }
+    let out = Command::new(env!("CARGO_BIN_EXE_impact-map"))
+        .args(["model", "--q", "0,0,0,-1.571,0,1.571,0.785"])
+        .stdout(std::fs::File::create(full).unwrap())
+        .stderr(std::process::Stdio::piped())
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(err.contains("stdout"), "{err}");
+    // a reader that closes the pipe at once
+    let mut child = Command::new(env!("CARGO_BIN_EXE_impact-map"))
+        .args(["simulate", "planar_rrr_30deg", "--json"])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("stdout"), "{err}");
+}

@@ -124,28 +124,29 @@ pub fn run_analyze(a: &AnalyzeArgs) -> Result<ExitCode, String> {
             "nls_note": res.nls_note,
             "predictions": res.predictions,
         });
-        println!("{}", serde_json::to_string_pretty(&v).expect("finite"));
+        out!("{}", serde_json::to_string_pretty(&v).expect("finite"));
     } else {
         let deg = |v: &[f64]| {
             v.iter()
                 .map(|x| format!("{:8.2}", x.to_degrees()))
                 .collect::<String>()
         };
-        println!(
+        out!(
             "impact at sample {} (t = {:.4} s); velocities in deg/s per joint",
-            res.impact_index, res.impact_time
+            res.impact_index,
+            res.impact_time
         );
-        println!("qdot- ({:?})  {}", res.ante_method, deg(&res.qdot_minus));
-        println!("fitted qdot+       {}", deg(&res.fitted_qdot_plus));
+        out!("qdot- ({:?})  {}", res.ante_method, deg(&res.qdot_minus));
+        out!("fitted qdot+       {}", deg(&res.fitted_qdot_plus));
         match &res.nls_qdot_plus {
-            Some(v) => println!("nonlinear fit [1]  {}", deg(v)),
-            None => println!(
+            Some(v) => out!("nonlinear fit [1]  {}", deg(v)),
+            None => out!(
                 "nonlinear fit [1]  no answer: {}",
                 res.nls_note.as_deref().unwrap_or("")
             ),
         }
         for p in &res.predictions {
-            println!(
+            out!(
                 "{:<5} mu {:<4} qdot+ {}   |err| {}",
                 p.inertia.name(),
                 p.mu,
@@ -237,7 +238,7 @@ pub fn run_campaign(a: &CampaignArgs) -> Result<ExitCode, String> {
                 serde_json::to_string(&r).expect("finite").as_bytes(),
             )
             .map_err(|e| format!("{}: {e}", p.display()))?;
-            println!(
+            out!(
                 "wrote {} ({} runs); combine with: impact-map campaign --merge DIR... --out DIR",
                 p.display(),
                 r.runs.len()
@@ -248,22 +249,22 @@ pub fn run_campaign(a: &CampaignArgs) -> Result<ExitCode, String> {
     };
     let report = campaign::write_report(&a.out, &result).map_err(|e| e.to_string())?;
     let f = &report.findings;
-    println!(
+    out!(
         "{} runs analysed, {} failed",
         result.runs.len() - report.failed_runs.len(),
         report.failed_runs.len()
     );
     for e in &report.failed_runs {
-        println!("  failed: {e}");
+        out!("  failed: {e}");
     }
-    println!(
+    out!(
         "joint 6 mean |error| (mu 0.3): M + B_theta {:.2} deg/s, M + B_rho {:.2} deg/s; Table III cells better by >= 1 deg/s: B_theta {}, B_rho {}",
         f.joint6_theta_vs_rho_deg_s.0,
         f.joint6_theta_vs_rho_deg_s.1,
         f.table_iii_highlights.0,
         f.table_iii_highlights.1
     );
-    println!(
+    out!(
         "overall mean |error| (B_theta): mu 0.3 {:.2} deg/s, mu 0 {:.2} deg/s; Table IV cells better by >= 1 deg/s: mu 0.3 {}, mu 0 {}",
         f.overall_mu03_vs_mu0_deg_s.0,
         f.overall_mu03_vs_mu0_deg_s.1,
@@ -271,20 +272,22 @@ pub fn run_campaign(a: &CampaignArgs) -> Result<ExitCode, String> {
         f.table_iv_highlights.1
     );
     if let Some(fr) = &report.friction {
-        println!(
+        out!(
             "identified friction coefficient (M + B_theta): mu = {:.3} (mean |error| {:.2} deg/s)",
-            fr.mu, fr.mean_abs_error_deg_s
+            fr.mu,
+            fr.mean_abs_error_deg_s
         );
     }
     if let Some(fr) = &report.friction_rho {
-        println!(
+        out!(
             "identified friction coefficient (M + B_rho): mu = {:.3} (mean |error| {:.2} deg/s)",
-            fr.mu, fr.mean_abs_error_deg_s
+            fr.mu,
+            fr.mean_abs_error_deg_s
         );
     }
     let w = &result.settings.world;
     if !w.is_nominal() {
-        println!(
+        out!(
             "simulated world: plate mu {}, K_T x{}, b_rho x{} (the predictions assume mu 0.3 / 0 and panda.toml)",
             w.plate_mu
                 .map_or("as the scenario".into(), |m| m.to_string()),
@@ -292,7 +295,7 @@ pub fn run_campaign(a: &CampaignArgs) -> Result<ExitCode, String> {
             w.motor_inertia_factor
         );
     }
-    println!(
+    out!(
         "wrote {} files into {}",
         report.files.len(),
         a.out.display()

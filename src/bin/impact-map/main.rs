@@ -3,6 +3,15 @@
 //! Every command prints JSON (or a table) on stdout; on bad input it prints one line on stderr and
 //! exits with code 2.
 
+/// `println!` that hands a failed write (a closed pipe, a full disk) back to the command as an error
+/// instead of panicking: the command then ends with one line on stderr and exit code 2.
+macro_rules! out {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        writeln!(std::io::stdout().lock(), $($arg)*).map_err(|e| format!("stdout: {e}"))?
+    }};
+}
+
 mod analysis_cmd;
 mod common;
 mod model_cmd;

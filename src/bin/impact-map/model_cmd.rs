@@ -65,7 +65,7 @@ pub fn run(a: &Args) -> Result<ExitCode, String> {
         out["bias_torque"] = json!(vec_of(&h));
         out["contact"]["velocity"] = json!(v.iter().copied().collect::<Vec<_>>());
     }
-    println!(
+    out!(
         "{}",
         serde_json::to_string_pretty(&out).expect("JSON of finite numbers")
     );

@@ -79,7 +79,7 @@ pub fn run(a: &Args) -> Result<ExitCode, String> {
             }
         })
         .collect();
-    println!(
+    out!(
         "{}",
         serde_json::to_string_pretty(&out).expect("finite numbers")
     );

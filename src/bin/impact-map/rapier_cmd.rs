@@ -61,7 +61,7 @@ pub fn run(a: &RapierArgs) -> Result<ExitCode, String> {
             .map_err(|e| format!("--out {}: {e}", out.display()))?;
     }
     if a.json {
-        println!(
+        out!(
             "{}",
             serde_json::to_string_pretty(
                 &json!({ "duration": duration, "contact": a.contact, "reports": reports })
@@ -69,7 +69,7 @@ pub fn run(a: &RapierArgs) -> Result<ExitCode, String> {
             .expect("finite")
         );
     } else {
-        println!(
+        out!(
             "scenario {} in Rapier ({} contact), {duration} s simulated in {wall:.2} s; {} contact starts, {} impact reports",
             sc.name,
             a.contact,
@@ -83,24 +83,26 @@ pub fn run(a: &RapierArgs) -> Result<ExitCode, String> {
         };
         let err = |v: &[f64]| v.iter().map(|x| format!("{x:8.2}")).collect::<String>();
         for r in &reports {
-            println!(
+            out!(
                 "impact at {:.5} s, contact point {:.4?} m, normal {:.3?}",
-                r.time, r.contact_point, r.normal
+                r.time,
+                r.contact_point,
+                r.normal
             );
-            println!("  qdot-              [deg/s] {}", deg(&r.qdot_minus));
-            println!(
+            out!("  qdot-              [deg/s] {}", deg(&r.qdot_minus));
+            out!(
                 "  Rapier gross qdot+ [deg/s] {}",
                 deg(&r.simulated_qdot_plus)
             );
-            println!(
+            out!(
                 "  M           |error| [deg/s] {}",
                 err(&r.abs_error_deg_s.link)
             );
-            println!(
+            out!(
                 "  M + B_rho   |error| [deg/s] {}",
                 err(&r.abs_error_deg_s.rho)
             );
-            println!(
+            out!(
                 "  M + B_theta |error| [deg/s] {}",
                 err(&r.abs_error_deg_s.theta)
             );

@@ -91,12 +91,12 @@ pub fn run_simulate(a: &SimArgs) -> Result<ExitCode, String> {
                 json!({ "duration": sim.time(), "contact_time": null, "note": e.to_string() })
             }
         };
-        println!(
+        out!(
             "{}",
             serde_json::to_string_pretty(&v).expect("finite numbers")
         );
     } else {
-        println!(
+        out!(
             "scenario {} ({}), {} s simulated in {:.2} s",
             sc.name,
             sc.robot.name,
@@ -110,32 +110,32 @@ pub fn run_simulate(a: &SimArgs) -> Result<ExitCode, String> {
                         .map(|x| format!("{:8.2}", x.to_degrees()))
                         .collect::<String>()
                 };
-                println!(
+                out!(
                     "first contact at {:.5} s; peak penetration {:.2} um, peak normal force {:.1} N",
                     s.contact_time,
                     s.peak_penetration * 1e6,
                     s.peak_normal_force
                 );
-                println!("                 [deg/s per joint]                      error / |jump|");
-                println!("qdot-         {}", deg(&s.qdot_minus));
-                println!("gross qdot+   {}", deg(&s.gross_qdot_plus));
-                println!(
+                out!("                 [deg/s per joint]                      error / |jump|");
+                out!("qdot-         {}", deg(&s.qdot_minus));
+                out!("gross qdot+   {}", deg(&s.gross_qdot_plus));
+                out!(
                     "M             {}   {:6.2} %",
                     deg(&s.predicted_qdot_plus.link),
                     100.0 * s.relative_error.link
                 );
-                println!(
+                out!(
                     "M + B_rho     {}   {:6.2} %",
                     deg(&s.predicted_qdot_plus.rho),
                     100.0 * s.relative_error.rho
                 );
-                println!(
+                out!(
                     "M + B_theta   {}   {:6.2} %",
                     deg(&s.predicted_qdot_plus.theta),
                     100.0 * s.relative_error.theta
                 );
             }
-            Err(e) => println!("no impact summary: {e}"),
+            Err(e) => out!("no impact summary: {e}"),
         }
     }
     Ok(ExitCode::SUCCESS)
@@ -152,18 +152,18 @@ pub fn run_sweep(a: &SweepArgs) -> Result<ExitCode, String> {
     let rows =
         planar_sweep(&base, &angles, &speeds).map_err(|e| format!("sweep {}: {e}", a.study))?;
     if a.json {
-        println!(
+        out!(
             "{}",
             serde_json::to_string_pretty(&rows).expect("finite numbers")
         );
     } else {
-        println!(
+        out!(
             "| angle [deg] | speed [m/s] | contacts | M [% of jump] | M + B_rho [%] | M + B_theta [%] | max abs error M / B_rho / B_theta [deg/s] |"
         );
-        println!("|---|---|---|---|---|---|---|");
+        out!("|---|---|---|---|---|---|---|");
         for r in &rows {
             match (&r.relative_error, &r.max_abs_error_deg_s) {
-                (Some(e), Some(m)) => println!(
+                (Some(e), Some(m)) => out!(
                     "| {} | {} | {} | {:.2} | {:.2} | {:.2} | {:.2} / {:.2} / {:.2} |",
                     r.approach_angle_deg,
                     r.speed,
@@ -175,7 +175,7 @@ pub fn run_sweep(a: &SweepArgs) -> Result<ExitCode, String> {
                     m.rho,
                     m.theta
                 ),
-                _ => println!(
+                _ => out!(
                     "| {} | {} | {} | failed: {} | | | |",
                     r.approach_angle_deg,
                     r.speed,
