@@ -348,3 +348,47 @@ fn first_contact_impulse_agrees_between_rigid_and_hunt_crossley() {
         totals[1]
     );
 }
+
+/// Regression: the Rapier world ignored the scenario's joint friction. With Gaz et al.'s Panda friction on both
+/// simulators (free motion, 0.2 s), Rapier follows the simulator as closely as without friction, and
+/// the friction moves both by much more than their difference.
+#[test]
+fn rapier_world_applies_the_scenario_joint_friction_like_the_simulator() {
+    use impact_map::sim::JointFriction;
+    let sc = assets::embedded_scenario("panda_type01").unwrap();
+    let mut env = far_plate(&sc);
+    let run_rapier = |env: &impact_map::sim::Environment| {
+        let mut w = RapierWorld::new(
+            sc.robot.clone(),
+            env.clone(),
+            sc.build_controller().unwrap(),
+            &sc.q0,
+            &sc.qdot0,
+            &SimSettings::default(),
+            RapierSettings::default(),
+        )
+        .unwrap();
+        w.run(0.2).unwrap();
+        w.q().clone()
+    };
+    let free = run_rapier(&env);
+    env.joint_friction = Some(JointFriction::gaz2019_panda());
+    let rapier = run_rapier(&env);
+    let mut sim = Simulator::new(
+        sc.robot.clone(),
+        env.clone(),
+        sc.build_controller().unwrap(),
+        sc.q0.clone(),
+        sc.qdot0.clone(),
+        SimSettings::default(),
+    )
+    .unwrap();
+    sim.run(0.2).unwrap();
+    let d = (&rapier - sim.q()).abs().max();
+    let effect = (&rapier - &free).abs().max();
+    println!(
+        "joint friction over 0.2 s: moves q by {effect:.3e} rad; Rapier vs simulator {d:.3e} rad"
+    );
+    assert!(d < 2e-3, "{d}");
+    assert!(effect > 3.0 * d, "friction applied: {effect} vs {d}");
+}

@@ -76,8 +76,37 @@ impl ImpactMapClock {
         self.carry += dt;
         let due = (self.carry / period + 1e-9).floor();
         let n = due.min(f64::from(self.max_steps_per_run));
-        // a capped run drops the backlog (slow motion) instead of accumulating it
-        self.carry = (self.carry - n * period).clamp(0.0, period);
+        // the remainder (under one period) carries; a capped run drops its backlog (slow motion)
+        // instead of accumulating it
+        self.carry = if due > n {
+            0.0
+        } else {
+            (self.carry - n * period).max(0.0)
+        };
         n as u32
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The remainder carries to the next run, the cap turns a backlog into slow motion, speed scales,
+    /// and a bad period runs nothing.
+    #[test]
+    fn steps_carry_the_remainder_and_the_cap_drops_the_backlog() {
+        let period = 2.5e-4;
+        let mut c = ImpactMapClock::default();
+        // 1/64 s = 62.5 periods: 62, then 63 with the carried half period
+        assert_eq!(c.take_steps(1.0 / 64.0, period), 62);
+        assert_eq!(c.take_steps(1.0 / 64.0, period), 63);
+        // a 1 s frame is capped at 400 periods, and the backlog is not kept
+        assert_eq!(c.take_steps(1.0, period), 400);
+        assert_eq!(c.take_steps(0.0, period), 0);
+        let mut half = ImpactMapClock::new(0.5, 400).unwrap();
+        assert_eq!(half.take_steps(0.01, period), 20);
+        assert!((half.elapsed() - 0.005).abs() < 1e-15);
+        assert_eq!(c.take_steps(0.01, f64::NAN), 0);
+        assert_eq!(c.take_steps(0.01, 0.0), 0);
     }
 }

@@ -157,11 +157,10 @@ pub fn predict<'a>(
         };
         if reversed {
             let w = contact_space(data, nv);
-            if !try_sticking(data, &w, qdot_minus, t1, t2, v_n, v_t, settings) {
+            let ante = AnteContact { t1, t2, v_n, v_t };
+            if !try_sticking(data, &w, qdot_minus, &ante, settings) {
                 let hint = if sliding { u_t } else { v_t };
-                slide_against_post_impact_slip(
-                    data, &w, qdot_minus, t1, t2, v_n, v_t, hint, settings,
-                )?;
+                slide_against_post_impact_slip(data, &w, qdot_minus, &ante, hint, settings)?;
             }
         }
     }
@@ -198,8 +197,7 @@ fn apply_contact_impulse(
     data: &mut PredictorData,
     qdot_minus: &DVector<f64>,
     lambda: &Vector3<f64>,
-    t1: Vector3<f64>,
-    t2: Vector3<f64>,
+    ante: &AnteContact,
 ) {
     let out = &mut data.prediction;
     for j in 0..qdot_minus.len() {
@@ -209,23 +207,30 @@ fn apply_contact_impulse(
             + data.y3[(j, 2)] * lambda[2];
     }
     out.impulse_normal = lambda[0];
-    out.impulse_tangential = t1 * lambda[1] + t2 * lambda[2];
+    out.impulse_tangential = ante.t1 * lambda[1] + ante.t2 * lambda[2];
     out.contact_velocity_plus = point_velocity(&data.jac, &out.qdot_plus);
 }
 
-/// Sticking solution of the Coulomb law (`v_t⁺ = 0`); replaces the prediction and returns `true` if its
-/// impulse is inside the cone.
-#[allow(clippy::too_many_arguments)]
-fn try_sticking(
-    data: &mut PredictorData,
-    w: &Matrix3<f64>,
-    qdot_minus: &DVector<f64>,
+/// The ante-impact contact in its frame: tangent basis `(t₁, t₂)`, normal speed `v_n⁻` \[m/s\] and
+/// tangential velocity `v_t⁻` (world frame, m/s).
+#[derive(Clone, Copy, Debug)]
+struct AnteContact {
     t1: Vector3<f64>,
     t2: Vector3<f64>,
     v_n: f64,
     v_t: Vector3<f64>,
+}
+
+/// Sticking solution of the Coulomb law (`v_t⁺ = 0`); replaces the prediction and returns `true` if its
+/// impulse is inside the cone.
+fn try_sticking(
+    data: &mut PredictorData,
+    w: &Matrix3<f64>,
+    qdot_minus: &DVector<f64>,
+    ante: &AnteContact,
     settings: &PredictorSettings,
 ) -> bool {
+    let AnteContact { t1, t2, v_n, v_t } = *ante;
     let rhs = Vector3::new(
         -(1.0 + settings.restitution) * v_n,
         -v_t.dot(&t1),
@@ -241,7 +246,7 @@ fn try_sticking(
     if !(ln > 0.0 && lt <= settings.mu * ln && lambda.iter().all(|x| x.is_finite())) {
         return false;
     }
-    apply_contact_impulse(data, qdot_minus, &lambda, t1, t2);
+    apply_contact_impulse(data, qdot_minus, &lambda, ante);
     let out = &mut data.prediction;
     out.friction_mode = FrictionMode::Sticking;
     out.u_t = Vector3::zeros();
@@ -261,18 +266,15 @@ const SLIP_DIRECTION_SAMPLES: usize = 720;
 /// `d(φ)` is found by scanning `φ` and bisecting `v_t⁺ × d = 0` with `v_t⁺ · d ≥ 0`. Where several
 /// directions qualify (strongly coupled contacts), the one nearest `hint` (the ante-impact slip) is
 /// taken. The mode is [`FrictionMode::SlidingRedirected`].
-#[allow(clippy::too_many_arguments)]
 fn slide_against_post_impact_slip(
     data: &mut PredictorData,
     w: &Matrix3<f64>,
     qdot_minus: &DVector<f64>,
-    t1: Vector3<f64>,
-    t2: Vector3<f64>,
-    v_n: f64,
-    v_t: Vector3<f64>,
+    ante: &AnteContact,
     hint: Vector3<f64>,
     settings: &PredictorSettings,
 ) -> Result<(), PredictError> {
+    let AnteContact { t1, t2, v_n, v_t } = *ante;
     let mu = settings.mu;
     let wt_minus = Vector2::new(v_t.dot(&t1), v_t.dot(&t2));
     let w_tn = Vector2::new(w[(1, 0)], w[(2, 0)]);
@@ -327,7 +329,7 @@ fn slide_against_post_impact_slip(
     let (phi, _) = best.ok_or(PredictError::NoConsistentFriction { mu })?;
     let (ln, _, d) = at(phi).ok_or(PredictError::NoConsistentFriction { mu })?;
     let lambda = Vector3::new(ln, -mu * ln * d.x, -mu * ln * d.y);
-    apply_contact_impulse(data, qdot_minus, &lambda, t1, t2);
+    apply_contact_impulse(data, qdot_minus, &lambda, ante);
     let out = &mut data.prediction;
     let nv = qdot_minus.len();
     for j in 0..nv {

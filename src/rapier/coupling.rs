@@ -20,6 +20,9 @@ pub(super) struct CouplingWorkspace {
     pub(super) stage: ActuatorState,
     /// Stage derivatives `(θ̇, θ̈, τ̇_m)` of the four RK4 stages.
     pub(super) k: [[DVector<f64>; 3]; 4],
+    /// Link state at the start of the physics period (the ante-impact state of a contact start).
+    pub(super) q_start: DVector<f64>,
+    pub(super) qd_start: DVector<f64>,
     /// Link state at the start of the pipeline step, then the mid-step average.
     pub(super) q_mid: DVector<f64>,
     pub(super) qd_mid: DVector<f64>,
@@ -34,6 +37,8 @@ impl CouplingWorkspace {
             start: act.clone(),
             stage: act.clone(),
             k: std::array::from_fn(|_| std::array::from_fn(|_| DVector::zeros(n))),
+            q_start: DVector::zeros(n),
+            qd_start: DVector::zeros(n),
             q_mid: DVector::zeros(n),
             qd_mid: DVector::zeros(n),
             tau: DVector::zeros(n),

@@ -368,9 +368,9 @@ impl RapierWorld {
         };
         let h = 1.0 / (self.settings.physics_hz * subs as f64);
         self.physics.params.dt = h;
-        self.coupling.q_mid.copy_from(&self.q);
-        self.coupling.qd_mid.copy_from(&self.qd);
-        let (q_before, qd_before) = (self.coupling.q_mid.clone(), self.coupling.qd_mid.clone());
+        // the link state at the start of the period: the ante-impact state if a contact starts in it
+        self.coupling.q_start.copy_from(&self.q);
+        self.coupling.qd_start.copy_from(&self.qd);
         let mut touching = false;
         let mut contact_info = None;
         let gravity = to_glam_vec(&self.robot.model.gravity());
@@ -437,8 +437,8 @@ impl RapierWorld {
                 self.monitor.contact_started(
                     &self.robot,
                     t_after,
-                    &q_before,
-                    &qd_before,
+                    &self.coupling.q_start,
+                    &self.coupling.qd_start,
                     p,
                     n,
                     self.env.friction.mu,
