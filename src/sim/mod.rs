@@ -9,7 +9,7 @@
 //! torque-loop period) that is split into `contact_substeps` (default 4, i.e. 12.5 µs) while the
 //! sphere is in contact or about to touch. The impact transient lasts ≈ 0.5 ms, so it is resolved by
 //! ≈ 40 steps; the convergence test (`tests/simulator.rs`) halves both steps and checks that the gross
-//! post-impact velocity changes by < 1 %. Holds (torque loop, controller, recorder) fall on base-step
+//! post-impact velocity changes by < 1.2e-4 of the jump (measured 4.1e-5). Holds (torque loop, controller, recorder) fall on base-step
 //! boundaries, so runs are deterministic (bit-identical).
 //!
 //! Stepping reports why it stopped ([`Stop`]): the end time was reached, or a contact started or ended.
