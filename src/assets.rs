@@ -134,3 +134,91 @@ pub fn panda() -> Result<Robot, RobotFileError> {
 pub fn planar_rrr() -> Result<Robot, RobotFileError> {
     embedded_robot("planar_rrr.toml")
 }
+
+/// `assets/paper/tables_iii_iv.json`: the paper's Tables III and IV, transcribed from its text (the text
+/// extraction garbles Table III, so its rows were matched by type and checked against Table IV, whose
+/// μ = 0.3 columns repeat Table III's `B_θ` errors). All values \[°/s\], means over the 5 repetitions of
+/// each of the 10 experiment types, joints 1–7.
+pub const PAPER_TABLES_JSON: &str = include_str!("../assets/paper/tables_iii_iv.json");
+
+/// One experiment type's row of Table III.
+#[derive(Clone, Debug, PartialEq, serde::Deserialize, serde::Serialize)]
+pub struct PaperTableIiiRow {
+    /// Measured mean ante-impact velocity `q̇⁻` (the bracketed values) \[°/s\].
+    pub qdot_minus: Vec<f64>,
+    /// Mean virtual rigid-body post-impact velocity from the cubic fit `q̂̇⁺` \[°/s\].
+    pub gross_qdot_plus: Vec<f64>,
+    /// Mean absolute error of eq (17) with `M + B_θ`, μ = 0.3 \[°/s\].
+    pub abs_error_b_theta_mu03: Vec<f64>,
+    /// Mean absolute error of eq (17) with `M + B_ρ`, μ = 0.3 \[°/s\].
+    pub abs_error_b_rho_mu03: Vec<f64>,
+}
+
+/// One experiment type's row of Table IV (predictor with `M + B_θ`).
+#[derive(Clone, Debug, PartialEq, serde::Deserialize, serde::Serialize)]
+pub struct PaperTableIvRow {
+    /// Mean absolute error with μ = 0.3 \[°/s\] (equal to Table III's `B_θ` column).
+    pub abs_error_b_theta_mu03: Vec<f64>,
+    /// Mean absolute error with μ = 0 \[°/s\].
+    pub abs_error_b_theta_mu0: Vec<f64>,
+}
+
+/// The paper's Tables III and IV (Sec. IV), the published measurements on the real Panda.
+#[derive(Clone, Debug, PartialEq, serde::Deserialize, serde::Serialize)]
+pub struct PaperTables {
+    /// Where the numbers come from.
+    pub source: String,
+    /// Units of every value (`deg/s`).
+    pub units: String,
+    /// Joint names, in the order of every row.
+    pub joints: Vec<String>,
+    /// Table III rows by experiment type (`"1"` … `"10"`).
+    pub table_iii: std::collections::BTreeMap<String, PaperTableIiiRow>,
+    /// Table IV rows by experiment type.
+    pub table_iv: std::collections::BTreeMap<String, PaperTableIvRow>,
+    /// Transcription notes.
+    pub notes: Vec<String>,
+}
+
+impl PaperTables {
+    /// Table III's row of experiment type `ty` (1–10).
+    pub fn iii(&self, ty: u32) -> Option<&PaperTableIiiRow> {
+        self.table_iii.get(&ty.to_string())
+    }
+    /// Table IV's row of experiment type `ty` (1–10).
+    pub fn iv(&self, ty: u32) -> Option<&PaperTableIvRow> {
+        self.table_iv.get(&ty.to_string())
+    }
+}
+
+/// The paper's Tables III and IV, parsed from [`PAPER_TABLES_JSON`].
+pub fn paper_tables() -> PaperTables {
+    // an internal invariant: the embedded file is checked by the unit test below
+    serde_json::from_str(PAPER_TABLES_JSON).expect("the embedded paper tables parse")
+}
+
+#[cfg(test)]
+mod paper_tables_tests {
+    #[test]
+    fn embedded_paper_tables_have_ten_types_of_seven_joints() {
+        let t = super::paper_tables();
+        for ty in 1..=10 {
+            let r = t.iii(ty).unwrap();
+            let iv = t.iv(ty).unwrap();
+            for v in [
+                &r.qdot_minus,
+                &r.gross_qdot_plus,
+                &r.abs_error_b_theta_mu03,
+                &r.abs_error_b_rho_mu03,
+                &iv.abs_error_b_theta_mu0,
+            ] {
+                assert_eq!(v.len(), 7);
+            }
+            // Table IV's mu = 0.3 column repeats Table III's B_theta column
+            assert_eq!(iv.abs_error_b_theta_mu03, r.abs_error_b_theta_mu03);
+        }
+        // type 1, joint 2 (Table III): q̇⁻ = 22.87, q̂̇⁺ = 14.74
+        assert_eq!(t.iii(1).unwrap().qdot_minus[1], 22.87);
+        assert_eq!(t.iii(1).unwrap().gross_qdot_plus[1], 14.74);
+    }
+}

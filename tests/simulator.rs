@@ -281,7 +281,7 @@ fn every_embedded_panda_scenario_hits_the_plate_after_the_push() {
         let mut sim = sc.simulator().unwrap();
         sim.run(sc.duration).unwrap();
         let s = summarize(&sim, sc.environment.friction.mu).unwrap();
-        let ControllerSpec::VirtualForce { duration, .. } = sc.controller else {
+        let ControllerSpec::JointTorque { duration, .. } = sc.controller else {
             panic!()
         };
         assert!(
@@ -295,8 +295,8 @@ fn every_embedded_panda_scenario_hits_the_plate_after_the_push() {
             .map(|v| v.abs().to_degrees())
             .fold(0.0, f64::max);
         assert!(
-            big > 10.0 && big < 100.0,
-            "type {k}: ante-impact speeds of tens of deg/s ({big})"
+            big > 5.0 && big < 100.0,
+            "type {k}: ante-impact speeds of Table III's order, 9.6-37.9 deg/s ({big})"
         );
         assert!(
             s.abs_error_deg_s

@@ -58,9 +58,11 @@ pub fn varied_scenario(ty: u32, rep: usize, seed: u64) -> Result<Scenario, Campa
     for q in sc.q0.iter_mut() {
         *q += Q_JITTER_RAD * (2.0 * rng.uniform() - 1.0);
     }
-    if let ControllerSpec::VirtualForce { force, .. } = &mut sc.controller {
-        let s = 1.0 + FORCE_JITTER * (2.0 * rng.uniform() - 1.0);
-        force.iter_mut().for_each(|f| *f *= s);
+    let s = 1.0 + FORCE_JITTER * (2.0 * rng.uniform() - 1.0);
+    match &mut sc.controller {
+        ControllerSpec::VirtualForce { force, .. } => force.iter_mut().for_each(|f| *f *= s),
+        ControllerSpec::JointTorque { torque, .. } => torque.iter_mut().for_each(|f| *f *= s),
+        ControllerSpec::LineApproach { .. } => {}
     }
     Ok(sc)
 }

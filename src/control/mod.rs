@@ -3,6 +3,8 @@
 //!
 //! * [`VirtualForce`]: the experiments' controller of Sec. IV, `u = g(q) + J_EEᵀ F` while the push
 //!   lasts, then `u = g(q)` (gravity compensation throughout, as the Franka does).
+//! * [`JointTorque`]: constant joint torques on top of gravity compensation for a set duration, then
+//!   `u = g(q)`; the Panda scenarios' push (Sec. IV's "actuation torques", see its module doc).
 //! * [`LineApproach`]: the planar study's controller of Sec. III, task-space inverse dynamics tracking a
 //!   straight line into the surface. The paper uses a task-based QP; inverse dynamics on the rigid model
 //!   `M + B_θ` is our stand-in. The internal model matters: built on `M + B_ρ` it reacts to the impact
@@ -10,9 +12,11 @@
 //!   `planar_rrr_30deg`, `tests/simulator.rs`), so it uses `M + B_θ` by default
 //!   ([`LineApproach::model_inertia`]).
 
+mod joint_torque;
 mod line_approach;
 mod virtual_force;
 
+pub use joint_torque::JointTorque;
 pub use line_approach::{AfterImpact, LineApproach};
 pub use virtual_force::VirtualForce;
 
@@ -52,6 +56,8 @@ pub const DEFAULT_CONTROL_HZ: f64 = 1000.0;
 pub enum Controller {
     /// Virtual end-effector force + gravity compensation (Sec. IV).
     VirtualForce(VirtualForce),
+    /// Joint-torque push + gravity compensation (the Panda scenarios).
+    JointTorque(JointTorque),
     /// Straight-line approach by task-space inverse dynamics (Sec. III).
     LineApproach(LineApproach),
     /// No command, `u = 0` (passive robot; for tests of the open-loop physics).
@@ -72,6 +78,7 @@ impl Controller {
     ) -> Result<(), ControlError> {
         match self {
             Controller::VirtualForce(c) => Ok(c.torque(robot, t, q, u)?),
+            Controller::JointTorque(c) => Ok(c.torque(robot, t, q, u)?),
             Controller::LineApproach(c) => c.torque(robot, t, q, qdot, impact_time, u),
             Controller::Passive => {
                 u.fill(0.0);

@@ -14,7 +14,8 @@
 //! mu = 0.0                         # Coulomb friction of the contact and in the predictions
 //! [contact]                        # optional: eq (6) parameters (defaults: Table I)
 //! [controller]
-//! type = "line_approach"           # or "virtual_force" with force = [N, N, N], duration = s
+//! type = "line_approach"           # or "virtual_force" with force = [N, N, N], duration = s,
+//!                                  # or "joint_torque" with torque = [N·m per joint], duration = s
 //! approach_angle_deg = 30.0
 //! speed = 0.1
 //! [simulation]                     # optional: dt, contact_substeps, control_hz, record_hz, max_speed
@@ -24,7 +25,7 @@
 
 use super::{Environment, JointFriction, SimError, SimSettings, Simulator};
 use crate::contact::{ContactLawError, HuntCrossley, Plate, RegularizedCoulomb, sphere_centre};
-use crate::control::{AfterImpact, Controller, LineApproach, VirtualForce};
+use crate::control::{AfterImpact, Controller, JointTorque, LineApproach, VirtualForce};
 use crate::dynamics::{self, Data};
 use crate::robot::{Robot, RobotFileError};
 use nalgebra::{DVector, Vector3};
@@ -55,6 +56,13 @@ pub enum ControllerSpec {
     VirtualForce {
         /// Force \[N\], world frame.
         force: [f64; 3],
+        /// Push duration from t = 0 \[s\].
+        duration: f64,
+    },
+    /// Joint-torque push + gravity compensation (the Panda scenarios, Sec. IV).
+    JointTorque {
+        /// Push torques, one per joint \[N·m\].
+        torque: Vec<f64>,
         /// Push duration from t = 0 \[s\].
         duration: f64,
     },
@@ -321,6 +329,18 @@ impl Scenario {
                     ));
                 }
             }
+            ControllerSpec::JointTorque { torque, duration } => {
+                if torque.len() != n
+                    || torque.iter().any(|x| !x.is_finite())
+                    || !(duration.is_finite() && *duration >= 0.0)
+                {
+                    return Err(bad(format!(
+                        "controller joint_torque: torque needs {n} finite values (robot '{}'), got {}, and duration >= 0",
+                        robot.name,
+                        torque.len()
+                    )));
+                }
+            }
             ControllerSpec::LineApproach {
                 approach_angle_deg,
                 speed,
@@ -375,6 +395,9 @@ impl Scenario {
         Ok(match &self.controller {
             ControllerSpec::VirtualForce { force, duration } => Controller::VirtualForce(
                 VirtualForce::new(&self.robot, Vector3::from(*force), *duration),
+            ),
+            ControllerSpec::JointTorque { torque, duration } => Controller::JointTorque(
+                JointTorque::new(&self.robot, DVector::from_column_slice(torque), *duration),
             ),
             ControllerSpec::LineApproach {
                 approach_angle_deg,
