@@ -26,12 +26,12 @@
 //!
 //! Run: `cargo run --release --example design_panda_scenarios -- assets/scenarios`
 
+use impact_map::Robot;
 use impact_map::assets;
 use impact_map::contact::{HuntCrossley, Plate, RegularizedCoulomb};
 use impact_map::control::{Controller, JointTorque};
 use impact_map::dynamics::{self, Data};
 use impact_map::sim::{Environment, JointFriction, SigmoidFriction, SimSettings, Simulator};
-use impact_map::Robot;
 use nalgebra::{DMatrix, DVector, Rotation3, Unit, Vector3};
 use std::f64::consts::PI;
 
@@ -96,12 +96,21 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         coulomb_speed: 0.01,
         sigmoid: Some(SigmoidFriction::gaz2019_panda()),
     };
-    let q_ready = DVector::from_vec(vec![0.0, -PI / 4.0, 0.0, -3.0 * PI / 4.0, 0.0, PI / 2.0, PI / 4.0]);
+    let q_ready = DVector::from_vec(vec![
+        0.0,
+        -PI / 4.0,
+        0.0,
+        -3.0 * PI / 4.0,
+        0.0,
+        PI / 2.0,
+        PI / 4.0,
+    ]);
     for ty in types() {
         let row = paper.iii(ty.k).ok_or("no Table III row")?;
         let qdm = DVector::from_iterator(7, row.qdot_minus.iter().map(|v| v.to_radians()));
-        let tool_axis = Rotation3::from_axis_angle(&Unit::new_normalize(ty.axis), ty.angle_deg.to_radians())
-            * -Vector3::z();
+        let tool_axis =
+            Rotation3::from_axis_angle(&Unit::new_normalize(ty.axis), ty.angle_deg.to_radians())
+                * -Vector3::z();
         let task = Task {
             robot: &robot,
             qdm: &qdm,
@@ -125,7 +134,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         };
         let vec3 = |v: &Vector3<f64>| format!("[{:.4}, {:.4}, {:.4}]", v.x, v.y, v.z);
         let sig = SigmoidFriction::gaz2019_panda();
-        let list = |v: &[f64]| v.iter().map(|x| format!("{x}")).collect::<Vec<_>>().join(", ");
+        let list = |v: &[f64]| {
+            v.iter()
+                .map(|x| format!("{x}"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
         let toml = format!(
             "# Panda experiment type {k} of the paper (Table II: {text}),\n\
              # aimed at Table III's measured ante-impact velocities q̇⁻ [deg/s] = [{qdm_deg}].\n\
@@ -346,12 +360,11 @@ fn shoot(
         let r = residual(&x)?;
         let qd_err_deg = (r.rows(7, 7) / scale).amax().to_degrees();
         let q_err = r.rows(0, 7).amax();
-        eprintln!("  Newton {it}: |q - q_c| {q_err:.2e} rad, |qdot - qdot_minus| {qd_err_deg:.3e} deg/s");
+        eprintln!(
+            "  Newton {it}: |q - q_c| {q_err:.2e} rad, |qdot - qdot_minus| {qd_err_deg:.3e} deg/s"
+        );
         if q_err < 1e-6 && qd_err_deg < 1e-3 {
-            return Ok((
-                x.rows(0, 7).into_owned(),
-                x.rows(7, 7).into_owned(),
-            ));
+            return Ok((x.rows(0, 7).into_owned(), x.rows(7, 7).into_owned()));
         }
         let mut jac = DMatrix::zeros(14, 14);
         for i in 0..14 {

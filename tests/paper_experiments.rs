@@ -72,25 +72,41 @@ fn scenario_direction_and_tilt_follow_table_ii() {
         // tool tilt: the contact frame's z from "aligned with gravity" (-z) by Table II's rotation
         let pose = dynamics::frame_pose(&robot.model, &data, robot.contact.frame);
         let tool = pose.rotation * Vector3::z();
-        let want =
-            Rotation3::from_axis_angle(&Unit::new_normalize(axis), angle.to_radians()) * -Vector3::z();
+        let want = Rotation3::from_axis_angle(&Unit::new_normalize(axis), angle.to_radians())
+            * -Vector3::z();
         let tilt_err = tool.angle(&want).to_degrees();
-        assert!(tilt_err < 0.1, "type {k}: tool axis {tool:?} vs {want:?} ({tilt_err} deg)");
+        assert!(
+            tilt_err < 0.1,
+            "type {k}: tool axis {tool:?} vs {want:?} ({tilt_err} deg)"
+        );
         // motion: the sphere-centre velocity within 30 deg of Table II's axis, towards the plate
         let (c, body) = sphere_centre(robot, &data).unwrap();
         let mut jac = DMatrix::zeros(6, 7);
         dynamics::point_jacobian(&robot.model, &data, Some(body), &c, &mut jac);
         let v: Vector3<f64> = (jac.rows(0, 3) * &qd).fixed_rows::<3>(0).into_owned();
         let dir = v.angle(&motion).to_degrees();
-        assert!(dir < 30.0, "type {k}: velocity {v:?} is {dir} deg from {motion:?}");
-        assert!(v.z < 0.0, "type {k}: the sphere approaches the plate ({v:?})");
+        assert!(
+            dir < 30.0,
+            "type {k}: velocity {v:?} is {dir} deg from {motion:?}"
+        );
+        assert!(
+            v.z < 0.0,
+            "type {k}: the sphere approaches the plate ({v:?})"
+        );
         // the push ended before the contact (Sec. IV) and every joint is inside its limits
         let ControllerSpec::JointTorque { duration, .. } = sc.controller else {
             panic!("type {k}: the Panda scenarios push with joint torques")
         };
-        assert!(t > duration + 0.02, "type {k}: contact {t} s, push until {duration} s");
+        assert!(
+            t > duration + 0.02,
+            "type {k}: contact {t} s, push until {duration} s"
+        );
         for (i, j) in robot.model.joints().iter().enumerate() {
-            assert!(q[i] > j.limits.lower && q[i] < j.limits.upper, "type {k} joint {}", i + 1);
+            assert!(
+                q[i] > j.limits.lower && q[i] < j.limits.upper,
+                "type {k} joint {}",
+                i + 1
+            );
         }
         // joint friction of Gaz et al. (2019) is on
         assert!(
@@ -100,6 +116,8 @@ fn scenario_direction_and_tilt_follow_table_ii() {
                 .is_some_and(|f| f.sigmoid.is_some()),
             "type {k}: Gaz 2019 joint friction"
         );
-        println!("type {k}: direction {dir:.1} deg from the axis, tilt error {tilt_err:.1e} deg, v {v:.3?}");
+        println!(
+            "type {k}: direction {dir:.1} deg from the axis, tilt error {tilt_err:.1e} deg, v {v:.3?}"
+        );
     }
 }

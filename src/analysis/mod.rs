@@ -26,7 +26,10 @@ pub use friction_id::{FrictionIdentification, identify_friction, mean_error_at};
 pub use ground_truth::{
     AnteMethod, GroundTruth, GroundTruthError, GroundTruthSettings, ground_truth,
 };
-pub use plots::{PlotError, joint_color, plot_impact, plot_type_means, register_font};
+pub use plots::{
+    PlotError, Trace, joint_color, plot_impact, plot_rigid_comparison, plot_type_means,
+    register_font,
+};
 pub use record::{JointRecording, MIN_SAMPLES, RecordingError, TIME_STEP_TOLERANCE};
 pub use tables::{
     Better, ComparisonTable, ExperimentType, HIGHLIGHT_DEG_S, TableRow, Variant, compare,

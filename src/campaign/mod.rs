@@ -9,10 +9,15 @@
 //! its filtered velocity signal; assumptions, not datasheet values). The runs of a campaign can be split
 //! into shards ([`run_shard`]) whose partial results [`merge`] combines into the same tables.
 
+mod paper;
 mod report;
 mod run;
 mod shard;
 
+pub use paper::{
+    PaperFinding, PaperType, TypeErrors, TypeSummary, mean_gross_difference_deg_s,
+    paper_as_summaries, paper_findings, side_by_side_markdown, type_summaries,
+};
 pub use report::{Findings, Report, experiment_types, write_report};
 pub use run::{simulate_run, simulated_world, varied_scenario};
 pub use shard::{merge, run_list, run_shard};

@@ -1,5 +1,6 @@
 //! The campaign's report: Tables III/IV analogs (markdown and JSON), the headline findings, the
-//! friction identification, figures and `summary.json`, written atomically.
+//! friction identification, the comparison with the paper's Tables III/IV (`paper_comparison.md`, key
+//! `types` of `summary.json`), figures and `summary.json`, written atomically.
 
 use super::{
     CampaignError, FORCE_JITTER, MUS, POSITION_NOISE_RAD, Q_JITTER_RAD, ShardResult,
@@ -60,6 +61,12 @@ pub struct Report {
     pub files: Vec<String>,
     /// Runs that failed, with the reason.
     pub failed_runs: Vec<String>,
+    /// Per type, ours beside the paper's (`summary.json`, key `types`).
+    pub types: Vec<super::TypeSummary>,
+    /// The paper's highlighted findings, and whether the campaign reproduces them.
+    pub paper_findings: Vec<super::PaperFinding>,
+    /// The side-by-side table (markdown, also `paper_comparison.md`).
+    pub paper_comparison: String,
 }
 
 fn mean(v: &[f64]) -> f64 {
@@ -185,6 +192,12 @@ pub fn write_report(dir: &Path, result: &ShardResult) -> Result<Report, Campaign
         files.push(p.display().to_string());
     }
     let findings = findings(&t3, &t4);
+    let type_summaries = super::type_summaries(&types, &super::paper::tables());
+    let paper_findings = super::paper_findings(&type_summaries);
+    let paper_comparison = super::side_by_side_markdown(&type_summaries);
+    let p = dir.join("paper_comparison.md");
+    crate::util::write_atomic(&p, paper_comparison.as_bytes()).map_err(io(&p))?;
+    files.push(p.display().to_string());
     let (friction, friction_error) = match identify(&types, InertiaVariant::MotorTheta) {
         Ok(f) => (Some(f), None),
         Err(e) => (None, Some(e.to_string())),
@@ -209,6 +222,9 @@ pub fn write_report(dir: &Path, result: &ShardResult) -> Result<Report, Campaign
         "friction_identification_rho": friction_rho,
         "table_iii": t3,
         "table_iv": t4,
+        "types": type_summaries,
+        "paper_findings": paper_findings,
+        "paper_source": super::paper::tables().source,
         "failed_runs": failed_runs,
         "runs": result.runs,
     });
@@ -223,5 +239,8 @@ pub fn write_report(dir: &Path, result: &ShardResult) -> Result<Report, Campaign
         friction_rho,
         files,
         failed_runs,
+        types: type_summaries,
+        paper_findings,
+        paper_comparison,
     })
 }

@@ -19,6 +19,7 @@
 
 mod joint_friction;
 mod recording;
+mod rigid;
 mod scenario;
 pub mod schedule;
 mod settings;
@@ -27,6 +28,7 @@ mod summary;
 mod sweep;
 
 pub use recording::{Recording, Sample};
+pub use rigid::{RigidImpact, RigidSimulator};
 pub use scenario::{ControllerSpec, PlateSpec, Scenario, ScenarioError, SimulationSpec};
 pub use settings::{
     Environment, JointFriction, JointFrictionError, SigmoidFriction, SimError, SimSettings, Stop,

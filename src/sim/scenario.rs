@@ -443,4 +443,21 @@ impl Scenario {
             self.settings,
         )
     }
+
+    /// A rigid-joint simulator (model 8) at the scenario's initial state, with `inertia` in the
+    /// dynamics and in the impact map.
+    pub fn rigid_simulator(
+        &self,
+        inertia: crate::predictor::InertiaVariant,
+    ) -> Result<super::RigidSimulator, SimError> {
+        super::RigidSimulator::new(
+            self.robot.clone(),
+            self.environment.clone(),
+            self.build_controller()?,
+            inertia,
+            self.q0.clone(),
+            self.qdot0.clone(),
+            self.settings,
+        )
+    }
 }

@@ -148,6 +148,14 @@ pub enum SimError {
         /// Simulated time \[s\].
         time: f64,
     },
+    /// The impact map of the rigid simulator failed.
+    #[error("t = {time:.6} s: impact map: {message}")]
+    ImpactMap {
+        /// Simulated time \[s\].
+        time: f64,
+        /// The predictor's message.
+        message: String,
+    },
     /// A state-vector input error.
     #[error(transparent)]
     Input(#[from] InputError),

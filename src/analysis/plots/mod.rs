@@ -9,9 +9,11 @@
 //! plot draws with the same font ([`register_font`]) and joint colours ([`joint_color`]).
 
 mod impact;
+mod rigid_comparison;
 mod type_means;
 
 pub use impact::plot_impact;
+pub use rigid_comparison::{Trace, plot_rigid_comparison};
 pub use type_means::plot_type_means;
 
 use super::JointRecording;

@@ -285,6 +285,24 @@ pub fn run_campaign(a: &CampaignArgs) -> Result<ExitCode, String> {
             fr.mean_abs_error_deg_s
         );
     }
+    out!("{}", report.paper_comparison.trim_end());
+    if let Some(d) = campaign::mean_gross_difference_deg_s(&report.types) {
+        out!("mean |gross qdot+ ours - paper| over types and joints: {d:.2} deg/s");
+    }
+    out!("the paper's highlighted findings (same 1 deg/s rule on both):");
+    for f in &report.paper_findings {
+        out!(
+            "  {} {}: {} of the paper's cells, ours {:?}",
+            if f.reproduced {
+                "REPRODUCED    "
+            } else {
+                "NOT REPRODUCED"
+            },
+            f.finding,
+            f.paper_cells.len(),
+            f.our_cells
+        );
+    }
     let w = &result.settings.world;
     if !w.is_nominal() {
         out!(

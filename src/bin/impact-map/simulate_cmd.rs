@@ -19,6 +19,10 @@ pub struct SimArgs {
     /// Print the summary as one JSON object.
     #[arg(long)]
     json: bool,
+    /// Simulate the rigid-joint model (8) instead, with this inertia in the dynamics and in the impact
+    /// map: `link` (M), `rho` (M + B_rho) or `theta` (M + B_theta).
+    #[arg(long, value_parser = ["link", "rho", "theta"])]
+    rigid: Option<String>,
 }
 
 /// Arguments of `impact-map sweep`.
@@ -51,8 +55,94 @@ pub fn load_scenario(arg: &str) -> Result<Scenario, String> {
     ))
 }
 
+/// `simulate --rigid`: model (8) with the impact map, printed like the flexible summary.
+fn run_rigid(a: &SimArgs, sc: &Scenario, variant: &str) -> Result<ExitCode, String> {
+    let inertia = impact_map::predictor::InertiaVariant::parse(variant)
+        .ok_or_else(|| format!("--rigid {variant}: expected link, rho or theta"))?;
+    let mut sim = sc
+        .rigid_simulator(inertia)
+        .map_err(|e| format!("{}: {e}", sc.name))?;
+    let start = Instant::now();
+    sim.run(sc.duration)
+        .map_err(|e| format!("{}: {e}", sc.name))?;
+    if let Some(out) = &a.out {
+        let mut csv = String::from("t");
+        let n = sim.q().len();
+        for j in 0..n {
+            csv += &format!(",q{}", j + 1);
+        }
+        for j in 0..n {
+            csv += &format!(",qdot{}", j + 1);
+        }
+        csv.push('\n');
+        for (t, q, qd) in sim.samples() {
+            csv += &format!("{t}");
+            for x in q.iter().chain(qd.iter()) {
+                csv += &format!(",{x}");
+            }
+            csv.push('\n');
+        }
+        impact_map::util::write_atomic(out, csv.as_bytes())
+            .map_err(|e| format!("--out {}: {e}", out.display()))?;
+    }
+    let deg = |v: &nalgebra::DVector<f64>| v.iter().map(|x| x.to_degrees()).collect::<Vec<_>>();
+    if a.json {
+        let v = match sim.impact() {
+            Some(i) => json!({
+                "model": "rigid (8)",
+                "inertia": inertia.name(),
+                "contact_time": i.time,
+                "qdot_minus_deg_s": deg(&i.qdot_minus),
+                "qdot_plus_deg_s": deg(&i.qdot_plus),
+                "normal_velocity_plus": i.normal_velocity_plus,
+                "impulse_normal": i.impulse_normal,
+            }),
+            None => {
+                json!({ "model": "rigid (8)", "inertia": inertia.name(), "contact_time": null, "note": "no contact" })
+            }
+        };
+        out!(
+            "{}",
+            serde_json::to_string_pretty(&v).expect("finite numbers")
+        );
+    } else {
+        out!(
+            "scenario {} ({}), rigid-joint model (8) with {}: {} s simulated in {:.2} s",
+            sc.name,
+            sc.robot.name,
+            inertia.name(),
+            sim.time(),
+            start.elapsed().as_secs_f64()
+        );
+        match sim.impact() {
+            Some(i) => {
+                let row = |v: &nalgebra::DVector<f64>| {
+                    deg(v)
+                        .iter()
+                        .map(|x| format!("{x:8.2}"))
+                        .collect::<String>()
+                };
+                out!(
+                    "impact at {:.5} s; normal impulse {:.4} N s; J_N qdot+ = {:.1e} m/s",
+                    i.time,
+                    i.impulse_normal,
+                    i.normal_velocity_plus
+                );
+                out!("                 [deg/s per joint]");
+                out!("qdot-         {}", row(&i.qdot_minus));
+                out!("qdot+         {}", row(&i.qdot_plus));
+            }
+            None => out!("no contact in {} s", sc.duration),
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
 pub fn run_simulate(a: &SimArgs) -> Result<ExitCode, String> {
     let sc = load_scenario(&a.scenario)?;
+    if let Some(v) = &a.rigid {
+        return run_rigid(a, &sc, v);
+    }
     let mut sim = sc.simulator().map_err(|e| format!("{}: {e}", sc.name))?;
     let bar = ProgressBar::with_draw_target(Some(1000), ProgressDrawTarget::hidden());
     bar.set_style(
