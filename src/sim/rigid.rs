@@ -85,7 +85,6 @@ impl RigidSimulator {
         if let Some(f) = &env.joint_friction {
             f.validate(n)?;
         }
-        let periods = |hz: f64| ((1.0 / (hz * settings.dt)).round() as u64).max(1);
         let b = match inertia {
             InertiaVariant::Link => DVector::zeros(n),
             InertiaVariant::MotorRho => robot.actuators.b_rho(),
@@ -98,8 +97,12 @@ impl RigidSimulator {
             message: e.to_string(),
         })?;
         Ok(Self {
-            control_every: periods(settings.control_hz),
-            record_every: periods(settings.record_hz),
+            control_every: super::schedule::period_steps(
+                settings.control_hz,
+                settings.dt,
+                "control",
+            )?,
+            record_every: super::schedule::period_steps(settings.record_hz, settings.dt, "record")?,
             data: Data::new(model),
             jac: DMatrix::zeros(6, n),
             m: DMatrix::zeros(n, n),
@@ -270,11 +273,11 @@ impl RigidSimulator {
         }
         let steps = (t_end / self.settings.dt - 1e-9).ceil().max(0.0) as u64;
         while self.step < steps {
-            if self.step % self.record_every == 0 {
+            if self.step.is_multiple_of(self.record_every) {
                 self.samples
                     .push((self.time(), self.q.clone(), self.qd.clone()));
             }
-            if self.step % self.control_every == 0 {
+            if self.step.is_multiple_of(self.control_every) {
                 let t = self.time();
                 let impact = self.impact.as_ref().map(|i| i.time);
                 self.controller
