@@ -81,7 +81,7 @@ impl RigidSimulator {
         dynamics::check_vector(model, "q0", &q0)?;
         dynamics::check_vector(model, "qdot0", &qdot0)?;
         settings.validate()?;
-        super::check_robot(&robot)?;
+        super::simulator::check_robot(&robot)?;
         if let Some(f) = &env.joint_friction {
             f.validate(n)?;
         }
