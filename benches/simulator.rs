@@ -1,52 +1,60 @@
-//! Criterion benchmarks of the flexible-joint simulator on the Panda (`panda_type01`).
+//! Criterion benchmarks of the flexible-joint simulator on the Panda (`panda_type01`), both schemes side
+//! by side: `torque_loop` (the default: RK4 at the 250 µs torque-loop period in free flight, 20 sub-steps
+//! of 12.5 µs in contact) and `classic` (50 µs everywhere, 4 sub-steps in contact).
 //! Run: `cargo bench --bench simulator`.
 //!
-//! * `sim_step_panda/contact`: one base step in contact = 4 RK4 sub-steps of 12.5 µs (16 derivative
-//!   evaluations with the Hunt–Crossley contact).
-//! * `sim_step_panda/free`: one base step of 50 µs without contact (4 derivative evaluations).
-//! * `panda_impact_1s`: one simulated second of `panda_type01` (push, impact, rebound).
+//! * `sim_step_panda/contact/SCHEME`: one base step in contact (20 or 4 RK4 sub-steps of 12.5 µs with the
+//!   Hunt–Crossley contact).
+//! * `sim_step_panda/free/SCHEME`: one base step without contact (250 or 50 µs, 4 derivative evaluations).
+//! * `panda_impact_1s/SCHEME`: one simulated second of `panda_type01` (push, impact, rebound).
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use impact_map::assets;
-use impact_map::sim::Stop;
+use impact_map::sim::{SimSettings, Stop};
 
 fn bench(c: &mut Criterion) {
-    let sc = assets::embedded_scenario("panda_type01").unwrap();
-    let mut sim = sc.simulator().unwrap();
-    let dt = sc.settings.dt;
-    let mut free = sim.clone();
-    free.advance(0.05).unwrap();
-    while !matches!(sim.advance(sc.duration).unwrap(), Stop::ContactStarted(_)) {}
-    let contact = sim.clone();
-    c.bench_function("sim_step_panda/contact", |b| {
-        b.iter_batched(
-            || contact.clone(),
-            |mut s| {
-                let t = s.time();
-                s.advance(t + dt).unwrap()
-            },
-            criterion::BatchSize::SmallInput,
-        )
-    });
-    c.bench_function("sim_step_panda/free", |b| {
-        b.iter_batched(
-            || free.clone(),
-            |mut s| {
-                let t = s.time();
-                s.advance(t + dt).unwrap()
-            },
-            criterion::BatchSize::SmallInput,
-        )
-    });
-    let mut g = c.benchmark_group("panda_impact_1s");
-    g.sample_size(10);
-    g.bench_function("panda_type01", |b| {
-        b.iter(|| {
-            let mut s = sc.simulator().unwrap();
-            s.run(1.0).unwrap().len()
-        })
-    });
-    g.finish();
+    for (name, settings) in [
+        ("torque_loop", SimSettings::default()),
+        ("classic", SimSettings::classic()),
+    ] {
+        let mut sc = assets::embedded_scenario("panda_type01").unwrap();
+        sc.settings = settings;
+        let mut sim = sc.simulator().unwrap();
+        let dt = sc.settings.dt;
+        let mut free = sim.clone();
+        free.advance(0.05).unwrap();
+        while !matches!(sim.advance(sc.duration).unwrap(), Stop::ContactStarted(_)) {}
+        let contact = sim.clone();
+        c.bench_function(&format!("sim_step_panda/contact/{name}"), |b| {
+            b.iter_batched(
+                || contact.clone(),
+                |mut s| {
+                    let t = s.time();
+                    s.advance(t + dt).unwrap()
+                },
+                criterion::BatchSize::SmallInput,
+            )
+        });
+        c.bench_function(&format!("sim_step_panda/free/{name}"), |b| {
+            b.iter_batched(
+                || free.clone(),
+                |mut s| {
+                    let t = s.time();
+                    s.advance(t + dt).unwrap()
+                },
+                criterion::BatchSize::SmallInput,
+            )
+        });
+        let mut g = c.benchmark_group("panda_impact_1s");
+        g.sample_size(10);
+        g.bench_function(name, |b| {
+            b.iter(|| {
+                let mut s = sc.simulator().unwrap();
+                s.run(1.0).unwrap().len()
+            })
+        });
+        g.finish();
+    }
 }
 
 criterion_group! {

@@ -44,6 +44,32 @@ fn crba_equals_rnea_columns() {
     }
 }
 
+/// ABA (O(n), no mass matrix) against CRBA + RNEA + Cholesky, at random states and torques.
+#[test]
+fn aba_equals_crba_cholesky_forward_dynamics() {
+    let mut rng = Rng(7);
+    let mut worst: f64 = 0.0;
+    for robot in robots() {
+        let model = &robot.model;
+        let n = model.nv();
+        let mut d1 = Data::new(model);
+        let mut d2 = Data::new(model);
+        for _ in 0..50 {
+            let q = rng.q(model);
+            let qd = DVector::from_fn(n, |_, _| 4.0 * rng.uniform() - 2.0);
+            let tau = DVector::from_fn(n, |_, _| 40.0 * rng.uniform() - 20.0);
+            let a = dynamics::forward_dynamics(model, &mut d1, &q, &qd, &tau)
+                .unwrap()
+                .clone();
+            let b = dynamics::aba(model, &mut d2, &q, &qd, &tau).unwrap();
+            let e = (&a - b).amax() / a.amax().max(1.0);
+            worst = worst.max(e);
+            assert!(e < 1e-10, "{}: ABA {b} vs CRBA {a}", robot.name);
+        }
+    }
+    println!("ABA vs CRBA + Cholesky: largest relative difference {worst:.1e}");
+}
+
 #[test]
 fn mass_matrix_symmetric_positive_definite() {
     let mut rng = Rng(2);

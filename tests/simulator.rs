@@ -100,20 +100,66 @@ fn gross_theta_error(settings: SimSettings) -> (DVector<f64>, f64) {
 
 #[test]
 fn halving_the_step_changes_the_gross_velocity_by_a_few_millionths_of_the_jump() {
-    let base = SimSettings::default();
-    let half = SimSettings {
-        dt: base.dt / 2.0,
-        ..base
-    };
-    let (g1, jump) = gross_theta_error(base);
-    let (g2, _) = gross_theta_error(half);
-    let change = (&g1 - &g2).norm() / jump;
-    println!(
-        "step halving changes the gross velocity by {:.4} % of the jump",
-        100.0 * change
-    );
-    // measured 4.1e-5 of the jump (README: 0.004 %)
-    assert!(change < 1.2e-4, "{change}");
+    // measured on planar_rrr_30deg: 8.1e-8 (classic) and 9.3e-8 (torque loop) of the jump (README); before
+    // the contact start was located to the sub-step it was 4.1e-5 (classic)
+    for (base, bound) in [(SimSettings::classic(), 3e-7), (SimSettings::default(), 3e-7)] {
+        let half = SimSettings {
+            dt: base.dt / 2.0,
+            ..base
+        };
+        let (g1, jump) = gross_theta_error(base);
+        let (g2, _) = gross_theta_error(half);
+        let change = (&g1 - &g2).norm() / jump;
+        println!(
+            "dt {} s: step halving changes the gross velocity by {change:.2e} of the jump",
+            base.dt
+        );
+        assert!(change < bound, "{change}");
+    }
+}
+
+/// `(gross q̇⁺, q̇⁻, contact time)` of an embedded scenario run with `settings`.
+fn gross_with(name: &str, settings: SimSettings) -> (DVector<f64>, DVector<f64>, f64) {
+    let mut sc = assets::embedded_scenario(name).unwrap();
+    sc.settings = settings;
+    let mut sim = sc.simulator().unwrap();
+    sim.run(sc.duration).unwrap();
+    let s = summarize(&sim, sc.environment.friction.mu).unwrap();
+    (
+        DVector::from_vec(s.gross_qdot_plus),
+        DVector::from_vec(s.qdot_minus),
+        s.contact_time,
+    )
+}
+
+/// The torque-loop scheme (the default: RK4 at the 250 µs torque-loop period in free flight) is converged:
+/// against a reference with 4× finer steps (62.5 µs, sub-steps of 3.1 µs) the gross q̇⁺ moves by less than
+/// 0.5 % of the jump and the contact start by less than 0.1 ms; and it agrees with the classic scheme (50 µs).
+#[test]
+fn torque_loop_scheme_converges_against_four_times_finer_steps() {
+    for name in ["panda_type01", "panda_type05", "planar_rrr_30deg"] {
+        let base = SimSettings::default();
+        let fine = SimSettings {
+            dt: base.dt / 4.0,
+            ..base
+        };
+        let (g, _, t) = gross_with(name, base);
+        let (g_ref, qm_ref, t_ref) = gross_with(name, fine);
+        let (g_classic, _, t_classic) = gross_with(name, SimSettings::classic());
+        let jump = (&g_ref - &qm_ref).norm();
+        let change = (&g - &g_ref).norm() / jump;
+        let vs_classic = (&g - &g_classic).norm() / jump;
+        println!(
+            "{name}: vs 4x finer {:.4} % of the jump, contact {:.1} us; vs classic {:.4} %, contact {:.1} us",
+            100.0 * change,
+            (t - t_ref).abs() * 1e6,
+            100.0 * vs_classic,
+            (t - t_classic).abs() * 1e6
+        );
+        assert!(change < 0.005, "{name}: {change}");
+        assert!((t - t_ref).abs() < 1e-4, "{name}: contact {t} vs {t_ref}");
+        assert!(vs_classic < 0.005, "{name}: {vs_classic}");
+    }
 }
 
 #[test]
@@ -226,9 +272,17 @@ fn stiff_spring_limit_approaches_the_rigid_model() {
 }
 
 /// Undamped series-elastic arm, no contact, no torque loop (k_T = 0) and no command: link kinetic +
-/// motor kinetic + spring + gravity energy is conserved.
+/// motor kinetic + spring + gravity energy is conserved, with both schemes (RK4's drift grows as dt⁴:
+/// 50 µs classic, 250 µs torque-loop).
 #[test]
 fn undamped_passive_sea_arm_conserves_energy() {
+    // measured 6.5e-12 J (classic) and 1.5e-8 J (torque loop) over 1 s (README)
+    for (settings, bound) in [(SimSettings::classic(), 2e-11), (SimSettings::default(), 4.5e-8)] {
+        passive_sea_energy_drift(settings, bound);
+    }
+}
+
+fn passive_sea_energy_drift(settings: SimSettings, bound: f64) {
     let mut robot = assets::planar_rrr().unwrap();
     for a in &mut robot.actuators.joints {
         a.damping = 0.0;
@@ -243,7 +297,7 @@ fn undamped_passive_sea_arm_conserves_energy() {
         Controller::Passive,
         q0.clone(),
         DVector::zeros(3),
-        SimSettings::default(),
+        settings,
     )
     .unwrap();
     let model = &robot.model;
@@ -267,11 +321,11 @@ fn undamped_passive_sea_arm_conserves_energy() {
         swing = swing.max((sim.q() - &q0).norm());
     }
     println!(
-        "undamped SEA arm: max |dE| = {max_drift:.3e} J over 1 s (E0 = {e0:.3} J), swing {swing:.3} rad"
+        "undamped SEA arm, dt {} s: max |dE| = {max_drift:.3e} J over 1 s (E0 = {e0:.3} J), swing {swing:.3} rad",
+        settings.dt
     );
     assert!(swing > 0.5, "the arm falls and swings");
-    // measured 6.5e-12 J (README)
-    assert!(max_drift < 2e-11, "drift {max_drift} J");
+    assert!(max_drift < bound, "drift {max_drift} J");
 }
 
 #[test]

@@ -34,6 +34,8 @@ pub struct Data {
     pub(crate) chol: DMatrix<f64>,
     /// Zero vector of length n.
     pub(crate) zeros: DVector<f64>,
+    /// Articulated-body buffers.
+    pub(crate) aba: super::aba::AbaBuffers,
 }
 
 impl Data {
@@ -54,6 +56,7 @@ impl Data {
             jacobian: DMatrix::zeros(6, n),
             chol: DMatrix::zeros(n, n),
             zeros: DVector::zeros(n),
+            aba: super::aba::AbaBuffers::new(n),
         }
     }
 }

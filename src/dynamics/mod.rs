@@ -12,8 +12,10 @@
 //! | [`crba`](crba()) | composite-rigid-body mass matrix `M(q)` (Featherstone ch. 6) |
 //! | [`rnea`](rnea()) | recursive Newton–Euler inverse dynamics, bias `h(q, q̇)`, gravity `g(q)` (ch. 5) |
 //! | [`forward_dynamics`](forward_dynamics()) | `q̈ = M⁻¹(τ − h)` by Cholesky |
+//! | [`aba`](aba()) | `q̈` by the articulated-body algorithm, O(n) (ch. 7) |
 //! | `energy` | [`kinetic_energy`], [`potential_energy`] |
 
+pub(crate) mod aba;
 pub mod cholesky;
 pub(crate) mod crba;
 mod data;
@@ -24,6 +26,7 @@ pub mod kinematics;
 pub(crate) mod rnea;
 pub use crate::spatial;
 
+pub use aba::aba;
 pub use crba::crba;
 pub use data::Data;
 pub use energy::{kinetic_energy, potential_energy};

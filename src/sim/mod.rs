@@ -31,7 +31,8 @@ pub use recording::{Recording, Sample};
 pub use rigid::{RigidImpact, RigidSimulator};
 pub use scenario::{ControllerSpec, PlateSpec, Scenario, ScenarioError, SimulationSpec};
 pub use settings::{
-    Environment, JointFriction, JointFrictionError, SigmoidFriction, SimError, SimSettings, Stop,
+    Environment, ForwardDynamics, JointFriction, JointFrictionError, SigmoidFriction, SimError,
+    SimSettings, Stop,
 };
 pub use simulator::Simulator;
 #[cfg(feature = "rapier")]

@@ -8,14 +8,18 @@ use crate::dynamics::InputError;
 
 pub use super::joint_friction::{JointFriction, JointFrictionError, SigmoidFriction};
 
-/// Integration and sampling settings. `Default`: dt 5e-5 s, 4 contact sub-steps, 1 kHz control and
-/// recording, divergence bound 100 rad/s.
+/// Integration and sampling settings. `Default`: the torque-loop scheme, RK4 at the torque-loop period
+/// (dt 2.5e-4 s, one step per eq (4b) update) in free flight and 20 sub-steps of 12.5 µs while in or
+/// about to be in contact; 1 kHz control and recording, divergence bound 100 rad/s.
+/// [`SimSettings::classic`] is the earlier scheme (dt 5e-5 s, 4 sub-steps of 12.5 µs), kept for
+/// comparison: both step the contact alike, and they differ only in free flight.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct SimSettings {
-    /// Base RK4 step \[s\]; must divide the torque-loop, control and record periods. Default 5e-5.
+    /// Base RK4 step \[s\]; must divide the torque-loop, control and record periods. Default 2.5e-4
+    /// (the 4 kHz torque-loop period; classic: 5e-5).
     pub dt: f64,
-    /// RK4 sub-steps per base step while in (or about to be in) contact; default 4.
+    /// RK4 sub-steps per base step while in (or about to be in) contact; default 20 (12.5 µs; classic: 4).
     pub contact_substeps: usize,
     /// High-level control rate \[Hz\]; default 1000.
     pub control_hz: f64,
@@ -23,16 +27,45 @@ pub struct SimSettings {
     pub record_hz: f64,
     /// A link or motor speed above this [rad/s] is a divergence; default 100.
     pub max_speed: f64,
+    /// How the link accelerations are computed; default the articulated-body algorithm (classic:
+    /// CRBA + RNEA + Cholesky). Both give the same `q̈` to 1e-10 (`tests/dynamics.rs`).
+    pub forward_dynamics: ForwardDynamics,
+}
+
+/// The link-side forward-dynamics algorithm of the flexible-joint simulator.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ForwardDynamics {
+    /// The articulated-body algorithm, O(n) (Featherstone 2008, ch. 7).
+    #[default]
+    Aba,
+    /// CRBA for `M(q)`, RNEA for the bias, Cholesky solve (ch. 5–6).
+    CrbaCholesky,
 }
 
 impl Default for SimSettings {
     fn default() -> Self {
         Self {
-            dt: 5e-5,
-            contact_substeps: 4,
+            dt: 2.5e-4,
+            contact_substeps: 20,
             control_hz: 1000.0,
             record_hz: 1000.0,
             max_speed: 100.0,
+            forward_dynamics: ForwardDynamics::Aba,
+        }
+    }
+}
+
+impl SimSettings {
+    /// The classic scheme (the default until 2026-12): RK4 at 50 µs everywhere, 4 sub-steps of 12.5 µs
+    /// in contact, CRBA + Cholesky forward dynamics. Five times the free-flight steps of the default; kept so that both are benched and
+    /// tested side by side.
+    pub fn classic() -> Self {
+        Self {
+            dt: 5e-5,
+            contact_substeps: 4,
+            forward_dynamics: ForwardDynamics::CrbaCholesky,
+            ..Self::default()
         }
     }
 }

@@ -1,10 +1,10 @@
 //! The [`Simulator`]: state, workspace and the RK4 step (see the module docs for the scheme).
 
 use super::schedule::{self, BaseStepper, RateSchedule, check_link_and_motor};
-use super::{Environment, SimError, SimSettings, Stop};
+use super::{Environment, ForwardDynamics, SimError, SimSettings, Stop};
 use super::{Recording, Sample};
 use crate::actuation::{ActuatorState, link_torque, motor_derivatives, torque_loop_update};
-use crate::contact::end_effector_contact;
+use crate::contact::{end_effector_contact, sphere_centre};
 use crate::control::Controller;
 use crate::dynamics::{self, Data, cholesky};
 use crate::robot::Robot;
@@ -19,6 +19,8 @@ struct Workspace {
     q: DVector<f64>,
     qd: DVector<f64>,
     prev_q: DVector<f64>,
+    sub_q: DVector<f64>,
+    sub_qd: DVector<f64>,
     prev_qd: DVector<f64>,
     tau: DVector<f64>,
     thdd: DVector<f64>,
@@ -131,6 +133,8 @@ impl Simulator {
             q: DVector::zeros(n),
             qd: DVector::zeros(n),
             prev_q: DVector::zeros(n),
+            sub_q: DVector::zeros(n),
+            sub_qd: DVector::zeros(n),
             prev_qd: DVector::zeros(n),
             tau: DVector::zeros(n),
             thdd: DVector::zeros(n),
@@ -269,8 +273,25 @@ impl Simulator {
         // ws.q, ws.qd hold the state at the start of this step (load_actuator_state)
         self.ws.prev_q.copy_from(&self.ws.q);
         self.ws.prev_qd.copy_from(&self.ws.qd);
-        for _ in 0..subs {
-            self.rk4(h)?;
+        // the first contact's start, located to the sub-step: (time, state before that sub-step)
+        let mut first_touch: Option<f64> = None;
+        for k in 0..subs {
+            if fine && !self.in_contact && first_touch.is_none() && self.impact_time.is_none() {
+                // keep the state before this sub-step: it is q̇⁻ if the contact starts in it
+                self.ws.sub_q.copy_from(&part(&self.y, self.robot.model.nv(), Part::Q));
+                self.ws.sub_qd.copy_from(&part(&self.y, self.robot.model.nv(), Part::Qdot));
+            }
+            // far from the plate (not `fine`) the sphere cannot reach it within the step: no contact query
+            self.rk4(h, fine)?;
+            if fine && !self.in_contact && first_touch.is_none() && self.impact_time.is_none() {
+                let n = self.robot.model.nv();
+                self.ws.q.copy_from(&part(&self.y, n, Part::Q));
+                if self.penetration_at_ws_q() > 0.0 {
+                    first_touch = Some(t + (k + 1) as f64 * h);
+                    self.ws.prev_q.copy_from(&self.ws.sub_q);
+                    self.ws.prev_qd.copy_from(&self.ws.sub_qd);
+                }
+            }
         }
         self.step += 1;
         self.load_actuator_state();
@@ -284,7 +305,8 @@ impl Simulator {
         let event = match (self.in_contact, now) {
             (false, true) => {
                 if self.impact_time.is_none() {
-                    self.impact_time = Some(t_after);
+                    // to the sub-step when it was located there, else the end of the base step
+                    self.impact_time = Some(first_touch.unwrap_or(t_after));
                     self.pre_impact = Some((self.ws.prev_q.clone(), self.ws.prev_qd.clone()));
                 }
                 Some(Stop::ContactStarted(t_after))
@@ -294,6 +316,19 @@ impl Simulator {
         };
         self.in_contact = now;
         Ok(event)
+    }
+
+    /// Penetration of the sphere at the positions in `ws.q` \[m\] (negative: the gap; −1 beyond 5 cm).
+    fn penetration_at_ws_q(&mut self) -> f64 {
+        let ws = &mut self.ws;
+        dynamics::kinematics::forward_kinematics_unchecked(&self.robot.model, &mut ws.data, &ws.q);
+        let Some((centre, _)) = sphere_centre(&self.robot, &ws.data) else {
+            return -1.0;
+        };
+        self.env
+            .plate
+            .sphere_contact(&centre, self.robot.contact.radius, 0.05)
+            .map_or(-1.0, |c| c.penetration)
     }
 
     fn load_actuator_state(&mut self) {
@@ -329,22 +364,22 @@ impl Simulator {
         }
     }
 
-    fn rk4(&mut self, h: f64) -> Result<(), SimError> {
+    fn rk4(&mut self, h: f64, contact: bool) -> Result<(), SimError> {
         let mut k = std::mem::replace(&mut self.ws.k, std::array::from_fn(|_| DVector::zeros(0)));
         let mut y0 = std::mem::take(&mut self.ws.y0);
         let mut yt = std::mem::take(&mut self.ws.ytmp);
         y0.copy_from(&self.y);
         let mut stages = || -> Result<(), SimError> {
-            self.derivative(&y0, &mut k[0])?;
+            self.derivative(&y0, &mut k[0], contact)?;
             yt.copy_from(&y0);
             yt.axpy(h / 2.0, &k[0], 1.0);
-            self.derivative(&yt, &mut k[1])?;
+            self.derivative(&yt, &mut k[1], contact)?;
             yt.copy_from(&y0);
             yt.axpy(h / 2.0, &k[1], 1.0);
-            self.derivative(&yt, &mut k[2])?;
+            self.derivative(&yt, &mut k[2], contact)?;
             yt.copy_from(&y0);
             yt.axpy(h, &k[2], 1.0);
-            self.derivative(&yt, &mut k[3])
+            self.derivative(&yt, &mut k[3], contact)
         };
         let result = stages();
         if result.is_ok() {
@@ -359,8 +394,13 @@ impl Simulator {
         result
     }
 
-    /// `dy = f(y)` for the held `τ_act`.
-    fn derivative(&mut self, y: &DVector<f64>, dy: &mut DVector<f64>) -> Result<(), SimError> {
+    /// `dy = f(y)` for the held `τ_act`; the contact force only if `contact` (the sphere may touch).
+    fn derivative(
+        &mut self,
+        y: &DVector<f64>,
+        dy: &mut DVector<f64>,
+        contact: bool,
+    ) -> Result<(), SimError> {
         let model = &self.robot.model;
         let n = model.nv();
         let ws = &mut self.ws;
@@ -375,7 +415,8 @@ impl Simulator {
         }
         // contact: τ_ext = Jᵀ (f_N n + f_t), eq (6)
         dynamics::kinematics::forward_kinematics_unchecked(model, &mut ws.data, &ws.q);
-        if let Some(c) = end_effector_contact(
+        if contact
+            && let Some(c) = end_effector_contact(
             &self.robot,
             &self.env.plate,
             &ws.data,
@@ -392,17 +433,30 @@ impl Simulator {
             }
         }
         // q̈ = M⁻¹ (τ_J + τ_ext − h), kinematics already current
-        crate::dynamics::crba::crba_after_kinematics(model, &mut ws.data);
-        crate::dynamics::rnea::rnea_after_kinematics(model, &mut ws.data, &ws.qd, None, true);
-        ws.data.qddot.copy_from(&ws.tau);
-        ws.data.qddot -= &ws.data.tau;
-        ws.data.chol.copy_from(&ws.data.mass_matrix);
-        if !cholesky::factor_in_place(&mut ws.data.chol) {
-            return Err(SimError::MassMatrix {
-                time: self.step as f64 * self.settings.dt,
-            });
+        let time = self.step as f64 * self.settings.dt;
+        match self.settings.forward_dynamics {
+            ForwardDynamics::Aba => {
+                crate::dynamics::aba::aba_after_kinematics(model, &mut ws.data, &ws.qd, &ws.tau)
+                    .map_err(|_| SimError::MassMatrix { time })?;
+            }
+            ForwardDynamics::CrbaCholesky => {
+                crate::dynamics::crba::crba_after_kinematics(model, &mut ws.data);
+                crate::dynamics::rnea::rnea_after_kinematics(
+                    model,
+                    &mut ws.data,
+                    &ws.qd,
+                    None,
+                    true,
+                );
+                ws.data.qddot.copy_from(&ws.tau);
+                ws.data.qddot -= &ws.data.tau;
+                ws.data.chol.copy_from(&ws.data.mass_matrix);
+                if !cholesky::factor_in_place(&mut ws.data.chol) {
+                    return Err(SimError::MassMatrix { time });
+                }
+                cholesky::solve_in_place(&ws.data.chol, &mut ws.data.qddot);
+            }
         }
-        cholesky::solve_in_place(&ws.data.chol, &mut ws.data.qddot);
         motor_derivatives(
             &self.robot.actuators,
             &ws.q,
