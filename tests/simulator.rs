@@ -100,9 +100,13 @@ fn gross_theta_error(settings: SimSettings) -> (DVector<f64>, f64) {
 
 #[test]
 fn halving_the_step_changes_the_gross_velocity_by_a_few_millionths_of_the_jump() {
-    // measured on planar_rrr_30deg: 8.1e-8 (classic) and 9.3e-8 (torque loop) of the jump (README); before
-    // the contact start was located to the sub-step it was 4.1e-5 (classic)
-    for (base, bound) in [(SimSettings::classic(), 3e-7), (SimSettings::default(), 3e-7)] {
+    // measured on planar_rrr_30deg: 8.1e-8 (classic) and 1.4e-5 (torque loop, adaptive in contact; halving
+    // dt also halves the contact-start resolution) of the jump (README); before the contact start was
+    // located to the sub-step it was 4.1e-5 (classic)
+    for (base, bound) in [
+        (SimSettings::classic(), 3e-7),
+        (SimSettings::default(), 4.5e-5),
+    ] {
         let half = SimSettings {
             dt: base.dt / 2.0,
             ..base
@@ -132,15 +136,18 @@ fn gross_with(name: &str, settings: SimSettings) -> (DVector<f64>, DVector<f64>,
     )
 }
 
-/// The torque-loop scheme (the default: RK4 at the 250 µs torque-loop period in free flight) is converged:
-/// against a reference with 4× finer steps (62.5 µs, sub-steps of 3.1 µs) the gross q̇⁺ moves by less than
-/// 0.5 % of the jump and the contact start by less than 0.1 ms; and it agrees with the classic scheme (50 µs).
+/// The torque-loop scheme (the default: RK4 at the 250 µs torque-loop period in free flight,
+/// error-controlled Dormand–Prince in contact) is converged: against fixed RK4 steps 4× finer (62.5 µs,
+/// 3.1 µs in contact) the gross q̇⁺ moves by less than 0.5 % of the jump and the contact start by less
+/// than 0.1 ms; and it agrees with the classic scheme (50 µs, RK4 sub-steps of 12.5 µs) as closely.
 #[test]
 fn torque_loop_scheme_converges_against_four_times_finer_steps() {
     for name in ["panda_type01", "panda_type05", "planar_rrr_30deg"] {
         let base = SimSettings::default();
+        // the reference: fixed RK4 steps, 4x finer everywhere (62.5 us, 3.1 us in contact)
         let fine = SimSettings {
             dt: base.dt / 4.0,
+            contact_tolerance: None,
             ..base
         };
         let (g, _, t) = gross_with(name, base);
@@ -277,7 +284,10 @@ fn stiff_spring_limit_approaches_the_rigid_model() {
 #[test]
 fn undamped_passive_sea_arm_conserves_energy() {
     // measured 6.5e-12 J (classic) and 1.5e-8 J (torque loop) over 1 s (README)
-    for (settings, bound) in [(SimSettings::classic(), 2e-11), (SimSettings::default(), 4.5e-8)] {
+    for (settings, bound) in [
+        (SimSettings::classic(), 2e-11),
+        (SimSettings::default(), 4.5e-8),
+    ] {
         passive_sea_energy_drift(settings, bound);
     }
 }
@@ -401,12 +411,14 @@ fn viscous_joint_friction_dissipates() {
 #[test]
 fn a_blow_up_is_an_error_with_time_and_quantity() {
     let mut sc = planar(AfterImpact::Track);
-    // a 100x stiffer and more damped contact than Table I, stepped at 250 us without sub-steps
+    // a 100x stiffer and more damped contact than Table I, stepped at 250 us without sub-steps and
+    // without error control (the adaptive default steps through it: see the next test)
     sc.environment.contact_law.stiffness *= 100.0;
     sc.environment.contact_law.damping *= 100.0;
     sc.settings = SimSettings {
         dt: 2.5e-4,
         contact_substeps: 1,
+        contact_tolerance: None,
         ..SimSettings::default()
     };
     let mut sim = sc.simulator().unwrap();
@@ -421,6 +433,13 @@ fn a_blow_up_is_an_error_with_time_and_quantity() {
         }
         other => panic!("a 250 us step through the stiff contact must blow up: {other:?}"),
     }
+    // the same stiff contact with the default error-controlled contact steps runs through
+    let mut sc = planar(AfterImpact::Track);
+    sc.environment.contact_law.stiffness *= 100.0;
+    sc.environment.contact_law.damping *= 100.0;
+    let mut sim = sc.simulator().unwrap();
+    sim.run(sc.duration).unwrap();
+    assert!(sim.impact_time().is_some());
 }
 
 #[test]

@@ -27,6 +27,12 @@ pub struct SimSettings {
     pub record_hz: f64,
     /// A link or motor speed above this [rad/s] is a divergence; default 100.
     pub max_speed: f64,
+    /// In contact: `Some(tol)` steps by Dormand–Prince 5(4) with error control (relative tolerance
+    /// `tol`, absolute `tol` × (1e-3 rad, 1 rad/s, 1e-3 rad, 1 rad/s, 10 N·m) on `(q, q̇, θ, θ̇, τ_m)`),
+    /// starting from and never coarser than needed, with the contact start located to
+    /// `dt / contact_substeps`; `None` takes `contact_substeps` fixed RK4 sub-steps. Default
+    /// `Some(1e-7)` (classic: `None`).
+    pub contact_tolerance: Option<f64>,
     /// How the link accelerations are computed; default the articulated-body algorithm (classic:
     /// CRBA + RNEA + Cholesky). Both give the same `q̈` to 1e-10 (`tests/dynamics.rs`).
     pub forward_dynamics: ForwardDynamics,
@@ -51,6 +57,7 @@ impl Default for SimSettings {
             control_hz: 1000.0,
             record_hz: 1000.0,
             max_speed: 100.0,
+            contact_tolerance: Some(1e-7),
             forward_dynamics: ForwardDynamics::Aba,
         }
     }
@@ -65,6 +72,7 @@ impl SimSettings {
             dt: 5e-5,
             contact_substeps: 4,
             forward_dynamics: ForwardDynamics::CrbaCholesky,
+            contact_tolerance: None,
             ..Self::default()
         }
     }
@@ -216,6 +224,15 @@ impl SimSettings {
         positive("control_hz", self.control_hz)?;
         positive("record_hz", self.record_hz)?;
         positive("max_speed", self.max_speed)?;
+        if let Some(tol) = self.contact_tolerance
+            && !(tol.is_finite() && tol > 0.0 && tol < 1.0)
+        {
+            return Err(SimError::BadSetting {
+                setting: "contact_tolerance",
+                value: tol,
+                expected: "must be finite and in (0, 1)",
+            });
+        }
         if self.contact_substeps == 0 {
             return Err(SimError::BadSetting {
                 setting: "contact_substeps",

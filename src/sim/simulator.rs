@@ -28,6 +28,9 @@ struct Workspace {
     k: [DVector<f64>; 4],
     y0: DVector<f64>,
     ytmp: DVector<f64>,
+    /// Dormand–Prince stages and the error estimate.
+    kd: [DVector<f64>; 7],
+    err: DVector<f64>,
 }
 
 /// The blocks of the state vector `y = (q, q̇, θ, θ̇, τ_m)`, n values each.
@@ -87,6 +90,8 @@ pub struct Simulator {
     gap: Option<(f64, f64)>,
     peak_penetration: f64,
     peak_normal_force: f64,
+    /// The adaptive contact step to try next \[s\].
+    h_contact: f64,
     ws: Workspace,
     recording: Recording,
 }
@@ -142,6 +147,8 @@ impl Simulator {
             k: std::array::from_fn(|_| DVector::zeros(PARTS * n)),
             y0: DVector::zeros(PARTS * n),
             ytmp: DVector::zeros(PARTS * n),
+            kd: std::array::from_fn(|_| DVector::zeros(PARTS * n)),
+            err: DVector::zeros(PARTS * n),
         };
         let mut sim = Self {
             env,
@@ -159,6 +166,7 @@ impl Simulator {
             gap: None,
             peak_penetration: f64::NEG_INFINITY,
             peak_normal_force: 0.0,
+            h_contact: settings.dt / settings.contact_substeps as f64,
             ws,
             recording: Recording::new(n),
             robot,
@@ -275,21 +283,23 @@ impl Simulator {
         self.ws.prev_qd.copy_from(&self.ws.qd);
         // the first contact's start, located to the sub-step: (time, state before that sub-step)
         let mut first_touch: Option<f64> = None;
-        for k in 0..subs {
-            if fine && !self.in_contact && first_touch.is_none() && self.impact_time.is_none() {
-                // keep the state before this sub-step: it is q̇⁻ if the contact starts in it
-                self.ws.sub_q.copy_from(&part(&self.y, self.robot.model.nv(), Part::Q));
-                self.ws.sub_qd.copy_from(&part(&self.y, self.robot.model.nv(), Part::Qdot));
-            }
-            // far from the plate (not `fine`) the sphere cannot reach it within the step: no contact query
-            self.rk4(h, fine)?;
-            if fine && !self.in_contact && first_touch.is_none() && self.impact_time.is_none() {
-                let n = self.robot.model.nv();
-                self.ws.q.copy_from(&part(&self.y, n, Part::Q));
-                if self.penetration_at_ws_q() > 0.0 {
-                    first_touch = Some(t + (k + 1) as f64 * h);
-                    self.ws.prev_q.copy_from(&self.ws.sub_q);
-                    self.ws.prev_qd.copy_from(&self.ws.sub_qd);
+        match self.settings.contact_tolerance {
+            Some(tol) if fine => self.adaptive_contact_step(t, tol, &mut first_touch)?,
+            _ => {
+                for k in 0..subs {
+                    let locate = fine && !self.in_contact && self.impact_time.is_none();
+                    if locate && first_touch.is_none() {
+                        // keep the state before this sub-step: it is q̇⁻ if the contact starts in it
+                        self.keep_sub_start();
+                    }
+                    // far from the plate (not `fine`) the sphere cannot reach it within the step: no
+                    // contact query
+                    self.rk4(h, fine)?;
+                    if locate && first_touch.is_none() && self.penetration_of_y() > 0.0 {
+                        first_touch = Some(t + (k + 1) as f64 * h);
+                        self.ws.prev_q.copy_from(&self.ws.sub_q);
+                        self.ws.prev_qd.copy_from(&self.ws.sub_qd);
+                    }
                 }
             }
         }
@@ -318,8 +328,16 @@ impl Simulator {
         Ok(event)
     }
 
-    /// Penetration of the sphere at the positions in `ws.q` \[m\] (negative: the gap; −1 beyond 5 cm).
-    fn penetration_at_ws_q(&mut self) -> f64 {
+    fn keep_sub_start(&mut self) {
+        let n = self.robot.model.nv();
+        self.ws.sub_q.copy_from(&part(&self.y, n, Part::Q));
+        self.ws.sub_qd.copy_from(&part(&self.y, n, Part::Qdot));
+    }
+
+    /// Penetration of the sphere at the positions of `self.y` \[m\] (negative: the gap; −1 beyond 5 cm).
+    fn penetration_of_y(&mut self) -> f64 {
+        let n = self.robot.model.nv();
+        self.ws.q.copy_from(&part(&self.y, n, Part::Q));
         let ws = &mut self.ws;
         dynamics::kinematics::forward_kinematics_unchecked(&self.robot.model, &mut ws.data, &ws.q);
         let Some((centre, _)) = sphere_centre(&self.robot, &ws.data) else {
@@ -362,6 +380,155 @@ impl Simulator {
             penetration: c.penetration,
             normal_force: self.env.contact_law.normal_force(c.penetration, closing),
         }
+    }
+
+    /// One base step in (or near) contact by Dormand–Prince 5(4) with error control: steps of at most
+    /// the rest of the base step, each accepted when its scaled error is ≤ 1; the step that makes the
+    /// first contact is halved until it is no longer than `dt / contact_substeps`, so the contact start
+    /// is located as finely as the fixed scheme locates it.
+    fn adaptive_contact_step(
+        &mut self,
+        t: f64,
+        tol: f64,
+        first_touch: &mut Option<f64>,
+    ) -> Result<(), SimError> {
+        let dt = self.settings.dt;
+        let h_event = dt / self.settings.contact_substeps as f64;
+        let h_min = dt * 1e-7;
+        let mut done = 0.0;
+        while done < dt * (1.0 - 1e-12) {
+            let h = self.h_contact.min(dt - done);
+            let locate = !self.in_contact && self.impact_time.is_none() && first_touch.is_none();
+            if locate {
+                self.keep_sub_start();
+            }
+            let err = self.dopri5(h, tol)?;
+            if err <= 1.0 {
+                // accepted: self.y holds the new state
+                if locate && self.penetration_of_y() > 0.0 {
+                    if h > h_event * (1.0 + 1e-9) {
+                        // the contact starts inside a long step: undo it and retry with half the step
+                        self.y.copy_from(&self.ws.y0);
+                        self.h_contact = (h / 2.0).max(h_event);
+                        continue;
+                    }
+                    *first_touch = Some(t + done + h);
+                    self.ws.prev_q.copy_from(&self.ws.sub_q);
+                    self.ws.prev_qd.copy_from(&self.ws.sub_qd);
+                }
+                done += h;
+                let grow = if err > 0.0 { 0.9 * err.powf(-0.2) } else { 5.0 };
+                let next = h * grow.clamp(0.2, 5.0);
+                // keep the trial step when the last one was cut only by the end of the base step
+                self.h_contact = if h < self.h_contact {
+                    self.h_contact.max(next)
+                } else {
+                    next
+                };
+            } else {
+                self.y.copy_from(&self.ws.y0);
+                self.h_contact = h * (0.9 * err.powf(-0.2)).clamp(0.2, 1.0);
+                if self.h_contact < h_min {
+                    return Err(SimError::Diverged {
+                        time: t + done,
+                        quantity: "contact step".into(),
+                        value: self.h_contact,
+                        bound: h_min,
+                    });
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// One Dormand–Prince 5(4) step of `h` from `self.y` (kept in `ws.y0`), with the contact; writes
+    /// the 5th-order result into `self.y` and returns the scaled error norm (≤ 1: acceptable).
+    fn dopri5(&mut self, h: f64, tol: f64) -> Result<f64, SimError> {
+        const A: [[f64; 6]; 6] = [
+            [1.0 / 5.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+            [3.0 / 40.0, 9.0 / 40.0, 0.0, 0.0, 0.0, 0.0],
+            [44.0 / 45.0, -56.0 / 15.0, 32.0 / 9.0, 0.0, 0.0, 0.0],
+            [
+                19372.0 / 6561.0,
+                -25360.0 / 2187.0,
+                64448.0 / 6561.0,
+                -212.0 / 729.0,
+                0.0,
+                0.0,
+            ],
+            [
+                9017.0 / 3168.0,
+                -355.0 / 33.0,
+                46732.0 / 5247.0,
+                49.0 / 176.0,
+                -5103.0 / 18656.0,
+                0.0,
+            ],
+            [
+                35.0 / 384.0,
+                0.0,
+                500.0 / 1113.0,
+                125.0 / 192.0,
+                -2187.0 / 6784.0,
+                11.0 / 84.0,
+            ],
+        ];
+        // 5th-order weights minus the embedded 4th-order ones
+        const E: [f64; 7] = [
+            71.0 / 57600.0,
+            0.0,
+            -71.0 / 16695.0,
+            71.0 / 1920.0,
+            -17253.0 / 339200.0,
+            22.0 / 525.0,
+            -1.0 / 40.0,
+        ];
+        let mut kd = std::mem::replace(&mut self.ws.kd, std::array::from_fn(|_| DVector::zeros(0)));
+        let mut y0 = std::mem::take(&mut self.ws.y0);
+        let mut yt = std::mem::take(&mut self.ws.ytmp);
+        y0.copy_from(&self.y);
+        let mut stages = || -> Result<(), SimError> {
+            self.derivative(&y0, &mut kd[0], true)?;
+            for (s, row) in A.iter().enumerate() {
+                yt.copy_from(&y0);
+                for (j, a) in row.iter().enumerate().take(s + 1) {
+                    if *a != 0.0 {
+                        yt.axpy(h * a, &kd[j], 1.0);
+                    }
+                }
+                let (_, rest) = kd.split_at_mut(s + 1);
+                self.derivative(&yt, &mut rest[0], true)?;
+            }
+            Ok(())
+        };
+        let result = stages();
+        let mut norm = f64::INFINITY;
+        if result.is_ok() {
+            // the 5th-order solution is the last stage's argument (FSAL property): yt
+            let n = self.robot.model.nv();
+            let err = &mut self.ws.err;
+            err.fill(0.0);
+            for (j, e) in E.iter().enumerate() {
+                if *e != 0.0 {
+                    err.axpy(h * e, &kd[j], 1.0);
+                }
+            }
+            const SCALE: [f64; PARTS] = [1e-3, 1.0, 1e-3, 1.0, 10.0];
+            let mut sum = 0.0;
+            for (i, e) in err.iter().enumerate() {
+                let sc = tol * SCALE[i / n] + tol * y0[i].abs().max(yt[i].abs());
+                sum += (e / sc).powi(2);
+            }
+            norm = (sum / err.len() as f64).sqrt();
+            if !norm.is_finite() {
+                norm = f64::INFINITY;
+            }
+            self.y.copy_from(&yt);
+        }
+        self.ws.kd = kd;
+        self.ws.y0 = y0;
+        self.ws.ytmp = yt;
+        result.map(|()| norm)
     }
 
     fn rk4(&mut self, h: f64, contact: bool) -> Result<(), SimError> {
@@ -417,13 +584,14 @@ impl Simulator {
         dynamics::kinematics::forward_kinematics_unchecked(model, &mut ws.data, &ws.q);
         if contact
             && let Some(c) = end_effector_contact(
-            &self.robot,
-            &self.env.plate,
-            &ws.data,
-            &ws.qd,
-            0.0,
-            &mut ws.jac,
-        ) && c.penetration > 0.0
+                &self.robot,
+                &self.env.plate,
+                &ws.data,
+                &ws.qd,
+                0.0,
+                &mut ws.jac,
+            )
+            && c.penetration > 0.0
         {
             let vn = c.normal_velocity();
             let f_n = self.env.contact_law.normal_force(c.penetration, -vn);
