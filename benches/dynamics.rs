@@ -34,6 +34,9 @@ fn bench(c: &mut Criterion) {
             dynamics::forward_dynamics(model, &mut data, black_box(&q), &qd, &tau).unwrap()[0]
         })
     });
+    c.bench_function("aba", |b| {
+        b.iter(|| dynamics::aba(model, &mut data, black_box(&q), &qd, &tau).unwrap()[0])
+    });
 }
 
 criterion_group! {

@@ -57,7 +57,7 @@ fn scenario_qdot_minus_matches_table_iii_within_1_5_deg_s() {
             );
         }
     }
-    // measured 0.01 deg/s (the ante-impact state is taken at the start of the contact step)
+    // measured 0.002 deg/s (the ante-impact state is taken at the start of the contact sub-step)
     println!("largest |q̇⁻ - Table III| = {worst:.3} deg/s");
 }
 

@@ -34,7 +34,7 @@ fn rigid_simulator_conserves_j_n_qdot_plus_zero_at_impact() {
 
 /// Sec. III / Fig. 3: the rigid-joint robot with `M + B_θ` lands on the flexible robot's gross
 /// post-impact velocity; `M` and `M + B_ρ` do not. On `planar_rrr_30deg`, measured error norms (rigid
-/// q̇⁺ vs the flexible gross q̇⁺): `M` 6.4, `M + B_ρ` 3.6, `M + B_θ` 0.054 °/s.
+/// q̇⁺ vs the flexible gross q̇⁺): `M` 6.4, `M + B_ρ` 3.6, `M + B_θ` 0.052 °/s.
 #[test]
 fn rigid_theta_model_matches_the_flexible_gross_jump_on_the_planar_study() {
     let sc = assets::embedded_scenario("planar_rrr_30deg").unwrap();

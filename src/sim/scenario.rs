@@ -18,7 +18,8 @@
 //!                                  # or "joint_torque" with torque = [N·m per joint], duration = s
 //! approach_angle_deg = 30.0
 //! speed = 0.1
-//! [simulation]                     # optional: dt, contact_substeps, control_hz, record_hz, max_speed
+//! [simulation]                     # optional: dt, contact_substeps, contact_tolerance, control_hz,
+//!                                  # record_hz, max_speed, forward_dynamics ("aba" | "crba_cholesky")
 //! [joint_friction]                 # optional, link side: viscous = [...], coulomb = [...],
 //!                                  # coulomb_speed = 0.01; [joint_friction.sigmoid] phi1/phi2/phi3 (Gaz 2019)
 //! ```
