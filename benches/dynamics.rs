@@ -34,6 +34,12 @@ fn bench(c: &mut Criterion) {
             dynamics::forward_dynamics(model, &mut data, black_box(&q), &qd, &tau).unwrap()[0]
         })
     });
+    c.bench_function("forward_kinematics_placements", |b| {
+        b.iter(|| {
+            dynamics::forward_kinematics_placements(model, &mut data, black_box(&q)).unwrap();
+            data.body_pose[6].translation.x
+        })
+    });
     c.bench_function("aba", |b| {
         b.iter(|| dynamics::aba(model, &mut data, black_box(&q), &qd, &tau).unwrap()[0])
     });

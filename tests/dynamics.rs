@@ -44,6 +44,22 @@ fn crba_equals_rnea_columns() {
     }
 }
 
+/// The placements-only pass gives the same body poses as the full forward kinematics.
+#[test]
+fn placements_only_kinematics_equals_the_full_pass() {
+    let mut rng = Rng(3);
+    for robot in robots() {
+        let model = &robot.model;
+        let (mut a, mut b) = (Data::new(model), Data::new(model));
+        for _ in 0..20 {
+            let q = rng.q(model);
+            dynamics::forward_kinematics(model, &mut a, &q).unwrap();
+            dynamics::forward_kinematics_placements(model, &mut b, &q).unwrap();
+            assert_eq!(a.body_pose, b.body_pose);
+        }
+    }
+}
+
 /// ABA (O(n), no mass matrix) against CRBA + RNEA + Cholesky, at random states and torques.
 #[test]
 fn aba_equals_crba_cholesky_forward_dynamics() {

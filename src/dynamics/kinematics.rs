@@ -25,7 +25,26 @@ pub fn forward_kinematics(
     Ok(())
 }
 
+/// Placements only: the world pose of every body into `data.body_pose` (for [`frame_pose`]), without
+/// the motion subspaces and world inertias that CRBA, RNEA and ABA need (Pinocchio's
+/// `forwardKinematics` without velocities). `data`'s other buffers are left stale.
+pub fn forward_kinematics_placements(
+    model: &Model,
+    data: &mut Data,
+    q: &DVector<f64>,
+) -> Result<(), InputError> {
+    check_vector(model, "q", q)?;
+    kinematics_pass::<false>(model, data, q);
+    Ok(())
+}
+
 pub(crate) fn forward_kinematics_unchecked(model: &Model, data: &mut Data, q: &DVector<f64>) {
+    kinematics_pass::<true>(model, data, q);
+}
+
+/// One outward pass; `FULL` adds the motion subspaces and world inertias.
+#[inline(always)]
+fn kinematics_pass<const FULL: bool>(model: &Model, data: &mut Data, q: &DVector<f64>) {
     for (i, joint) in model.joints.iter().enumerate() {
         let (pr, pp) = match joint.parent {
             Some(p) => (
@@ -78,11 +97,13 @@ pub(crate) fn forward_kinematics_unchecked(model: &Model, data: &mut Data, q: &D
             Translation3::from(pos),
             Rotation3::from_matrix_unchecked(rot),
         );
-        data.motion_subspace[i] = s;
-        let b = &model.bodies[i];
-        let c = rot * b.com + pos;
-        data.inertia_world[i] =
-            SpatialInertia::from_com(b.mass, &c, &(rot * b.inertia * rot.transpose()));
+        if FULL {
+            data.motion_subspace[i] = s;
+            let b = &model.bodies[i];
+            let c = rot * b.com + pos;
+            data.inertia_world[i] =
+                SpatialInertia::from_com(b.mass, &c, &(rot * b.inertia * rot.transpose()));
+        }
     }
 }
 

@@ -7,7 +7,7 @@
 //!
 //! | file | algorithm |
 //! |---|---|
-//! | [`kinematics`] | forward kinematics of all bodies and frames |
+//! | [`kinematics`] | forward kinematics of all bodies and frames (full, or placements only) |
 //! | [`jacobian`] | frame and point Jacobians (world-aligned axes at the point) |
 //! | [`crba`](crba()) | composite-rigid-body mass matrix `M(q)` (Featherstone ch. 6) |
 //! | [`rnea`](rnea()) | recursive Newton–Euler inverse dynamics, bias `h(q, q̇)`, gravity `g(q)` (ch. 5) |
@@ -32,7 +32,7 @@ pub use data::Data;
 pub use energy::{kinetic_energy, potential_energy};
 pub use forward_dynamics::forward_dynamics;
 pub use jacobian::{frame_bias_acceleration, frame_jacobian, point_jacobian};
-pub use kinematics::{forward_kinematics, frame_pose};
+pub use kinematics::{forward_kinematics, forward_kinematics_placements, frame_pose};
 pub use rnea::{bias_forces, gravity_torques, rnea};
 
 use crate::model::Model;
