@@ -13,6 +13,16 @@ pub fn write_atomic(path: &Path, contents: &[u8]) -> std::io::Result<()> {
     let name = path.file_name().ok_or_else(|| {
         std::io::Error::new(std::io::ErrorKind::InvalidInput, "path has no file name")
     })?;
+    // only a regular file or a new path: never replace a directory, FIFO, device or symlink
+    match std::fs::symlink_metadata(path) {
+        Ok(m) if !m.file_type().is_file() => {
+            return Err(std::io::Error::new(
+                std::io::ErrorKind::InvalidInput,
+                "exists and is not a regular file (a directory, FIFO, device or symlink); refusing to replace it",
+            ));
+        }
+        _ => {}
+    }
     let tmp = dir.join(format!(
         ".{}.tmp{}",
         name.to_string_lossy(),

@@ -203,6 +203,75 @@ fn a_failed_stdout_write_is_an_error_not_a_panic() {
     drop(child.stdout.take());
     let out = child.wait_with_output().unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(2), "{err}");
-    assert!(err.contains("stdout"), "{err}");
+    // a closed pipe is the reader's choice (`| head`): quiet, exit 0 (issue 14, class 1)
+    assert_eq!(out.status.code(), Some(0), "{err}");
+    assert!(err.is_empty(), "{err}");
+}
+
+/// Regression (issue 14, class 12): `--mu -0.5` was a clap error ("unexpected argument '-0'"); negative
+/// numbers now parse and the value is then checked, with one line naming it.
+#[test]
+fn negative_numbers_parse_and_are_then_checked() {
+    let (code, out, err) = cli(
+        &[
+            "campaign",
+            "--types",
+            "1",
+            "--reps",
+            "1",
+            "--plate-mu",
+            "-0.5",
+        ],
+        None,
+    );
+    assert_eq!(code, 2, "{out} {err}");
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(err.contains("plate_mu") && err.contains("-0.5"), "{err}");
+    assert!(!err.contains("unexpected argument"), "{err}");
+}
+
+/// Issue 14: an internal error (a panic) prints one line with "internal error" and where to report it,
+/// exits with 70, and shows no backtrace unless RUST_BACKTRACE asks.
+#[test]
+fn an_internal_error_is_one_line_and_exit_70() {
+    let out = Command::new(env!("CARGO_BIN_EXE_impact-map"))
+        .args(["model", "--q", "0,0,0,-1.571,0,1.571,0.785"])
+        .env("IMPACT_MAP_TEST_INTERNAL_ERROR", "1")
+        .env_remove("RUST_BACKTRACE")
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(70), "{err}");
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(
+        err.contains("internal error") && err.contains("report"),
+        "{err}"
+    );
+}
+
+/// Regression (issue 14, class 10): `--out` replaced whatever was at the path (a FIFO became a regular
+/// file). Now only a regular file or a new path is written.
+#[test]
+fn out_refuses_a_directory_or_a_fifo() {
+    let dir = std::env::temp_dir().join(format!("impact_map_out_dir_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let d = dir.to_string_lossy().into_owned();
+    let (code, _, err) = cli(&["simulate", "planar_rrr_30deg", "--out", &d], None);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("not a regular file"), "{err}");
+    assert!(dir.is_dir(), "the directory is still there");
+    let fifo = dir.join("fifo");
+    let made = Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .is_ok_and(|s| s.success());
+    if made {
+        let f = fifo.to_string_lossy().into_owned();
+        let (code, _, err) = cli(&["simulate", "planar_rrr_30deg", "--out", &f], None);
+        assert_eq!(code, 2, "{err}");
+        assert!(err.contains("not a regular file"), "{err}");
+        let ft = std::fs::symlink_metadata(&fifo).unwrap().file_type();
+        assert!(!ft.is_file(), "the FIFO was not replaced by a regular file");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -13,6 +13,11 @@ fn write_atomic_replaces_the_file_and_leaves_no_temporary() {
     let entries: Vec<_> = std::fs::read_dir(&dir).unwrap().collect();
     assert_eq!(entries.len(), 1, "only the target file remains");
     assert!(write_atomic(&dir.join("missing_dir/out.csv"), b"x").is_err());
+    // never over a directory (issue 14: only a regular file or a new path)
+    std::fs::create_dir_all(dir.join("sub")).unwrap();
+    assert!(write_atomic(&dir.join("sub"), b"x").is_err());
+    assert!(dir.join("sub").is_dir());
+    std::fs::remove_dir_all(dir.join("sub")).unwrap();
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

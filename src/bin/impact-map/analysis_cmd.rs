@@ -11,6 +11,7 @@ use std::process::ExitCode;
 
 /// Arguments of `impact-map analyze`.
 #[derive(clap::Args)]
+#[command(allow_negative_numbers = true)]
 pub struct AnalyzeArgs {
     /// Recording (CSV with columns t, q1..qn, optional dq1..dqn, tau1..taun).
     recording: PathBuf,
@@ -33,6 +34,7 @@ pub struct AnalyzeArgs {
 
 /// Arguments of `impact-map campaign`.
 #[derive(clap::Args)]
+#[command(allow_negative_numbers = true)]
 pub struct CampaignArgs {
     /// Experiment types of Table II, e.g. 1-10 or 1,4,9.
     #[arg(long, default_value = "1-10")]

@@ -3,12 +3,19 @@
 //! Every command prints JSON (or a table) on stdout; on bad input it prints one line on stderr and
 //! exits with code 2.
 
-/// `println!` that hands a failed write (a closed pipe, a full disk) back to the command as an error
-/// instead of panicking: the command then ends with one line on stderr and exit code 2.
+/// `println!` that never panics: a closed pipe (`impact-map ... | head`) ends the command quietly with
+/// exit code 0 (the Unix convention); any other failed write (a full disk) is handed back to the command
+/// as an error, which then ends with one line on stderr and exit code 2.
 macro_rules! out {
     ($($arg:tt)*) => {{
         use std::io::Write as _;
-        writeln!(std::io::stdout().lock(), $($arg)*).map_err(|e| format!("stdout: {e}"))?
+        match writeln!(std::io::stdout().lock(), $($arg)*) {
+            Ok(()) => {}
+            Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => {
+                return Ok(std::process::ExitCode::SUCCESS)
+            }
+            Err(e) => return Err(format!("stdout: {e}")),
+        }
     }};
 }
 
@@ -59,8 +66,44 @@ enum Command {
     Rapier(rapier_cmd::RapierArgs),
 }
 
+/// Where to report an internal error.
+const REPORT_URL: &str = "https://github.com/impact-map/impact-map/issues";
+
+/// Exit code of an internal error (BSD `EX_SOFTWARE`).
+const EXIT_INTERNAL: u8 = 70;
+
 fn main() -> ExitCode {
+    // an internal bug prints one line (a backtrace only when RUST_BACKTRACE asks) and exits with 70
+    let wants_backtrace = std::env::var_os("RUST_BACKTRACE").is_some_and(|v| v != "0");
+    if !wants_backtrace {
+        std::panic::set_hook(Box::new(|info| {
+            let msg = info
+                .payload()
+                .downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| info.payload().downcast_ref::<String>().cloned())
+                .unwrap_or_else(|| "unknown panic".into());
+            let at = info
+                .location()
+                .map(|l| format!(" at {}:{}", l.file(), l.line()))
+                .unwrap_or_default();
+            eprintln!(
+                "impact-map: internal error: {msg}{at}; please report it with the command line at {REPORT_URL}"
+            );
+        }));
+    }
+    match std::panic::catch_unwind(run) {
+        Ok(code) => code,
+        Err(_) => ExitCode::from(EXIT_INTERNAL),
+    }
+}
+
+fn run() -> ExitCode {
     let cli = Cli::parse();
+    if std::env::var_os("IMPACT_MAP_TEST_INTERNAL_ERROR").is_some() {
+        // a deliberate internal error, for the test of the panic hook only
+        panic!("deliberate internal error (IMPACT_MAP_TEST_INTERNAL_ERROR is set)");
+    }
     let result = match cli.command {
         Command::Model(a) => model_cmd::run(&a),
         Command::Predict(a) => predict_cmd::run(&a),

@@ -9,6 +9,7 @@ use std::process::ExitCode;
 
 /// Arguments of `impact-map model`.
 #[derive(clap::Args)]
+#[command(allow_negative_numbers = true)]
 pub struct Args {
     /// Robot file (TOML); default: the embedded Panda (assets/panda.toml).
     #[arg(long)]

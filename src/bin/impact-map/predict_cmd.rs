@@ -13,6 +13,7 @@ use std::process::ExitCode;
 
 /// Arguments of `impact-map predict`.
 #[derive(clap::Args)]
+#[command(allow_negative_numbers = true)]
 pub struct Args {
     /// Robot file (TOML); default: the embedded Panda.
     #[arg(long)]

@@ -8,6 +8,7 @@ use std::process::ExitCode;
 
 /// Arguments of `impact-map rapier`.
 #[derive(clap::Args)]
+#[command(allow_negative_numbers = true)]
 pub struct RapierArgs {
     /// Scenario file or embedded scenario name; default the embedded panda_type01.
     #[arg(default_value = "panda_type01")]

@@ -10,6 +10,7 @@ use std::time::{Duration, Instant};
 
 /// Arguments of `impact-map simulate`.
 #[derive(clap::Args)]
+#[command(allow_negative_numbers = true)]
 pub struct SimArgs {
     /// Scenario file (TOML), or the name of an embedded scenario (e.g. planar_rrr_30deg).
     scenario: String,
@@ -27,6 +28,7 @@ pub struct SimArgs {
 
 /// Arguments of `impact-map sweep`.
 #[derive(clap::Args)]
+#[command(allow_negative_numbers = true)]
 pub struct SweepArgs {
     /// Study: `planar_rrr` (the embedded planar_rrr_30deg scenario re-aimed), or a line_approach scenario file.
     study: String,
