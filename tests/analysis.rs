@@ -253,6 +253,14 @@ fn csv_reader_checks_rows_and_columns() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("row 10") && e.contains("'q1'"), "{e}");
+    // regression (issue 14, class 13): a duplicate `q1` column was accepted and one of them shadowed
+    let dup = "t,q1,q1\n0,1,2\n";
+    match JointRecording::from_csv_str(dup, Path::new("r.csv")) {
+        Err(RecordingError::DuplicateColumn {
+            column, position, ..
+        }) => assert_eq!((column.as_str(), position), ("q1", 3)),
+        other => panic!("{other:?}"),
+    }
 }
 
 /// Simulate planar_rrr_30deg, analyse its recording as a robot log: `M + B_θ` has the smallest error.

@@ -208,6 +208,23 @@ fn a_failed_stdout_write_is_an_error_not_a_panic() {
     assert!(err.is_empty(), "{err}");
 }
 
+/// Regression (issue 14, class 13): a case key "Mu" was ignored and the default μ used; an unknown key
+/// now fails that case, naming the key.
+#[test]
+fn a_case_with_an_unknown_key_fails_naming_it() {
+    let (code, out, err) = cli(
+        &["predict", "--cases", "-"],
+        Some(
+            r#"[{"q": [0, 0, 0, -1.571, 0, 1.571, 0.785], "qdot": [0, 0.3, 0, 0.3, 0, 0, 0], "Mu": 0.5}]"#,
+        ),
+    );
+    assert!(code == 0 || code == 2, "{err}");
+    assert!(
+        out.contains("unknown key") && out.contains("Mu"),
+        "{out} {err}"
+    );
+}
+
 /// Regression (issue 14, class 12): `--mu -0.5` was a clap error ("unexpected argument '-0'"); negative
 /// numbers now parse and the value is then checked, with one line naming it.
 #[test]

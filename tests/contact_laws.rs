@@ -90,3 +90,41 @@ fn regularized_coulomb_opposes_slip_and_saturates() {
     let small = f.force(100.0, &Vector3::new(1e-6, 0.0, 0.0));
     assert!((small.x + 30.0 * 1e-3).abs() < 1e-6);
 }
+
+/// Regression (issue 14, class 14): `exponent = 1e308` passed the check (finite, ≥ 1), made `δ^η` underflow
+/// to 0 N and let the sphere pass through the plate; the exponent must lie in [1, 3].
+#[test]
+fn contact_exponent_of_1e308_is_refused() {
+    let law = HuntCrossley {
+        exponent: 1e308,
+        ..HuntCrossley::default()
+    };
+    let e = law.validate().unwrap_err();
+    assert!(e.to_string().contains("exponent"), "{e}");
+    for ok in [1.0, 1.5, 3.0] {
+        assert!(
+            HuntCrossley {
+                exponent: ok,
+                ..HuntCrossley::default()
+            }
+            .validate()
+            .is_ok()
+        );
+    }
+    let text = impact_map::assets::embedded("scenarios/planar_rrr_30deg.toml")
+        .unwrap()
+        .replace(
+            "[controller]",
+            "[contact]\nexponent = 1e308\n\n[controller]",
+        );
+    let err =
+        impact_map::sim::Scenario::from_toml_str(&text, std::path::Path::new("s.toml"), |_| {
+            impact_map::assets::planar_rrr()
+        })
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.starts_with("s.toml") && err.contains("exponent"),
+        "{err}"
+    );
+}

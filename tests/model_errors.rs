@@ -184,6 +184,24 @@ fn zero_axis_inverted_limits_duplicates_two_parents() {
     assert!(matches!(load(&text), Err(ModelError::TwoParents { link, .. }) if link == "l1"));
 }
 
+/// Regression (issue 14, class 7): the axis `1e308 1e308 0` overflowed when normalised (its norm is
+/// infinite), passed the zero-axis check and gave `M` a zero row. It is the unit axis (1, 1, 0)/√2.
+#[test]
+fn huge_finite_axis_normalises_without_overflow() {
+    let text = GOOD.replace(r#"<axis xyz="0 1 0"/>"#, r#"<axis xyz="1e308 1e308 0"/>"#);
+    let model = load(&text).unwrap();
+    let a = model.joints().iter().find(|j| j.name == "j2").unwrap().axis;
+    let s = std::f64::consts::FRAC_1_SQRT_2;
+    assert!(
+        (a.x - s).abs() < 1e-15 && (a.y - s).abs() < 1e-15 && a.z == 0.0,
+        "{a:?}"
+    );
+    let mut data = impact_map::dynamics::Data::new(&model);
+    let q = nalgebra::DVector::zeros(model.nv());
+    let m = impact_map::dynamics::crba(&model, &mut data, &q).unwrap();
+    assert!((0..model.nv()).all(|i| m[(i, i)] > 0.0), "no zero row: {m}");
+}
+
 #[test]
 fn error_messages_name_the_file() {
     let text = GOOD.replace(r#"<mass value="0.5"/>"#, r#"<mass value="0"/>"#);

@@ -33,6 +33,16 @@ pub struct JointRecording {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]
 pub enum RecordingError {
+    /// A column name appears twice in the header.
+    #[error("{file}: header: column '{column}' appears twice (again as column {position})")]
+    DuplicateColumn {
+        /// The file.
+        file: PathBuf,
+        /// The repeated name.
+        column: String,
+        /// 1-based position of its second occurrence.
+        position: usize,
+    },
     /// The file could not be read.
     #[error("{file}: cannot read: {message}")]
     Io {
@@ -160,6 +170,18 @@ impl JointRecording {
             .collect();
         let col = |name: &str| header.iter().position(|h| h == name);
         let found = header.join(",");
+        // a repeated column (two `q1`) would silently shadow one of them
+        if let Some((k, dup)) = header
+            .iter()
+            .enumerate()
+            .find(|(k, h)| header[..*k].contains(h))
+        {
+            return Err(RecordingError::DuplicateColumn {
+                file: f(),
+                column: dup.clone(),
+                position: k + 1,
+            });
+        }
         let t_col = col("t").ok_or_else(|| RecordingError::MissingColumn {
             file: f(),
             column: "t".into(),

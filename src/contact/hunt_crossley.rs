@@ -19,7 +19,7 @@ pub struct HuntCrossley {
     pub stiffness: f64,
     /// Damping factor `d_c` [N·s/m^(η+1)]; default 3.2e12 (Table I).
     pub damping: f64,
-    /// Hertz exponent `η` [-]; default 1.5 (Table I; 3/2 for a sphere on a plane).
+    /// Hertz exponent `η` [-] in [1, 3]; default 1.5 (Table I; 3/2 for a sphere on a plane).
     pub exponent: f64,
 }
 
@@ -72,8 +72,14 @@ impl HuntCrossley {
                 "must be finite and >= 0 [N s/m^(eta+1)]",
             );
         }
-        if !(self.exponent.is_finite() && self.exponent >= 1.0) {
-            return bad("exponent eta", self.exponent, "must be finite and >= 1");
+        // η beyond 3 has no physical use and makes δ^η underflow to 0 N for micrometre penetrations
+        // (regression: η = 1e308 let the sphere pass through the plate)
+        if !(self.exponent.is_finite() && (1.0..=3.0).contains(&self.exponent)) {
+            return bad(
+                "exponent eta",
+                self.exponent,
+                "must be in [1, 3] (1.5: Hertz, a sphere on a plane)",
+            );
         }
         Ok(())
     }

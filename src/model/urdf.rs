@@ -158,7 +158,8 @@ impl Builder {
                     });
                 }
                 let a = Vector3::new(j.axis.xyz[0], j.axis.xyz[1], j.axis.xyz[2]);
-                if a.norm() < 1e-12 {
+                // the largest component, not the norm: |(1e308, 1e308, 0)| overflows to infinity
+                if a.amax() < 1e-12 {
                     return Err(ModelError::ZeroAxis {
                         file: file.clone(),
                         joint: j.name.clone(),
@@ -230,11 +231,7 @@ impl Builder {
                         kind,
                         parent,
                         origin,
-                        axis: Unit::new_normalize(Vector3::new(
-                            j.axis.xyz[0],
-                            j.axis.xyz[1],
-                            j.axis.xyz[2],
-                        )),
+                        axis: unit_axis(&j.axis.xyz[..]),
                         limits: JointLimits {
                             lower,
                             upper,
@@ -487,4 +484,12 @@ fn material_color(robot: &urdf_rs::Robot, v: &urdf_rs::Visual) -> Option<[f64; 4
         .color
         .as_ref()
         .map(|c| c.rgba.0)
+}
+
+/// The unit vector along a URDF axis, scaled by its largest component first so that huge finite
+/// components (`1e308 1e308 0`) do not overflow the norm (regression: that axis normalised to zero and
+/// gave `M` a zero row). The caller has checked that the largest component is ≥ 1e-12.
+fn unit_axis(xyz: &[f64]) -> Unit<Vector3<f64>> {
+    let a = Vector3::new(xyz[0], xyz[1], xyz[2]);
+    Unit::new_normalize(a / a.amax())
 }

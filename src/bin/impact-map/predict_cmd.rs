@@ -125,8 +125,15 @@ fn one_case(
     case: &Value,
     base: &PredictorSettings,
 ) -> Result<Value, String> {
-    if !case.is_object() {
+    let Some(obj) = case.as_object() else {
         return Err("a case must be an object".into());
+    };
+    // an unknown key (a typo such as "Mu") would otherwise be ignored and the default used
+    const KEYS: [&str; 4] = ["q", "qdot", "mu", "normal"];
+    if let Some(k) = obj.keys().find(|k| !KEYS.contains(&k.as_str())) {
+        return Err(format!(
+            "unknown key \"{k}\" (a case has \"q\", \"qdot\", \"mu\", \"normal\")"
+        ));
     }
     let n = robot.model.nv();
     let q = numbers(case, "q", n)?.ok_or("missing \"q\"")?;
