@@ -292,3 +292,68 @@ fn out_refuses_a_directory_or_a_fifo() {
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// Regression (issue 14, class 4): runs that would take days hung with no output. A run longer than
+/// `[simulation] max_steps` base steps (default 1e7) is refused up front, with one line naming the bound.
+#[test]
+fn runs_longer_than_max_steps_are_refused_up_front() {
+    let base = impact_map::assets::embedded("scenarios/planar_rrr_30deg.toml").unwrap();
+    let dir = std::env::temp_dir().join(format!("impact_map_long_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(
+        dir.join("planar_rrr.toml"),
+        impact_map::assets::PLANAR_RRR_TOML,
+    )
+    .unwrap();
+    std::fs::write(
+        dir.join("planar_rrr.urdf"),
+        impact_map::assets::PLANAR_RRR_URDF,
+    )
+    .unwrap();
+    let cases = [
+        (
+            "duration",
+            base.replace("duration = 0.45", "duration = 1e12"),
+        ),
+        ("dt", format!("{base}\n[simulation]\ndt = 1e-12\n")),
+        (
+            "contact_substeps",
+            format!("{base}\n[simulation]\ncontact_substeps = 100000000\n"),
+        ),
+    ];
+    for (what, text) in cases {
+        assert_ne!(text, base, "{what}: the edit applied");
+        std::fs::create_dir_all(dir.join("scenarios")).unwrap();
+        let path = dir.join("scenarios").join(format!("long_{what}.toml"));
+        std::fs::write(&path, text).unwrap();
+        let t0 = std::time::Instant::now();
+        let (code, _, err) = cli(&["simulate", &path.to_string_lossy()], None);
+        assert_eq!(code, 2, "{what}: {err}");
+        assert_eq!(err.lines().count(), 1, "{what}: {err}");
+        assert!(
+            err.contains("max_steps") || err.contains("contact_substeps"),
+            "{what}: {err}"
+        );
+        assert!(t0.elapsed().as_secs() < 5, "{what}: refused up front");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+    // the Rapier world: --duration 1e12
+    let (code, _, err) = cli(&["rapier", "planar_rrr_30deg", "--duration", "1e12"], None);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("max_steps"), "{err}");
+    // the sweep: a speed of 1e-300 gives a row with the error instead of a hang (a failed row: exit 2)
+    let (code, out, err) = cli(
+        &[
+            "sweep",
+            "planar_rrr",
+            "--angles",
+            "30",
+            "--speeds",
+            "1e-300",
+            "--json",
+        ],
+        None,
+    );
+    assert_eq!(code, 2, "a failed row exits 2: {err}");
+    assert!(out.contains("max_steps"), "{out}");
+}

@@ -515,4 +515,7 @@ impl BaseStepper for RapierWorld {
     fn finish_run(&mut self) {
         self.record_sample();
     }
+    fn max_steps(&self) -> u64 {
+        self.rates.max_steps
+    }
 }

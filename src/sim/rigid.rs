@@ -271,7 +271,16 @@ impl RigidSimulator {
                 expected: "must be finite",
             });
         }
-        let steps = (t_end / self.settings.dt - 1e-9).ceil().max(0.0) as u64;
+        let steps_f = (t_end / self.settings.dt - 1e-9).ceil().max(0.0);
+        if steps_f - self.step as f64 > self.settings.max_steps as f64 {
+            return Err(SimError::TooManySteps {
+                t_end,
+                steps: steps_f - self.step as f64,
+                step_s: self.settings.dt,
+                max_steps: self.settings.max_steps,
+            });
+        }
+        let steps = steps_f as u64;
         while self.step < steps {
             if self.step.is_multiple_of(self.record_every) {
                 self.samples

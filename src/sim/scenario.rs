@@ -262,6 +262,16 @@ impl Scenario {
         if !(sf.duration.is_finite() && sf.duration > 0.0) {
             return Err(bad(format!("duration = {} must be > 0 s", sf.duration)));
         }
+        sf.simulation
+            .validate()
+            .map_err(|e| bad(format!("[simulation]: {e}")))?;
+        let steps = sf.duration / sf.simulation.dt;
+        if steps > sf.simulation.max_steps as f64 {
+            return Err(bad(format!(
+                "duration = {} s takes {steps:.3e} base steps of {} s, more than [simulation] max_steps = {}",
+                sf.duration, sf.simulation.dt, sf.simulation.max_steps
+            )));
+        }
         let p = &sf.plate;
         if p.size.iter().any(|s| !(s.is_finite() && *s > 0.0))
             || p.centre.iter().chain(&p.rpy).any(|x| !x.is_finite())

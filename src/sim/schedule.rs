@@ -100,6 +100,8 @@ pub trait BaseStepper {
     fn base_step(&mut self) -> Result<Option<Stop>, Self::Error>;
     /// Called once when a run reaches its end time (the simulators record a final sample).
     fn finish_run(&mut self);
+    /// The most base steps one call may take ([`SimSettings::max_steps`](super::SimSettings::max_steps)).
+    fn max_steps(&self) -> u64;
 }
 
 /// Advance until `t_end` \[s\] or until a contact starts or ends, whichever is first. `t_end` must be
@@ -113,7 +115,18 @@ pub fn advance<S: BaseStepper>(sim: &mut S, t_end: f64) -> Result<Stop, S::Error
         }
         .into());
     }
-    let end_step = (t_end / sim.base_period() - 1e-9).ceil().max(0.0) as u64;
+    let steps = (t_end / sim.base_period() - 1e-9).ceil().max(0.0);
+    let todo = steps - sim.steps_taken() as f64;
+    if todo > sim.max_steps() as f64 {
+        return Err(SimError::TooManySteps {
+            t_end,
+            steps: todo,
+            step_s: sim.base_period(),
+            max_steps: sim.max_steps(),
+        }
+        .into());
+    }
+    let end_step = steps as u64;
     while sim.steps_taken() < end_step {
         if let Some(stop) = sim.base_step()? {
             return Ok(stop);

@@ -33,6 +33,10 @@ pub struct SimSettings {
     /// `dt / contact_substeps`; `None` takes `contact_substeps` fixed RK4 sub-steps. Default
     /// `Some(1e-7)` (classic: `None`).
     pub contact_tolerance: Option<f64>,
+    /// The most base steps one `run`/`advance` call may take \[-\]; a longer run is refused up front
+    /// (a duration of 1e12 s or a step of 1e-12 s would otherwise run for days). Default 10 000 000
+    /// (2 500 s simulated at the default step, about 70 s of compute in free flight).
+    pub max_steps: u64,
     /// How the link accelerations are computed; default the articulated-body algorithm (classic:
     /// CRBA + RNEA + Cholesky). Both give the same `q̈` to 1e-10 (`tests/dynamics.rs`).
     pub forward_dynamics: ForwardDynamics,
@@ -58,6 +62,7 @@ impl Default for SimSettings {
             record_hz: 1000.0,
             max_speed: 100.0,
             contact_tolerance: Some(1e-7),
+            max_steps: DEFAULT_MAX_STEPS,
             forward_dynamics: ForwardDynamics::Aba,
         }
     }
@@ -77,6 +82,11 @@ impl SimSettings {
         }
     }
 }
+
+/// Default [`SimSettings::max_steps`].
+pub const DEFAULT_MAX_STEPS: u64 = 10_000_000;
+/// The most contact sub-steps per base step [`SimSettings::validate`] accepts.
+pub const MAX_CONTACT_SUBSTEPS: usize = 10_000;
 
 /// What the robot hits.
 #[derive(Clone, Debug, PartialEq)]
@@ -154,6 +164,20 @@ pub enum SimError {
         first_joint: String,
         /// Its rate \[Hz\].
         first_hz: f64,
+    },
+    /// A run longer than [`SimSettings::max_steps`] base steps, refused before it starts.
+    #[error(
+        "a run to t = {t_end:.3e} s takes {steps:.3e} base steps of {step_s} s, more than max_steps = {max_steps} ([simulation] max_steps raises the bound)"
+    )]
+    TooManySteps {
+        /// The requested end time \[s\].
+        t_end: f64,
+        /// Base steps it would take.
+        steps: f64,
+        /// The base step \[s\].
+        step_s: f64,
+        /// The bound.
+        max_steps: u64,
     },
     /// A setting out of range.
     #[error("simulation settings: {setting} = {value} {expected}")]
@@ -233,9 +257,16 @@ impl SimSettings {
                 expected: "must be finite and in (0, 1)",
             });
         }
-        if self.contact_substeps == 0 {
+        if self.contact_substeps == 0 || self.contact_substeps > MAX_CONTACT_SUBSTEPS {
             return Err(SimError::BadSetting {
                 setting: "contact_substeps",
+                value: self.contact_substeps as f64,
+                expected: "must be in 1..=10000",
+            });
+        }
+        if self.max_steps == 0 {
+            return Err(SimError::BadSetting {
+                setting: "max_steps",
                 value: 0.0,
                 expected: "must be >= 1",
             });

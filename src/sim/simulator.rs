@@ -710,6 +710,9 @@ impl BaseStepper for Simulator {
     fn finish_run(&mut self) {
         self.record_sample();
     }
+    fn max_steps(&self) -> u64 {
+        self.settings.max_steps
+    }
 }
 
 impl Workspace {
