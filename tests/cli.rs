@@ -337,10 +337,13 @@ fn runs_longer_than_max_steps_are_refused_up_front() {
         assert!(t0.elapsed().as_secs() < 5, "{what}: refused up front");
     }
     std::fs::remove_dir_all(&dir).unwrap();
-    // the Rapier world: --duration 1e12
-    let (code, _, err) = cli(&["rapier", "planar_rrr_30deg", "--duration", "1e12"], None);
-    assert_eq!(code, 2, "{err}");
-    assert!(err.contains("max_steps"), "{err}");
+    // the Rapier world (feature `rapier`): --duration 1e12
+    #[cfg(feature = "rapier")]
+    {
+        let (code, _, err) = cli(&["rapier", "planar_rrr_30deg", "--duration", "1e12"], None);
+        assert_eq!(code, 2, "{err}");
+        assert!(err.contains("max_steps"), "{err}");
+    }
     // the sweep: a speed of 1e-300 gives a row with the error instead of a hang (a failed row: exit 2)
     let (code, out, err) = cli(
         &[
