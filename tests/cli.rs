@@ -360,3 +360,65 @@ fn runs_longer_than_max_steps_are_refused_up_front() {
     assert_eq!(code, 2, "a failed row exits 2: {err}");
     assert!(out.contains("max_steps"), "{out}");
 }
+
+/// Regression (issue 14, class 11): a scenario ending 3 ms after the contact fitted the "100 ms" gross
+/// velocity over 3 ms and reported 28.8 % with exit 0. The window cut short is now one line and exit 2.
+#[test]
+fn a_fit_window_cut_short_is_an_error() {
+    let base = impact_map::assets::embedded("scenarios/planar_rrr_30deg.toml").unwrap();
+    let dir = std::env::temp_dir().join(format!("impact_map_short_{}", std::process::id()));
+    std::fs::create_dir_all(dir.join("scenarios")).unwrap();
+    std::fs::write(
+        dir.join("planar_rrr.toml"),
+        impact_map::assets::PLANAR_RRR_TOML,
+    )
+    .unwrap();
+    std::fs::write(
+        dir.join("planar_rrr.urdf"),
+        impact_map::assets::PLANAR_RRR_URDF,
+    )
+    .unwrap();
+    // the contact starts at 0.292 s
+    let path = dir.join("scenarios").join("short.toml");
+    std::fs::write(&path, base.replace("duration = 0.45", "duration = 0.295")).unwrap();
+    for json in [false, true] {
+        let mut args = vec!["simulate", path.to_str().unwrap()];
+        if json {
+            args.push("--json");
+        }
+        let (code, out, err) = cli(&args, None);
+        assert_eq!(code, 2, "{out} {err}");
+        assert_eq!(err.lines().count(), 1, "{err}");
+        assert!(
+            err.contains("fit window") && err.contains("ms after the impact"),
+            "{err}"
+        );
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// Regression (issue 14, class 6): `model --qdot 1e308,...` printed JSON nulls with exit 0. A quantity
+/// that overflows is one line naming it, exit 2; the predictor refuses a non-finite q̇⁺ the same way.
+#[test]
+fn overflowing_results_are_errors_not_nulls() {
+    let (code, out, err) = cli(
+        &[
+            "model",
+            "--q",
+            "0,0,0,-1.571,0,1.571,0.785",
+            "--qdot",
+            "1e308,0,0,0,0,0,0",
+        ],
+        None,
+    );
+    assert_eq!(code, 2, "{out} {err}");
+    assert!(!out.contains("null"), "{out}");
+    assert!(err.contains("bias_torque is not finite"), "{err}");
+    let (_, out, err) = cli(
+        &["predict", "--cases", "-"],
+        Some(
+            r#"[{"q": [0, 0, 0, -1.571, 0, 1.571, 0.785], "qdot": [1e308, 1e308, 0, 1e308, 0, 1e308, 0]}]"#,
+        ),
+    );
+    assert!(!out.contains("null"), "{out} {err}");
+}

@@ -42,6 +42,16 @@ pub enum FitError {
     /// The QR factor is rank-deficient (repeated time stamps).
     #[error("the fit is rank deficient (repeated time stamps?)")]
     RankDeficient,
+    /// The recording ends before the fit window does.
+    #[error(
+        "the recording ends {have_ms:.1} ms after the impact, before the {need_ms:.0} ms fit window ends (simulate or record longer)"
+    )]
+    WindowCutShort {
+        /// Recorded time after the impact \[ms\].
+        have_ms: f64,
+        /// The fit window \[ms\].
+        need_ms: f64,
+    },
 }
 
 impl PolynomialFit {

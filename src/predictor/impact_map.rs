@@ -23,7 +23,7 @@ use super::{
 };
 use crate::contact::{point_velocity, sphere_centre_at};
 use crate::dynamics::{
-    check_vector, cholesky, crba::crba_after_kinematics, frame_pose,
+    InputError, check_vector, cholesky, crba::crba_after_kinematics, frame_pose,
     kinematics::forward_kinematics_unchecked, point_jacobian,
 };
 use crate::model::Model;
@@ -163,6 +163,16 @@ pub fn predict<'a>(
                 slide_against_post_impact_slip(data, &w, qdot_minus, &ante, hint, settings)?;
             }
         }
+    }
+    // an overflow (a huge q̇⁻ or model value) is an error naming the quantity, never NaN/inf
+    let p = &data.prediction;
+    if !(p.qdot_plus.iter().all(|x| x.is_finite())
+        && p.impulse_normal.is_finite()
+        && p.impulse_tangential.iter().all(|x| x.is_finite()))
+    {
+        return Err(PredictError::Input(InputError::NonFiniteResult {
+            what: "qdot_plus or the impulses",
+        }));
     }
     Ok(&data.prediction)
 }

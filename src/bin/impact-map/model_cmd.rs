@@ -43,6 +43,9 @@ pub fn run(a: &Args) -> Result<ExitCode, String> {
     let pose = dynamics::frame_pose(model, &data, frame);
     let jac: DMatrix<f64> = dynamics::frame_jacobian(model, &mut data, frame).clone();
     let jlin = jac.rows(0, 3).into_owned();
+    finite("mass_matrix", m.iter())?;
+    finite("gravity_torque", g.iter())?;
+    finite("contact jacobian_linear", jlin.iter())?;
     let mut out = json!({
         "robot": robot.name,
         "joints": model.joint_names(),
@@ -62,6 +65,8 @@ pub fn run(a: &Args) -> Result<ExitCode, String> {
             .map_err(|e| e.to_string())?
             .clone();
         let v = &jlin * qd;
+        finite("bias_torque", h.iter())?;
+        finite("contact velocity", v.iter())?;
         out["qdot"] = json!(vec_of(qd));
         out["bias_torque"] = json!(vec_of(&h));
         out["contact"]["velocity"] = json!(v.iter().copied().collect::<Vec<_>>());
@@ -71,4 +76,16 @@ pub fn run(a: &Args) -> Result<ExitCode, String> {
         serde_json::to_string_pretty(&out).expect("JSON of finite numbers")
     );
     Ok(ExitCode::SUCCESS)
+}
+
+/// A computed quantity that overflowed is an error naming it, never a JSON `null` (regression, issue 14
+/// class 6: `--qdot 1e308,...` printed nulls with exit 0).
+fn finite<'a>(what: &str, mut values: impl Iterator<Item = &'a f64>) -> Result<(), String> {
+    if values.all(|x| x.is_finite()) {
+        Ok(())
+    } else {
+        Err(format!(
+            "{what} is not finite: the inputs or the model's values are too large for f64"
+        ))
+    }
 }

@@ -176,6 +176,11 @@ pub fn run_simulate(a: &SimArgs) -> Result<ExitCode, String> {
             .map_err(|e| format!("--out {}: {e}", out.display()))?;
     }
     let summary = summarize(&sim, sc.environment.friction.mu);
+    // a contact without a summary (the fit window cut short, a failed prediction) is an error, not a
+    // silent null (regression: "contact_time": null although the contact happened, exit 0)
+    if let (Err(e), Some(_)) = (&summary, sim.impact_time()) {
+        return Err(format!("{}: {e}", sc.name));
+    }
     if a.json {
         let v = match &summary {
             Ok(s) => serde_json::to_value(s).expect("finite numbers"),
