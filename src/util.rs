@@ -3,6 +3,33 @@
 use std::io::Write;
 use std::path::Path;
 
+/// The largest input file the library and the CLI read \[bytes\] (64 MiB): URDF, robot and scenario
+/// TOML, recording CSV, cases JSON, campaign shards. A larger file (or an endless one such as
+/// `/dev/zero`) is an error after reading at most this much, not an unbounded read.
+pub const MAX_INPUT_BYTES: u64 = 64 * 1024 * 1024;
+
+/// Read a UTF-8 text file of at most [`MAX_INPUT_BYTES`].
+pub fn read_text(path: &Path) -> std::io::Result<String> {
+    read_text_from(std::fs::File::open(path)?)
+}
+
+/// Read UTF-8 text of at most [`MAX_INPUT_BYTES`] from `reader` (e.g. stdin).
+pub fn read_text_from(reader: impl std::io::Read) -> std::io::Result<String> {
+    use std::io::Read;
+    let mut s = String::new();
+    reader.take(MAX_INPUT_BYTES + 1).read_to_string(&mut s)?;
+    if s.len() as u64 > MAX_INPUT_BYTES {
+        return Err(std::io::Error::new(
+            std::io::ErrorKind::InvalidData,
+            format!(
+                "larger than the {} MiB input limit",
+                MAX_INPUT_BYTES / (1024 * 1024)
+            ),
+        ));
+    }
+    Ok(s)
+}
+
 /// Write `contents` to `path` atomically: write a temporary file beside it, flush it to disk, then
 /// rename it over the target, so a crash or an error never leaves a half-written file.
 pub fn write_atomic(path: &Path, contents: &[u8]) -> std::io::Result<()> {

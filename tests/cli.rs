@@ -422,3 +422,34 @@ fn overflowing_results_are_errors_not_nulls() {
     );
     assert!(!out.contains("null"), "{out} {err}");
 }
+
+/// Regression (issue 14, class 9): `urdf = "/dev/zero"` read 12 GB. Every input file is read up to
+/// `util::MAX_INPUT_BYTES` (64 MiB), then refused with one line.
+#[test]
+fn an_endless_input_file_is_refused_after_the_input_limit() {
+    if !std::path::Path::new("/dev/zero").exists() {
+        return;
+    }
+    let (code, _, err) = cli(&["predict", "--cases", "/dev/zero"], None);
+    assert_eq!(code, 2, "{err}");
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(err.contains("64 MiB input limit"), "{err}");
+    let dir = std::env::temp_dir().join(format!("impact_map_zero_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let robot =
+        impact_map::assets::PANDA_TOML.replace("urdf = \"panda.urdf\"", "urdf = \"/dev/zero\"");
+    std::fs::write(dir.join("zero.toml"), robot).unwrap();
+    let (code, _, err) = cli(
+        &[
+            "predict",
+            "--robot",
+            dir.join("zero.toml").to_str().unwrap(),
+            "--cases",
+            "-",
+        ],
+        Some("[]"),
+    );
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("input limit"), "{err}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

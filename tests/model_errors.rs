@@ -346,3 +346,24 @@ proptest! {
         let _ = robot_file(&s);
     }
 }
+
+/// Regression (issue 14, class 8): a URDF with 20 000 nested elements overflowed the stack (abort,
+/// exit 134) instead of "malformed URDF". Nesting beyond 64 is a parse error naming depth and line.
+#[test]
+fn deeply_nested_urdf_is_an_error_not_a_stack_overflow() {
+    let deep = format!(
+        "{}{}{}",
+        "<robot name=\"r\">\n",
+        "<a>".repeat(20_000),
+        "</a>".repeat(20_000)
+    ) + "</robot>\n";
+    match load(&deep) {
+        Err(ModelError::Parse { message, .. }) => {
+            assert!(message.contains("nested 65 deep at line 2"), "{message}")
+        }
+        other => panic!("{other:?}"),
+    }
+    // comments, CDATA and self-closing tags do not count
+    let ok = GOOD.replace("<robot", "<!-- <a><a><a> --><robot");
+    assert!(load(&ok).is_ok());
+}

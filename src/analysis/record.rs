@@ -151,7 +151,7 @@ impl JointRecording {
 
     /// Read a CSV file.
     pub fn from_csv_file(path: &Path) -> Result<Self, RecordingError> {
-        let text = std::fs::read_to_string(path).map_err(|e| RecordingError::Io {
+        let text = crate::util::read_text(path).map_err(|e| RecordingError::Io {
             file: path.to_path_buf(),
             message: e.to_string(),
         })?;

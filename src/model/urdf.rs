@@ -15,12 +15,63 @@ use nalgebra::{IsometryMatrix3, Matrix3, Rotation3, Translation3, Unit, Vector3}
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
+/// The deepest element nesting a URDF may have (a URDF needs about 5).
+pub const MAX_XML_DEPTH: usize = 64;
+
+/// `(depth, line)` of the first point where the element nesting of `text` exceeds `limit`, by a
+/// scan of the tags (comments, CDATA, processing instructions and declarations skipped), without
+/// recursion; `None` when it never does. Malformed XML is left for the parser to report.
+fn xml_too_deep(text: &str, limit: usize) -> Option<(usize, usize)> {
+    let b = text.as_bytes();
+    let (mut i, mut depth, mut line) = (0usize, 0usize, 1usize);
+    let find = |from: usize, pat: &[u8]| {
+        b[from..]
+            .windows(pat.len())
+            .position(|w| w == pat)
+            .map(|p| from + p + pat.len())
+    };
+    while i < b.len() {
+        match b[i] {
+            b'\n' => {
+                line += 1;
+                i += 1;
+            }
+            b'<' => {
+                let rest = &b[i..];
+                let end = if rest.starts_with(b"<!--") {
+                    find(i, b"-->")
+                } else if rest.starts_with(b"<![CDATA[") {
+                    find(i, b"]]>")
+                } else if rest.starts_with(b"<?") {
+                    find(i, b"?>")
+                } else {
+                    let close = find(i, b">")?;
+                    if rest.starts_with(b"</") {
+                        depth = depth.saturating_sub(1);
+                    } else if !rest.starts_with(b"<!") && b[close - 2] != b'/' {
+                        depth += 1;
+                        if depth > limit {
+                            return Some((depth, line));
+                        }
+                    }
+                    Some(close)
+                };
+                let next = end?;
+                line += b[i..next].iter().filter(|&&c| c == b'\n').count();
+                i = next;
+            }
+            _ => i += 1,
+        }
+    }
+    None
+}
+
 /// Relative tolerance of the inertia triangle-inequality check (rounding in published tensors).
 const TRIANGLE_TOLERANCE: f64 = 1e-9;
 
 /// Load a model from a URDF file.
 pub fn from_urdf_file(path: &Path) -> Result<Model, ModelError> {
-    let text = std::fs::read_to_string(path).map_err(|source| ModelError::Io {
+    let text = crate::util::read_text(path).map_err(|source| ModelError::Io {
         file: path.to_path_buf(),
         source,
     })?;
@@ -30,6 +81,15 @@ pub fn from_urdf_file(path: &Path) -> Result<Model, ModelError> {
 /// Build a model from URDF text; `file` is only used in error messages and [`Model::source`].
 pub fn from_urdf_str(text: &str, file: &Path) -> Result<Model, ModelError> {
     let file = file.to_path_buf();
+    // the XML reader recurses per nesting level: 20 000 nested elements overflowed the stack (abort)
+    if let Some((depth, line)) = xml_too_deep(text, MAX_XML_DEPTH) {
+        return Err(ModelError::Parse {
+            file,
+            message: format!(
+                "elements nested {depth} deep at line {line} (a URDF needs a handful; the limit is {MAX_XML_DEPTH})"
+            ),
+        });
+    }
     // urdf-rs reports malformed XML as errors; guard against a panic in the XML stack anyway, so a
     // garbled file can never abort the caller.
     let parsed = std::panic::catch_unwind(|| urdf_rs::read_from_string(text));

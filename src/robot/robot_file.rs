@@ -90,14 +90,14 @@ pub struct Robot {
 impl Robot {
     /// Load a robot file; its `urdf` path is resolved relative to the file's directory.
     pub fn from_file(path: &Path) -> Result<Robot, RobotFileError> {
-        let text = std::fs::read_to_string(path).map_err(|source| RobotFileError::Io {
+        let text = crate::util::read_text(path).map_err(|source| RobotFileError::Io {
             file: path.to_path_buf(),
             source,
         })?;
         let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
         Robot::from_toml_str(&text, path, |urdf| {
             let p = dir.join(urdf);
-            std::fs::read_to_string(&p)
+            crate::util::read_text(&p)
                 .map(|t| (t, p.clone()))
                 .map_err(|source| RobotFileError::Io { file: p, source })
         })

@@ -221,7 +221,7 @@ pub struct Scenario {
 impl Scenario {
     /// Load a scenario file; its robot path is resolved relative to the file.
     pub fn from_file(path: &Path) -> Result<Self, ScenarioError> {
-        let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Io {
+        let text = crate::util::read_text(path).map_err(|source| ScenarioError::Io {
             file: path.to_path_buf(),
             source,
         })?;

@@ -175,8 +175,8 @@ pub fn run_campaign(a: &CampaignArgs) -> Result<ExitCode, String> {
                     .and_then(|n| n.to_str())
                     .is_some_and(|n| n.starts_with("shard_") && n.ends_with(".json"))
                 {
-                    let text =
-                        std::fs::read_to_string(&p).map_err(|e| format!("{}: {e}", p.display()))?;
+                    let text = impact_map::util::read_text(&p)
+                        .map_err(|e| format!("{}: {e}", p.display()))?;
                     shards.push(
                         serde_json::from_str::<ShardResult>(&text)
                             .map_err(|e| format!("{}: {e}", p.display()))?,

@@ -7,7 +7,6 @@ use impact_map::predictor::{
 };
 use nalgebra::{DVector, Unit, Vector3};
 use serde_json::{Value, json};
-use std::io::Read;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -38,13 +37,11 @@ pub struct Args {
 pub fn run(a: &Args) -> Result<ExitCode, String> {
     let robot = load_robot(&a.robot)?;
     let text = if a.cases == "-" {
-        let mut s = String::new();
-        std::io::stdin()
-            .read_to_string(&mut s)
-            .map_err(|e| format!("--cases -: cannot read stdin: {e}"))?;
-        s
+        impact_map::util::read_text_from(std::io::stdin().lock())
+            .map_err(|e| format!("--cases -: cannot read stdin: {e}"))?
     } else {
-        std::fs::read_to_string(&a.cases).map_err(|e| format!("--cases {}: {e}", a.cases))?
+        impact_map::util::read_text(std::path::Path::new(&a.cases))
+            .map_err(|e| format!("--cases {}: {e}", a.cases))?
     };
     let cases: Vec<Value> = match serde_json::from_str(&text) {
         Ok(Value::Array(v)) => v,
