@@ -453,3 +453,17 @@ fn an_endless_input_file_is_refused_after_the_input_limit() {
     assert!(err.contains("input limit"), "{err}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// Regression (issue 14, class 9): `campaign --reps 1000000000` aborted on a 16 GB allocation; the
+/// repetitions are bounded by `campaign::MAX_REPS` (10 000) with one line, and so is a model's joint count
+/// (`model::MAX_JOINTS`, 512; `tests/model_errors.rs`).
+#[test]
+fn campaign_repetitions_are_bounded() {
+    let (code, _, err) = cli(&["campaign", "--reps", "1000000000", "--out", "x"], None);
+    assert_eq!(code, 2, "{err}");
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(err.contains("MAX_REPS"), "{err}");
+    let (code, _, err) = cli(&["campaign", "--reps", "0", "--out", "x"], None);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("1..=10000"), "{err}");
+}

@@ -367,3 +367,23 @@ fn deeply_nested_urdf_is_an_error_not_a_stack_overflow() {
     let ok = GOOD.replace("<robot", "<!-- <a><a><a> --><robot");
     assert!(load(&ok).is_ok());
 }
+
+/// Regression (issue 14, class 9): memory grew as n² with the joint count (2.2 GB at 5 003 joints); a
+/// model has at most `MAX_JOINTS` (512) moving joints.
+#[test]
+fn more_than_max_joints_is_an_error() {
+    let mut urdf = String::from("<robot name=\"chain\">\n<link name=\"l0\"/>\n");
+    for i in 1..=600 {
+        urdf += &format!(
+            "<link name=\"l{i}\"><inertial><mass value=\"1\"/><inertia ixx=\"0.1\" iyy=\"0.1\" izz=\"0.1\" ixy=\"0\" ixz=\"0\" iyz=\"0\"/></inertial></link>\n<joint name=\"j{i}\" type=\"continuous\"><parent link=\"l{}\"/><child link=\"l{i}\"/><axis xyz=\"0 0 1\"/></joint>\n",
+            i - 1
+        );
+    }
+    urdf += "</robot>\n";
+    match load(&urdf) {
+        Err(ModelError::TooManyJoints { got, max, .. }) => {
+            assert_eq!((got, max), (600, impact_map::model::MAX_JOINTS))
+        }
+        other => panic!("{:?}", other.map(|m| m.nv())),
+    }
+}

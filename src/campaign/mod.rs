@@ -42,6 +42,17 @@ pub enum CampaignError {
         /// The valid range.
         expected: &'static str,
     },
+    /// No experiment type to run.
+    #[error("the campaign has no experiment type")]
+    NoTypes,
+    /// A repetition count outside `1..=MAX_REPS`.
+    #[error("{reps} repetitions per type: must be in 1..={max} (campaign::MAX_REPS)")]
+    Repetitions {
+        /// Repetitions asked for.
+        reps: usize,
+        /// The limit.
+        max: usize,
+    },
     /// An experiment type outside Table II's 1–10.
     #[error("experiment type {0}: the paper's Table II has types 1-10")]
     UnknownType(u32),
@@ -108,6 +119,10 @@ pub const FORCE_JITTER: f64 = 0.05;
 pub const POSITION_NOISE_RAD: f64 = 3e-6;
 /// Standard deviation of the joint-velocity noise [rad/s].
 pub const VELOCITY_NOISE_RAD_S: f64 = 1e-3;
+/// The most repetitions per type a campaign runs: every run's analysis is kept for the tables and
+/// `summary.json`, so memory grows with the run count (`--reps 1000000000` aborted on a 16 GB allocation).
+pub const MAX_REPS: usize = 10_000;
+
 /// Friction coefficients analysed (the paper's Table IV).
 pub const MUS: [f64; 2] = [0.3, 0.0];
 
@@ -123,6 +138,26 @@ pub struct CampaignSettings {
     /// How the simulated world departs from what the predictor assumes; default: not at all.
     #[serde(default)]
     pub world: WorldVariation,
+}
+
+impl CampaignSettings {
+    /// Check what a campaign can run: types in Table II's 1–10, at least one, none twice;
+    /// repetitions in `1..=MAX_REPS`; the world variation's ranges.
+    pub fn validate(&self) -> Result<(), CampaignError> {
+        if self.types.is_empty() {
+            return Err(CampaignError::NoTypes);
+        }
+        if let Some(&t) = self.types.iter().find(|t| !(1..=10).contains(*t)) {
+            return Err(CampaignError::UnknownType(t));
+        }
+        if !(1..=MAX_REPS).contains(&self.reps) {
+            return Err(CampaignError::Repetitions {
+                reps: self.reps,
+                max: MAX_REPS,
+            });
+        }
+        self.world.validate()
+    }
 }
 
 /// A simulated world that differs from the predictor's assumptions, so that a campaign does not show

@@ -125,6 +125,16 @@ pub enum ModelError {
         /// The value.
         value: f64,
     },
+    /// More moving joints than [`MAX_JOINTS`](super::MAX_JOINTS) (the n × n buffers grow as n²).
+    #[error("{file}: {got} moving joints, more than the limit of {max}")]
+    TooManyJoints {
+        /// The file.
+        file: PathBuf,
+        /// Moving joints in the file.
+        got: usize,
+        /// The limit.
+        max: usize,
+    },
     /// A joint axis of zero length.
     #[error("{file}: joint '{joint}' has a zero-length axis")]
     ZeroAxis {

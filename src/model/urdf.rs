@@ -15,6 +15,10 @@ use nalgebra::{IsometryMatrix3, Matrix3, Rotation3, Translation3, Unit, Vector3}
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
+/// The most moving joints a model may have: its workspaces hold n × n matrices (mass matrix, Cholesky,
+/// Jacobians), so memory grows as n² (2.2 GB at 5 003 joints before this limit).
+pub const MAX_JOINTS: usize = 512;
+
 /// The deepest element nesting a URDF may have (a URDF needs about 5).
 pub const MAX_XML_DEPTH: usize = 64;
 
@@ -335,6 +339,13 @@ impl Builder {
         let link_body_final = link_body;
         if joints.is_empty() {
             return Err(ModelError::NoMovingJoint { file: file.clone() });
+        }
+        if joints.len() > MAX_JOINTS {
+            return Err(ModelError::TooManyJoints {
+                file: file.clone(),
+                got: joints.len(),
+                max: MAX_JOINTS,
+            });
         }
 
         // Frames and inertias.

@@ -196,10 +196,9 @@ pub fn run_campaign(a: &CampaignArgs) -> Result<ExitCode, String> {
                 motor_inertia_factor: a.b_rho_factor,
             },
         };
-        settings.world.validate().map_err(|e| e.to_string())?;
-        if settings.reps == 0 {
-            return Err("--reps must be at least 1".into());
-        }
+        settings
+            .validate()
+            .map_err(|e| format!("--types/--reps/world: {e}"))?;
         let (index, count) = match &a.shard {
             None => (1, 1),
             Some(s) => {
