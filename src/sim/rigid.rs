@@ -41,6 +41,31 @@ pub struct RigidImpact {
     pub impulse_normal: f64,
 }
 
+/// RK4 stage buffers of the rigid simulator (allocated once).
+#[derive(Default)]
+struct Rk4Stages {
+    q0: DVector<f64>,
+    v0: DVector<f64>,
+    qk: DVector<f64>,
+    vk: DVector<f64>,
+    v: [DVector<f64>; 4],
+    a: [DVector<f64>; 4],
+}
+
+impl Rk4Stages {
+    fn new(n: usize) -> Self {
+        let z = || DVector::zeros(n);
+        Self {
+            q0: z(),
+            v0: z(),
+            qk: z(),
+            vk: z(),
+            v: std::array::from_fn(|_| z()),
+            a: std::array::from_fn(|_| z()),
+        }
+    }
+}
+
 /// A rigid-joint simulation (model 8) against one plate.
 pub struct RigidSimulator {
     robot: Robot,
@@ -61,6 +86,7 @@ pub struct RigidSimulator {
     jac: DMatrix<f64>,
     m: DMatrix<f64>,
     rhs: DVector<f64>,
+    stages: Rk4Stages,
     /// Recorded `(t, q, q̇)` at the record rate.
     samples: Vec<(f64, DVector<f64>, DVector<f64>)>,
 }
@@ -78,13 +104,7 @@ impl RigidSimulator {
     ) -> Result<Self, SimError> {
         let model = &robot.model;
         let n = model.nv();
-        dynamics::check_vector(model, "q0", &q0)?;
-        dynamics::check_vector(model, "qdot0", &qdot0)?;
-        settings.validate()?;
-        super::simulator::check_robot(&robot)?;
-        if let Some(f) = &env.joint_friction {
-            f.validate(n)?;
-        }
+        super::simulator::check_start(&robot, &env, &q0, &qdot0, &settings)?;
         let b = match inertia {
             InertiaVariant::Link => DVector::zeros(n),
             InertiaVariant::MotorRho => robot.actuators.b_rho(),
@@ -107,6 +127,7 @@ impl RigidSimulator {
             jac: DMatrix::zeros(6, n),
             m: DMatrix::zeros(n, n),
             rhs: DVector::zeros(n),
+            stages: Rk4Stages::new(n),
             pdata,
             b,
             q: q0,
@@ -156,13 +177,16 @@ impl RigidSimulator {
         out: &mut DVector<f64>,
     ) -> Result<(), SimError> {
         let model = &self.robot.model;
-        self.m.copy_from(dynamics::crba(model, &mut self.data, q)?);
+        // one kinematics pass for both M and h (q, q̇ are the integrator's, finite by the step checks)
+        dynamics::kinematics::forward_kinematics_unchecked(model, &mut self.data, q);
+        crate::dynamics::crba::crba_after_kinematics(model, &mut self.data);
+        crate::dynamics::rnea::rnea_after_kinematics(model, &mut self.data, qd, None, true);
+        self.m.copy_from(&self.data.mass_matrix);
         for i in 0..model.nv() {
             self.m[(i, i)] += self.b[i];
         }
-        let h = dynamics::bias_forces(model, &mut self.data, q, qd)?;
         self.rhs.copy_from(&self.u);
-        self.rhs -= h;
+        self.rhs -= &self.data.tau;
         if let Some(f) = &self.env.joint_friction {
             for j in 0..model.nv() {
                 self.rhs[j] -= f.torque(j, qd[j]);
@@ -176,34 +200,32 @@ impl RigidSimulator {
         Ok(())
     }
 
+    /// One classical RK4 step of `dt` on `(q, q̇)`, in the preallocated stage buffers.
     fn rk4(&mut self) -> Result<(), SimError> {
-        let n = self.robot.model.nv();
         let dt = self.settings.dt;
-        let (q0, v0) = (self.q.clone(), self.qd.clone());
-        let mut a = [
-            DVector::zeros(n),
-            DVector::zeros(n),
-            DVector::zeros(n),
-            DVector::zeros(n),
-        ];
-        let mut vs = [v0.clone(), v0.clone(), v0.clone(), v0.clone()];
-        let c = [0.0, 0.5, 0.5, 1.0];
-        for k in 0..4 {
-            let (qk, vk) = if k == 0 {
-                (q0.clone(), v0.clone())
-            } else {
-                (
-                    &q0 + &vs[k - 1] * (c[k] * dt),
-                    &v0 + &a[k - 1] * (c[k] * dt),
-                )
-            };
-            let mut acc = DVector::zeros(n);
-            self.acceleration(&qk, &vk, &mut acc)?;
-            a[k] = acc;
-            vs[k] = vk;
+        let mut st = std::mem::take(&mut self.stages);
+        st.q0.copy_from(&self.q);
+        st.v0.copy_from(&self.qd);
+        for (k, c) in [0.0, 0.5, 0.5, 1.0].into_iter().enumerate() {
+            st.qk.copy_from(&st.q0);
+            st.vk.copy_from(&st.v0);
+            if k > 0 {
+                st.qk.axpy(c * dt, &st.v[k - 1], 1.0);
+                st.vk.axpy(c * dt, &st.a[k - 1], 1.0);
+            }
+            let r = self.acceleration(&st.qk, &st.vk, &mut st.a[k]);
+            st.v[k].copy_from(&st.vk);
+            if let Err(e) = r {
+                self.stages = st;
+                return Err(e);
+            }
         }
-        self.q = &q0 + (&vs[0] + &vs[1] * 2.0 + &vs[2] * 2.0 + &vs[3]) * (dt / 6.0);
-        self.qd = &v0 + (&a[0] + &a[1] * 2.0 + &a[2] * 2.0 + &a[3]) * (dt / 6.0);
+        for k in 0..4 {
+            let w = if k == 0 || k == 3 { dt / 6.0 } else { dt / 3.0 };
+            self.q.axpy(w, &st.v[k], 1.0);
+            self.qd.axpy(w, &st.a[k], 1.0);
+        }
+        self.stages = st;
         Ok(())
     }
 

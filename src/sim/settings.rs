@@ -29,8 +29,8 @@ pub struct SimSettings {
     pub max_speed: f64,
     /// In contact: `Some(tol)` steps by Dormand–Prince 5(4) with error control (relative tolerance
     /// `tol`, absolute `tol` × (1e-3 rad, 1 rad/s, 1e-3 rad, 1 rad/s, 10 N·m) on `(q, q̇, θ, θ̇, τ_m)`),
-    /// starting from and never coarser than needed, with the contact start located to
-    /// `dt / contact_substeps`; `None` takes `contact_substeps` fixed RK4 sub-steps. Default
+    /// steps of at most the base step, the contact start located to `dt / contact_substeps`; `None`
+    /// takes `contact_substeps` fixed RK4 sub-steps. Default
     /// `Some(1e-7)` (classic: `None`).
     pub contact_tolerance: Option<f64>,
     /// The most base steps one `run`/`advance` call may take \[-\]; a longer run is refused up front

@@ -109,19 +109,13 @@ impl Simulator {
     ) -> Result<Self, SimError> {
         let model = &robot.model;
         let n = model.nv();
-        dynamics::check_vector(model, "q0", &q0)?;
-        dynamics::check_vector(model, "qdot0", &qdot0)?;
-        settings.validate()?;
-        check_robot(&robot)?;
+        check_start(&robot, &env, &q0, &qdot0, &settings)?;
         let schedule = RateSchedule::new(
             &robot.actuators,
             settings.control_hz,
             settings.record_hz,
             settings.dt,
         )?;
-        if let Some(f) = &env.joint_friction {
-            f.validate(n)?;
-        }
         let mut u = DVector::zeros(n);
         controller.torque(&robot, 0.0, &q0, &qdot0, None, &mut u)?;
         let act = ActuatorState::at_equilibrium(&robot.actuators, &q0, &qdot0, &u);
@@ -208,11 +202,12 @@ impl Simulator {
     pub fn theta_dot(&self) -> DVector<f64> {
         self.part(Part::ThetaDot).into_owned()
     }
-    /// Time of the first contact, once it happened \[s\].
+    /// Time of the first contact, once it happened, located to the sub-step \[s\].
     pub fn impact_time(&self) -> Option<f64> {
         self.impact_time
     }
-    /// `(q, q̇⁻)` at the start of the step in which the first contact began.
+    /// `(q, q̇⁻)` at the start of the sub-step in which the first contact began (the base step when
+    /// the contact was not located inside it).
     pub fn pre_impact_state(&self) -> Option<&(DVector<f64>, DVector<f64>)> {
         self.pre_impact.as_ref()
     }
@@ -678,6 +673,25 @@ impl Simulator {
             &self.robot.actuators,
         );
     }
+}
+
+/// What both simulators (flexible and rigid) check before they start: the initial state, the settings,
+/// the robot and the joint friction.
+pub(crate) fn check_start(
+    robot: &Robot,
+    env: &Environment,
+    q0: &DVector<f64>,
+    qdot0: &DVector<f64>,
+    settings: &SimSettings,
+) -> Result<(), SimError> {
+    dynamics::check_vector(&robot.model, "q0", q0)?;
+    dynamics::check_vector(&robot.model, "qdot0", qdot0)?;
+    settings.validate()?;
+    check_robot(robot)?;
+    if let Some(f) = &env.joint_friction {
+        f.validate(robot.model.nv())?;
+    }
+    Ok(())
 }
 
 /// The checks a hand-built [`Robot`] (public fields) needs before a simulator indexes it: one actuator
