@@ -113,6 +113,20 @@ pub enum RecordingError {
         /// The tolerance [%].
         tolerance_percent: f64,
     },
+    /// A channel of the wrong size (arrays given to [`JointRecording::from_arrays`]).
+    #[error("{file}: channel '{channel}' has {got} {what}, expected {expected}")]
+    ChannelShape {
+        /// The source.
+        file: PathBuf,
+        /// The channel (`q`, `dq`, `tau`, or one column such as `q3`).
+        channel: String,
+        /// Its size.
+        got: usize,
+        /// The size expected.
+        expected: usize,
+        /// What is counted.
+        what: &'static str,
+    },
     /// Too few rows.
     #[error("{file}: {got} samples, at least {need} are needed")]
     TooFewSamples {
@@ -279,12 +293,102 @@ impl JointRecording {
                 .collect(),
             t,
         };
-        let median = rec.dt();
-        for i in 1..rec.t.len() {
-            let step = rec.t[i] - rec.t[i - 1];
+        rec.check_uniform_time(file)?;
+        Ok(rec)
+    }
+
+    /// A recording from arrays (e.g. numpy, through the Python package): `t` \[s\], and per joint
+    /// `q[j]` \[rad\], optional `qdot[j]` [rad/s] and `tau[j]` [N·m], each as long as `t`. The checks
+    /// are those of [`JointRecording::from_csv_str`] (finite values, at least the minimum number of
+    /// samples, strictly increasing and uniform time); rows in errors are 1-based samples and
+    /// columns are named as in the CSV (`t`, `q1`, `dq1`, `tau1`). `label` names the source in errors.
+    pub fn from_arrays(
+        t: Vec<f64>,
+        q: Vec<Vec<f64>>,
+        qdot: Option<Vec<Vec<f64>>>,
+        tau: Option<Vec<Vec<f64>>>,
+        label: &Path,
+    ) -> Result<Self, RecordingError> {
+        let f = || label.to_path_buf();
+        if q.is_empty() {
+            return Err(RecordingError::MissingColumn {
+                file: f(),
+                column: "q1".into(),
+                found: "t".into(),
+            });
+        }
+        let n = q.len();
+        let mut channels: Vec<(String, &Vec<f64>)> = vec![("t".to_string(), &t)];
+        for (prefix, group) in [("q", Some(&q)), ("dq", qdot.as_ref()), ("tau", tau.as_ref())] {
+            let Some(group) = group else { continue };
+            if group.len() != n {
+                return Err(RecordingError::ChannelShape {
+                    file: f(),
+                    channel: prefix.to_string(),
+                    got: group.len(),
+                    expected: n,
+                    what: "joints",
+                });
+            }
+            for (j, c) in group.iter().enumerate() {
+                channels.push((format!("{prefix}{}", j + 1), c));
+            }
+        }
+        for (name, c) in &channels {
+            if c.len() != t.len() {
+                return Err(RecordingError::ChannelShape {
+                    file: f(),
+                    channel: name.clone(),
+                    got: c.len(),
+                    expected: t.len(),
+                    what: "samples (as many as t)",
+                });
+            }
+            if let Some(i) = c.iter().position(|v| !v.is_finite()) {
+                return Err(RecordingError::BadNumber {
+                    file: f(),
+                    row: i + 1,
+                    column: name.clone(),
+                    value: c[i].to_string(),
+                });
+            }
+        }
+        if t.len() < MIN_SAMPLES {
+            return Err(RecordingError::TooFewSamples {
+                file: f(),
+                got: t.len(),
+                need: MIN_SAMPLES,
+            });
+        }
+        for i in 1..t.len() {
+            if t[i] <= t[i - 1] {
+                return Err(RecordingError::TimeNotIncreasing {
+                    file: f(),
+                    row: i + 1,
+                    t: t[i],
+                    previous: t[i - 1],
+                });
+            }
+        }
+        let rec = JointRecording {
+            t,
+            q,
+            qdot,
+            tau,
+            extra: Vec::new(),
+        };
+        rec.check_uniform_time(label)?;
+        Ok(rec)
+    }
+
+    /// Every step within [`TIME_STEP_TOLERANCE`] of the median step.
+    fn check_uniform_time(&self, file: &Path) -> Result<(), RecordingError> {
+        let median = self.dt();
+        for i in 1..self.t.len() {
+            let step = self.t[i] - self.t[i - 1];
             if (step - median).abs() > TIME_STEP_TOLERANCE * median {
                 return Err(RecordingError::NonUniformTime {
-                    file: f(),
+                    file: file.to_path_buf(),
                     row: i + 1,
                     step,
                     median,
@@ -292,7 +396,7 @@ impl JointRecording {
                 });
             }
         }
-        Ok(rec)
+        Ok(())
     }
 
     /// The joint positions and velocities of a simulator [`Recording`].
