@@ -364,3 +364,58 @@ fn tables_highlight_and_friction_identification_recover_mu() {
             == 7
     );
 }
+
+/// `from_arrays` (the Python package's `analyze(t, q, ...)`) is the CSV reader's twin: the same data
+/// give the same recording, and each of the CSV reader's checks has its counterpart, with the same
+/// rows and column names.
+#[test]
+fn from_arrays_matches_the_csv_reader() {
+    let (rec, _) = synthetic(200, 400, 1e-6, 1);
+    let label = Path::new("<arrays>");
+    let back =
+        JointRecording::from_arrays(rec.t.clone(), rec.q.clone(), None, None, label).unwrap();
+    assert_eq!(
+        (back.t.clone(), back.q.clone()),
+        (rec.t.clone(), rec.q.clone())
+    );
+    let mut nan = rec.q.clone();
+    nan[0][9] = f64::NAN;
+    match JointRecording::from_arrays(rec.t.clone(), nan, None, None, label) {
+        Err(RecordingError::BadNumber { row, column, .. }) => {
+            assert_eq!((row, column.as_str()), (10, "q1"))
+        }
+        other => panic!("{other:?}"),
+    }
+    let mut back_in_time = rec.t.clone();
+    back_in_time[20] = rec.t[18];
+    assert!(matches!(
+        JointRecording::from_arrays(back_in_time, rec.q.clone(), None, None, label),
+        Err(RecordingError::TimeNotIncreasing { row: 21, .. })
+    ));
+    let mut jitter = rec.t.clone();
+    jitter[20] += 3e-4;
+    assert!(matches!(
+        JointRecording::from_arrays(jitter, rec.q.clone(), None, None, label),
+        Err(RecordingError::NonUniformTime { row: 21, .. })
+    ));
+    let short_q: Vec<Vec<f64>> = rec.q.iter().map(|c| c[..10].to_vec()).collect();
+    assert!(matches!(
+        JointRecording::from_arrays(rec.t[..10].to_vec(), short_q, None, None, label),
+        Err(RecordingError::TooFewSamples { got: 10, .. })
+    ));
+    let mut one_short = rec.q.clone();
+    one_short[0].pop();
+    assert!(matches!(
+        JointRecording::from_arrays(rec.t.clone(), one_short, None, None, label),
+        Err(RecordingError::ChannelShape { channel, .. }) if channel == "q1"
+    ));
+    let two_joint_qdot = Some(vec![rec.t.clone(), rec.t.clone()]);
+    assert!(matches!(
+        JointRecording::from_arrays(rec.t.clone(), rec.q.clone(), two_joint_qdot, None, label),
+        Err(RecordingError::ChannelShape { channel, got: 2, expected: 1, .. }) if channel == "dq"
+    ));
+    assert!(matches!(
+        JointRecording::from_arrays(rec.t.clone(), Vec::new(), None, None, label),
+        Err(RecordingError::MissingColumn { column, .. }) if column == "q1"
+    ));
+}

@@ -141,12 +141,12 @@ pub fn analyze_csv<'py>(
 }
 
 /// Stack one per-type vector field into a (types, nv) array.
-fn stack<'py>(
-    py: Python<'py>,
-    rows: &[&Vec<f64>],
-) -> Bound<'py, PyArray2<f64>> {
+fn stack<'py>(py: Python<'py>, rows: &[&Vec<f64>]) -> Bound<'py, PyArray2<f64>> {
     let n = rows.first().map_or(0, |r| r.len());
-    PyArray2::from_owned_array(py, Array2::from_shape_fn((rows.len(), n), |(i, j)| rows[i][j]))
+    PyArray2::from_owned_array(
+        py,
+        Array2::from_shape_fn((rows.len(), n), |(i, j)| rows[i][j]),
+    )
 }
 
 /// Run the simulated campaign of Sec. IV (the paper's ten experiment types of Table II, `reps`
@@ -199,18 +199,35 @@ pub fn campaign<'py>(
     let d = PyDict::new(py);
     d.set_item(
         "types",
-        summaries.iter().map(|s| s.experiment_type).collect::<Vec<u32>>(),
+        summaries
+            .iter()
+            .map(|s| s.experiment_type)
+            .collect::<Vec<u32>>(),
     )?;
     d.set_item(
         "repetitions",
-        summaries.iter().map(|s| s.repetitions).collect::<Vec<usize>>(),
+        summaries
+            .iter()
+            .map(|s| s.repetitions)
+            .collect::<Vec<usize>>(),
     )?;
-    let ours = |f: &dyn Fn(&TypeSummary) -> &Vec<f64>| -> Vec<&Vec<f64>> { summaries.iter().map(f).collect() };
+    let ours = |f: &dyn Fn(&TypeSummary) -> &Vec<f64>| -> Vec<&Vec<f64>> {
+        summaries.iter().map(f).collect()
+    };
     d.set_item("q_impact_rad", stack(py, &ours(&|s| &s.q_impact_rad)))?;
-    d.set_item("qdot_minus_deg_s", stack(py, &ours(&|s| &s.qdot_minus_deg_s)))?;
-    d.set_item("gross_qdot_plus_deg_s", stack(py, &ours(&|s| &s.gross_qdot_plus_deg_s)))?;
+    d.set_item(
+        "qdot_minus_deg_s",
+        stack(py, &ours(&|s| &s.qdot_minus_deg_s)),
+    )?;
+    d.set_item(
+        "gross_qdot_plus_deg_s",
+        stack(py, &ours(&|s| &s.gross_qdot_plus_deg_s)),
+    )?;
     let errors = PyDict::new(py);
-    errors.set_item("theta_mu03", stack(py, &ours(&|s| &s.error_deg_s.theta_mu03)))?;
+    errors.set_item(
+        "theta_mu03",
+        stack(py, &ours(&|s| &s.error_deg_s.theta_mu03)),
+    )?;
     errors.set_item("rho_mu03", stack(py, &ours(&|s| &s.error_deg_s.rho_mu03)))?;
     errors.set_item("theta_mu0", stack(py, &ours(&|s| &s.error_deg_s.theta_mu0)))?;
     d.set_item("error_deg_s", errors)?;
@@ -223,16 +240,31 @@ pub fn campaign<'py>(
             .collect()
     };
     let p = PyDict::new(py);
-    p.set_item("qdot_minus_deg_s", stack(py, &paper(&|t| &t.qdot_minus_deg_s)))?;
-    p.set_item("gross_qdot_plus_deg_s", stack(py, &paper(&|t| &t.gross_qdot_plus_deg_s)))?;
+    p.set_item(
+        "qdot_minus_deg_s",
+        stack(py, &paper(&|t| &t.qdot_minus_deg_s)),
+    )?;
+    p.set_item(
+        "gross_qdot_plus_deg_s",
+        stack(py, &paper(&|t| &t.gross_qdot_plus_deg_s)),
+    )?;
     let pe = PyDict::new(py);
-    pe.set_item("theta_mu03", stack(py, &paper(&|t| &t.error_deg_s.theta_mu03)))?;
+    pe.set_item(
+        "theta_mu03",
+        stack(py, &paper(&|t| &t.error_deg_s.theta_mu03)),
+    )?;
     pe.set_item("rho_mu03", stack(py, &paper(&|t| &t.error_deg_s.rho_mu03)))?;
-    pe.set_item("theta_mu0", stack(py, &paper(&|t| &t.error_deg_s.theta_mu0)))?;
+    pe.set_item(
+        "theta_mu0",
+        stack(py, &paper(&|t| &t.error_deg_s.theta_mu0)),
+    )?;
     p.set_item("error_deg_s", pe)?;
     d.set_item("paper", p)?;
     d.set_item("summaries", to_py(py, &summaries)?)?;
-    d.set_item("paper_findings", to_py(py, &core_campaign::paper_findings(&summaries))?)?;
+    d.set_item(
+        "paper_findings",
+        to_py(py, &core_campaign::paper_findings(&summaries))?,
+    )?;
     d.set_item("failed_runs", failed)?;
     d.set_item("seed", seed)?;
     Ok(d)

@@ -100,7 +100,11 @@ pub fn rows_to_py<'py>(
     data: &[f64],
     columns: usize,
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-    let rows = if columns == 0 { 0 } else { data.len() / columns };
+    let rows = if columns == 0 {
+        0
+    } else {
+        data.len() / columns
+    };
     let a = Array2::from_shape_vec((rows, columns), data.to_vec())
         .map_err(|e| value_error(format!("internal error: array shape: {e}")))?;
     Ok(PyArray2::from_owned_array(py, a))

@@ -11,8 +11,8 @@ use impact_map::predictor::{
 };
 use nalgebra::{DMatrix, DVector, Unit, Vector3};
 use numpy::PyArray1;
-use numpy::ndarray::Array2;
 use numpy::PyArray2;
+use numpy::ndarray::Array2;
 use pyo3::prelude::*;
 use pyo3::types::PyList;
 use rayon::prelude::*;
@@ -52,7 +52,10 @@ impl PyRobot {
         Ok(v)
     }
 
-    fn actuator_values(&self, f: impl Fn(&impact_map::actuation::JointActuator) -> f64) -> Vec<f64> {
+    fn actuator_values(
+        &self,
+        f: impl Fn(&impact_map::actuation::JointActuator) -> f64,
+    ) -> Vec<f64> {
         self.robot.actuators.joints.iter().map(f).collect()
     }
 }
@@ -157,28 +160,52 @@ impl PyRobot {
     /// Lower position limits [rad].
     #[getter]
     fn lower<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        let v: Vec<f64> = self.robot.model.joints().iter().map(|j| j.limits.lower).collect();
+        let v: Vec<f64> = self
+            .robot
+            .model
+            .joints()
+            .iter()
+            .map(|j| j.limits.lower)
+            .collect();
         PyArray1::from_vec(py, v)
     }
 
     /// Upper position limits [rad].
     #[getter]
     fn upper<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        let v: Vec<f64> = self.robot.model.joints().iter().map(|j| j.limits.upper).collect();
+        let v: Vec<f64> = self
+            .robot
+            .model
+            .joints()
+            .iter()
+            .map(|j| j.limits.upper)
+            .collect();
         PyArray1::from_vec(py, v)
     }
 
     /// Velocity limits [rad/s].
     #[getter]
     fn velocity_limit<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        let v: Vec<f64> = self.robot.model.joints().iter().map(|j| j.limits.velocity).collect();
+        let v: Vec<f64> = self
+            .robot
+            .model
+            .joints()
+            .iter()
+            .map(|j| j.limits.velocity)
+            .collect();
         PyArray1::from_vec(py, v)
     }
 
     /// Effort limits [N m].
     #[getter]
     fn effort_limit<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        let v: Vec<f64> = self.robot.model.joints().iter().map(|j| j.limits.effort).collect();
+        let v: Vec<f64> = self
+            .robot
+            .model
+            .joints()
+            .iter()
+            .map(|j| j.limits.effort)
+            .collect();
         PyArray1::from_vec(py, v)
     }
 
@@ -366,8 +393,15 @@ impl PyRobot {
         let template = self.predictor.lock().expect("not poisoned").clone();
         let robot = &self.robot;
         let one = |data: &mut PredictorData, i: usize| -> Result<Row, String> {
-            let p = predictor::predict(&robot.model, data, &q.row(i), &qd.row(i), &contact, &settings)
-                .map_err(|e| format!("row {i}: {e}"))?;
+            let p = predictor::predict(
+                &robot.model,
+                data,
+                &q.row(i),
+                &qd.row(i),
+                &contact,
+                &settings,
+            )
+            .map_err(|e| format!("row {i}: {e}"))?;
             check_finite(p).map_err(|e| format!("row {i}: {e}"))?;
             Ok(Row {
                 qdot_plus: p.qdot_plus.as_slice().to_vec(),
@@ -397,11 +431,15 @@ impl PyRobot {
         let qdot_plus = Array2::from_shape_fn((rows, n), |(i, j)| out[i].qdot_plus[j]);
         let tangential = Array2::from_shape_fn((rows, 3), |(i, j)| out[i].impulse_tangential[j]);
         let batch = PyBatchPrediction {
-            qdot_plus: PyArray2::from_owned_array(py, qdot_plus).into_any().unbind(),
+            qdot_plus: PyArray2::from_owned_array(py, qdot_plus)
+                .into_any()
+                .unbind(),
             impulse_normal: PyArray1::from_iter(py, out.iter().map(|r| r.impulse_normal))
                 .into_any()
                 .unbind(),
-            impulse_tangential: PyArray2::from_owned_array(py, tangential).into_any().unbind(),
+            impulse_tangential: PyArray2::from_owned_array(py, tangential)
+                .into_any()
+                .unbind(),
             delassus: PyArray1::from_iter(py, out.iter().map(|r| r.delassus))
                 .into_any()
                 .unbind(),

@@ -5,7 +5,7 @@ use crate::convert::{not_found, py_to_json, rows_to_py, slice_to_py, to_py, valu
 use crate::robot::PyRobot;
 use impact_map::assets;
 use impact_map::sim::schedule::{self, BaseStepper};
-use impact_map::sim::{Recording, Scenario, SimError, SimSettings, summarize};
+use impact_map::sim::{Recording, Scenario, SimError, SimSettings, Stop, summarize};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString};
 use std::path::PathBuf;
@@ -112,7 +112,10 @@ pub fn scenario_names() -> Vec<&'static str> {
 }
 
 /// `settings` overlaid on `base` (unknown keys and wrong types are errors naming the key).
-fn overlay_settings(base: &SimSettings, kwargs: Option<&Bound<'_, PyDict>>) -> PyResult<SimSettings> {
+fn overlay_settings(
+    base: &SimSettings,
+    kwargs: Option<&Bound<'_, PyDict>>,
+) -> PyResult<SimSettings> {
     let Some(kwargs) = kwargs else {
         return Ok(*base);
     };
@@ -131,7 +134,8 @@ fn overlay_settings(base: &SimSettings, kwargs: Option<&Bound<'_, PyDict>>) -> P
         }
         map.insert(key.clone(), py_to_json(&v, &key)?);
     }
-    let s: SimSettings = serde_json::from_value(value).map_err(|e| value_error(format!("settings: {e}")))?;
+    let s: SimSettings =
+        serde_json::from_value(value).map_err(|e| value_error(format!("settings: {e}")))?;
     s.validate().map_err(value_error)?;
     Ok(s)
 }
@@ -163,16 +167,24 @@ where
         };
         return Err(value_error(format!("{label}: {e}")));
     }
-    for k in 1..=CHUNKS {
-        let t = if k == CHUNKS {
-            t_end
-        } else {
-            t_end * k as f64 / CHUNKS as f64
-        };
-        py.detach(|| schedule::run(sim, t).map(|_| ()))
-            .map_err(|e| value_error(format!("{label}: {e}")))?;
+    // `advance` to the chunk ends (it records nothing extra), then `run` to the end, which records
+    // the final sample: the same samples as one `run(t_end)` (and as the CLI's chunked loop)
+    let err = |e: S::Error| value_error(format!("{label}: {e}"));
+    for k in 1..CHUNKS {
+        let t = t_end * k as f64 / CHUNKS as f64;
+        py.detach(|| {
+            loop {
+                match schedule::advance(sim, t) {
+                    Ok(Stop::Reached) => return Ok(()),
+                    Ok(_) => {}
+                    Err(e) => return Err(e),
+                }
+            }
+        })
+        .map_err(err)?;
         py.check_signals()?;
     }
+    py.detach(|| schedule::run(sim, t_end)).map_err(err)?;
     Ok(())
 }
 
@@ -222,7 +234,9 @@ pub fn simulate<'py>(
     d.set_item("robot", &sc.robot.name)?;
     if let Some(variant) = rigid {
         let inertia = impact_map::predictor::InertiaVariant::parse(variant).ok_or_else(|| {
-            value_error(format!("rigid {variant:?}: expected 'link', 'rho' or 'theta'"))
+            value_error(format!(
+                "rigid {variant:?}: expected 'link', 'rho' or 'theta'"
+            ))
         })?;
         let mut sim = sc
             .rigid_simulator(inertia)

@@ -319,7 +319,11 @@ impl JointRecording {
         }
         let n = q.len();
         let mut channels: Vec<(String, &Vec<f64>)> = vec![("t".to_string(), &t)];
-        for (prefix, group) in [("q", Some(&q)), ("dq", qdot.as_ref()), ("tau", tau.as_ref())] {
+        for (prefix, group) in [
+            ("q", Some(&q)),
+            ("dq", qdot.as_ref()),
+            ("tau", tau.as_ref()),
+        ] {
             let Some(group) = group else { continue };
             if group.len() != n {
                 return Err(RecordingError::ChannelShape {
