@@ -62,12 +62,6 @@ impl Floats {
         }
         Ok(DVector::from_vec(f.data))
     }
-
-    /// Row `i` of a 2-D argument.
-    pub fn row(&self, i: usize) -> DVector<f64> {
-        let c = self.shape[1];
-        DVector::from_row_slice(&self.data[i * c..(i + 1) * c])
-    }
 }
 
 /// A 3-vector argument (e.g. a surface normal).
@@ -100,11 +94,7 @@ pub fn rows_to_py<'py>(
     data: &[f64],
     columns: usize,
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-    let rows = if columns == 0 {
-        0
-    } else {
-        data.len() / columns
-    };
+    let rows = data.len().checked_div(columns).unwrap_or(0);
     let a = Array2::from_shape_vec((rows, columns), data.to_vec())
         .map_err(|e| value_error(format!("internal error: array shape: {e}")))?;
     Ok(PyArray2::from_owned_array(py, a))

@@ -22,6 +22,9 @@ use std::sync::Mutex;
 /// Batches at least this long are split over threads (below it the thread start costs more).
 const PARALLEL_BATCH: usize = 64;
 
+/// Rows per work item of a batch (each item clones the predictor workspace once).
+const BATCH_CHUNK: usize = 256;
+
 /// A robot: the URDF's rigid model, the series-elastic torque-controlled actuators of eqs (1)–(5),
 /// and the end-effector contact sphere.
 #[pyclass(name = "Robot", module = "impact_map", frozen)]
@@ -392,70 +395,62 @@ impl PyRobot {
         }
         let template = self.predictor.lock().expect("not poisoned").clone();
         let robot = &self.robot;
-        let one = |data: &mut PredictorData, i: usize| -> Result<Row, String> {
-            let p = predictor::predict(
-                &robot.model,
-                data,
-                &q.row(i),
-                &qd.row(i),
-                &contact,
-                &settings,
-            )
-            .map_err(|e| format!("row {i}: {e}"))?;
-            check_finite(p).map_err(|e| format!("row {i}: {e}"))?;
-            Ok(Row {
-                qdot_plus: p.qdot_plus.as_slice().to_vec(),
-                impulse_normal: p.impulse_normal,
-                impulse_tangential: p.impulse_tangential.into(),
-                friction_mode: p.friction_mode.name(),
-                impact: p.outcome == Outcome::Impact,
-                delassus: p.delassus,
-            })
+        let n = cols;
+        // one workspace and one pair of state buffers per chunk of rows: no allocation per row
+        let chunk = |c: usize| -> Result<Chunk, String> {
+            let start = c * BATCH_CHUNK;
+            let end = (start + BATCH_CHUNK).min(rows);
+            let mut data = template.clone();
+            let (mut qb, mut qdb) = (DVector::zeros(n), DVector::zeros(n));
+            let mut out = Chunk::with_capacity(end - start, n);
+            for i in start..end {
+                qb.copy_from_slice(&q.data[i * n..(i + 1) * n]);
+                qdb.copy_from_slice(&qd.data[i * n..(i + 1) * n]);
+                let p = predictor::predict(&robot.model, &mut data, &qb, &qdb, &contact, &settings)
+                    .map_err(|e| format!("row {i}: {e}"))?;
+                check_finite(p).map_err(|e| format!("row {i}: {e}"))?;
+                out.qdot_plus.extend_from_slice(p.qdot_plus.as_slice());
+                out.impulse_normal.push(p.impulse_normal);
+                out.impulse_tangential
+                    .extend_from_slice(p.impulse_tangential.as_slice());
+                out.delassus.push(p.delassus);
+                out.friction_mode.push(p.friction_mode.name());
+                out.impact.push(p.outcome == Outcome::Impact);
+            }
+            Ok(out)
         };
-        let results: Vec<Result<Row, String>> = py.detach(|| {
+        let chunks = rows.div_ceil(BATCH_CHUNK);
+        let results: Vec<Result<Chunk, String>> = py.detach(|| {
             if rows < PARALLEL_BATCH {
-                let mut data = template.clone();
-                (0..rows).map(|i| one(&mut data, i)).collect()
+                (0..chunks).map(chunk).collect()
             } else {
-                (0..rows)
-                    .into_par_iter()
-                    .map_init(|| template.clone(), |data, i| one(data, i))
-                    .collect()
+                (0..chunks).into_par_iter().map(chunk).collect()
             }
         });
-        let mut out = Vec::with_capacity(rows);
+        let mut all = Chunk::with_capacity(rows, n);
         for r in results {
-            out.push(r.map_err(value_error)?);
+            all.append(r.map_err(value_error)?);
         }
-        let n = cols;
-        let qdot_plus = Array2::from_shape_fn((rows, n), |(i, j)| out[i].qdot_plus[j]);
-        let tangential = Array2::from_shape_fn((rows, 3), |(i, j)| out[i].impulse_tangential[j]);
+        let to2 = |v: Vec<f64>, c: usize| -> PyResult<Py<PyAny>> {
+            let a = Array2::from_shape_vec((rows, c), v)
+                .map_err(|e| value_error(format!("internal error: batch shape: {e}")))?;
+            Ok(PyArray2::from_owned_array(py, a).into_any().unbind())
+        };
+        let outcome: Vec<&str> = all
+            .impact
+            .iter()
+            .map(|&h| if h { "impact" } else { "no_impact" })
+            .collect();
         let batch = PyBatchPrediction {
-            qdot_plus: PyArray2::from_owned_array(py, qdot_plus)
+            impulse_normal: PyArray1::from_vec(py, all.impulse_normal)
                 .into_any()
                 .unbind(),
-            impulse_normal: PyArray1::from_iter(py, out.iter().map(|r| r.impulse_normal))
-                .into_any()
-                .unbind(),
-            impulse_tangential: PyArray2::from_owned_array(py, tangential)
-                .into_any()
-                .unbind(),
-            delassus: PyArray1::from_iter(py, out.iter().map(|r| r.delassus))
-                .into_any()
-                .unbind(),
-            impact: PyArray1::from_iter(py, out.iter().map(|r| r.impact))
-                .into_any()
-                .unbind(),
-            friction_mode: PyList::new(py, out.iter().map(|r| r.friction_mode))?
-                .into_any()
-                .unbind(),
-            outcome: PyList::new(
-                py,
-                out.iter()
-                    .map(|r| if r.impact { "impact" } else { "no_impact" }),
-            )?
-            .into_any()
-            .unbind(),
+            delassus: PyArray1::from_vec(py, all.delassus).into_any().unbind(),
+            impact: PyArray1::from_vec(py, all.impact).into_any().unbind(),
+            friction_mode: PyList::new(py, all.friction_mode)?.into_any().unbind(),
+            outcome: PyList::new(py, outcome)?.into_any().unbind(),
+            qdot_plus: to2(all.qdot_plus, n)?,
+            impulse_tangential: to2(all.impulse_tangential, 3)?,
         };
         Ok(Py::new(py, batch)?.into_any())
     }
@@ -471,14 +466,37 @@ impl PyRobot {
     }
 }
 
-/// One row of a batch.
-struct Row {
+/// The results of a run of consecutive rows of a batch (row-major).
+struct Chunk {
     qdot_plus: Vec<f64>,
-    impulse_normal: f64,
-    impulse_tangential: [f64; 3],
-    friction_mode: &'static str,
-    impact: bool,
-    delassus: f64,
+    impulse_normal: Vec<f64>,
+    impulse_tangential: Vec<f64>,
+    delassus: Vec<f64>,
+    friction_mode: Vec<&'static str>,
+    impact: Vec<bool>,
+}
+
+impl Chunk {
+    fn with_capacity(rows: usize, n: usize) -> Self {
+        Self {
+            qdot_plus: Vec::with_capacity(rows * n),
+            impulse_normal: Vec::with_capacity(rows),
+            impulse_tangential: Vec::with_capacity(rows * 3),
+            delassus: Vec::with_capacity(rows),
+            friction_mode: Vec::with_capacity(rows),
+            impact: Vec::with_capacity(rows),
+        }
+    }
+
+    fn append(&mut self, mut other: Chunk) {
+        self.qdot_plus.append(&mut other.qdot_plus);
+        self.impulse_normal.append(&mut other.impulse_normal);
+        self.impulse_tangential
+            .append(&mut other.impulse_tangential);
+        self.delassus.append(&mut other.delassus);
+        self.friction_mode.append(&mut other.friction_mode);
+        self.impact.append(&mut other.impact);
+    }
 }
 
 /// Non-finite results are errors naming the quantity, never returned.
