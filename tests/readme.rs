@@ -1,5 +1,6 @@
 //! README's Rapier embedding snippet is `examples/rapier_embed.rs`, which `cargo test` compiles, and
-//! README's module table lists every top-level module of `src/`.
+//! README's module table lists every top-level module of `src/`, and README's Python example is
+//! `python/examples/quickstart.py`, which CI runs.
 
 #[test]
 fn readme_rapier_snippet_is_the_compiled_example() {
@@ -38,4 +39,20 @@ fn readme_module_table_lists_every_module() {
             "README's module table has no row for `{m}`"
         );
     }
+}
+
+#[test]
+fn readme_python_snippet_is_the_quickstart_ci_runs() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let readme = std::fs::read_to_string(root.join("README.md")).unwrap();
+    let example = std::fs::read_to_string(root.join("python/examples/quickstart.py")).unwrap();
+    let block = format!("```python\n{}\n```", example.trim_end());
+    assert!(
+        readme.contains(&block),
+        "README.md must contain python/examples/quickstart.py verbatim in a ```python block"
+    );
+    assert!(
+        readme.contains("python3 -m venv .venv && .venv/bin/pip install ./python"),
+        "README.md must show the install command CI uses"
+    );
 }
