@@ -62,27 +62,18 @@ struct Type {
     text: &'static str,
 }
 
+/// Table II (`assets::paper_table_ii`).
 fn types() -> Vec<Type> {
-    let t = |k, motion, axis, angle_deg, text| Type {
-        k,
-        motion,
-        axis,
-        angle_deg,
-        text,
-    };
-    let (x, y) = (Vector3::x(), Vector3::y());
-    vec![
-        t(1, x, y, -30.0, "forward (+x), -30 deg about y"),
-        t(2, x, y, -20.0, "forward (+x), -20 deg about y"),
-        t(3, x, y, -10.0, "forward (+x), -10 deg about y"),
-        t(4, x, y, 0.0, "forward (+x), tool z aligned with gravity"),
-        t(5, -x, y, 30.0, "backward (-x), 30 deg about y"),
-        t(6, -x, y, 20.0, "backward (-x), 20 deg about y"),
-        t(7, -x, y, 10.0, "backward (-x), 10 deg about y"),
-        t(8, -x, y, 0.0, "backward (-x), tool z aligned with gravity"),
-        t(9, -y, x, -30.0, "lateral (-y), -30 deg about x"),
-        t(10, -y, x, 0.0, "lateral (-y), tool z aligned with gravity"),
-    ]
+    assets::paper_table_ii()
+        .iter()
+        .map(|r| Type {
+            k: r.number,
+            motion: Vector3::from(r.motion),
+            axis: Vector3::from(r.tilt_axis),
+            angle_deg: r.tilt_deg,
+            text: r.description,
+        })
+        .collect()
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {

@@ -191,6 +191,60 @@ impl PaperTables {
     }
 }
 
+/// One experiment type of the paper's Table II: the motion direction and the tool's tilt.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PaperTableIiRow {
+    /// Experiment type, 1–10.
+    pub number: u32,
+    /// Direction of the motion at the impact, world frame (unit: +x, −x or −y).
+    pub motion: [f64; 3],
+    /// World axis of the tool's tilt (unit: y or x).
+    pub tilt_axis: [f64; 3],
+    /// Tilt of the tool from "z-axis aligned with gravity" about [`PaperTableIiRow::tilt_axis`] \[deg\].
+    pub tilt_deg: f64,
+    /// Table II's words.
+    pub description: &'static str,
+}
+
+impl PaperTableIiRow {
+    /// The tool axis (the contact frame's z, world frame) that the tilt gives: `−z` rotated by
+    /// `tilt_deg` about `tilt_axis`.
+    pub fn tool_axis(&self) -> nalgebra::Vector3<f64> {
+        let axis = nalgebra::Unit::new_normalize(nalgebra::Vector3::from(self.tilt_axis));
+        nalgebra::Rotation3::from_axis_angle(&axis, self.tilt_deg.to_radians())
+            * -nalgebra::Vector3::z()
+    }
+}
+
+/// The paper's Table II: the ten Panda experiment types (motion direction and tool tilt).
+pub fn paper_table_ii() -> [PaperTableIiRow; 10] {
+    let (x, y, mx, my) = (
+        [1.0, 0.0, 0.0],
+        [0.0, 1.0, 0.0],
+        [-1.0, 0.0, 0.0],
+        [0.0, -1.0, 0.0],
+    );
+    let t = |number, motion, tilt_axis, tilt_deg, description| PaperTableIiRow {
+        number,
+        motion,
+        tilt_axis,
+        tilt_deg,
+        description,
+    };
+    [
+        t(1, x, y, -30.0, "forward (+x), -30 deg about y"),
+        t(2, x, y, -20.0, "forward (+x), -20 deg about y"),
+        t(3, x, y, -10.0, "forward (+x), -10 deg about y"),
+        t(4, x, y, 0.0, "forward (+x), tool z aligned with gravity"),
+        t(5, mx, y, 30.0, "backward (-x), 30 deg about y"),
+        t(6, mx, y, 20.0, "backward (-x), 20 deg about y"),
+        t(7, mx, y, 10.0, "backward (-x), 10 deg about y"),
+        t(8, mx, y, 0.0, "backward (-x), tool z aligned with gravity"),
+        t(9, my, x, -30.0, "lateral (-y), -30 deg about x"),
+        t(10, my, x, 0.0, "lateral (-y), tool z aligned with gravity"),
+    ]
+}
+
 /// The paper's Tables III and IV, parsed from [`PAPER_TABLES_JSON`].
 pub fn paper_tables() -> PaperTables {
     // an internal invariant: the embedded file is checked by the unit test below

@@ -419,3 +419,11 @@ fn from_arrays_matches_the_csv_reader() {
         Err(RecordingError::MissingColumn { column, .. }) if column == "q1"
     ));
 }
+
+/// `to_csv` writes what `from_csv_str` reads back bit for bit (the campaign's `--recordings` files).
+#[test]
+fn to_csv_round_trips() {
+    let (rec, _) = synthetic(200, 400, 1e-6, 1);
+    let back = JointRecording::from_csv_str(&rec.to_csv(), Path::new("r.csv")).unwrap();
+    assert_eq!(back, rec);
+}

@@ -93,6 +93,7 @@ fn a_varied_world_changes_the_simulation_not_the_predictor() {
         plate_mu: Some(0.2),
         torque_gain_factor: 0.5,
         motor_inertia_factor: 1.5,
+        ..Default::default()
     };
     let (nominal, rec_nominal) =
         campaign::simulate_run(4, 0, 3, &WorldVariation::default()).unwrap();

@@ -467,3 +467,50 @@ fn campaign_repetitions_are_bounded() {
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("1..=10000"), "{err}");
 }
+
+/// `campaign --recordings` writes one CSV per repetition and `identify` reads them back: JSON with the
+/// estimates and the identifiability report; bad parameters exit 2 with one line.
+#[test]
+fn identify_reads_a_campaigns_recordings() {
+    let dir = std::env::temp_dir().join(format!("impact_map_identify_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let (out, rec) = (dir.join("out"), dir.join("rec"));
+    let (code, _, err) = cli(
+        &[
+            "campaign",
+            "--types",
+            "1,5,9",
+            "--reps",
+            "2",
+            "--out",
+            out.to_str().unwrap(),
+            "--recordings",
+            rec.to_str().unwrap(),
+        ],
+        None,
+    );
+    assert_eq!(code, 0, "{err}");
+    let mut files: Vec<String> = std::fs::read_dir(&rec)
+        .unwrap()
+        .map(|e| e.unwrap().path().display().to_string())
+        .collect();
+    files.sort();
+    assert_eq!(files.len(), 6);
+    assert!(files[0].ends_with("type01_rep0.csv"), "{}", files[0]);
+    let mut args = vec!["identify", "--json", "--bootstrap", "20"];
+    args.extend(files.iter().map(String::as_str));
+    let (code, stdout, err) = cli(&args, None);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    let est = &v["identification"]["estimates"];
+    assert_eq!(est[0]["name"], "K_T");
+    assert_eq!(est[1]["name"], "mu");
+    assert!(v["identification"]["identifiability"]["verdict"].is_string());
+    let mut bad = vec!["identify", "--params", "stiffness"];
+    bad.push(&files[0]);
+    let (code, _, err) = cli(&bad, None);
+    assert_eq!(code, 2);
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(err.contains("--params"), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -11,20 +11,12 @@ use nalgebra::{DMatrix, DVector, Rotation3, Unit, Vector3};
 
 /// (motion axis, tilt axis, tilt angle [deg]) of Table II's type `k`.
 fn table_ii(k: u32) -> (Vector3<f64>, Vector3<f64>, f64) {
-    let (x, y) = (Vector3::x(), Vector3::y());
-    match k {
-        1 => (x, y, -30.0),
-        2 => (x, y, -20.0),
-        3 => (x, y, -10.0),
-        4 => (x, y, 0.0),
-        5 => (-x, y, 30.0),
-        6 => (-x, y, 20.0),
-        7 => (-x, y, 10.0),
-        8 => (-x, y, 0.0),
-        9 => (-y, x, -30.0),
-        10 => (-y, x, 0.0),
-        _ => unreachable!(),
-    }
+    let row = impact_map::assets::paper_table_ii()[k as usize - 1];
+    (
+        Vector3::from(row.motion),
+        Vector3::from(row.tilt_axis),
+        row.tilt_deg,
+    )
 }
 
 /// The scenario of type `k` run to its first contact: `(scenario, q, q̇⁻, contact time)`.

@@ -11,6 +11,8 @@ The native core is the Rust crate ``impact-map``; this package is its Python fac
 * ``rapier``: the Rapier world and its impact reports.
 * ``analyze`` / ``analyze_csv``: Sec. IV on a recorded impact, with the errors of eq (17).
 * ``campaign``: the simulated campaign of Tables III/IV beside the paper's numbers.
+* ``identify``: K_T (or per-joint b_theta), mu and restitution from recorded impacts, with
+  bootstrap intervals and an identifiability report.
 
 Bad input raises ``ValueError`` (or ``FileNotFoundError``) with the CLI's message.
 """
@@ -24,6 +26,7 @@ from ._native import (
     analyze,
     analyze_csv,
     campaign,
+    identify,
     rapier,
     scenario_names,
     simulate,
@@ -38,6 +41,7 @@ __all__ = [
     "analyze",
     "analyze_csv",
     "campaign",
+    "identify",
     "rapier",
     "scenario_names",
     "simulate",

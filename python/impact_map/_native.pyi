@@ -246,6 +246,23 @@ def campaign(
     plate_mu: Optional[float] = None,
     kt_factor: float = 1.0,
     b_rho_factor: float = 1.0,
+    model: Literal["flexible", "rigid"] = "flexible",
 ) -> dict[str, Any]:
     """The simulated campaign of Sec. IV beside the paper's Tables III/IV: types, repetitions,
-    qdot_minus_deg_s, gross_qdot_plus_deg_s (T, 7), error_deg_s, paper, summaries, failed_runs."""
+    qdot_minus_deg_s, gross_qdot_plus_deg_s (T, 7), error_deg_s, paper, summaries, impacts
+    (q, qdot_minus, qdot_plus: (K, 7), groups, for identify(**impacts)), impact_labels, failed_runs."""
+
+def identify(
+    q: ArrayLike,
+    qdot_minus: ArrayLike,
+    qdot_plus: ArrayLike,
+    robot: Optional[Robot] = None,
+    params: Sequence[Literal["kt", "btheta-per-joint", "mu", "restitution"]] = ("kt", "mu"),
+    normal: Optional[ArrayLike] = None,
+    bootstrap: int = 200,
+    seed: int = 1,
+    groups: Optional[Sequence[str]] = None,
+) -> dict[str, Any]:
+    """The map's parameters from impacts (K, nv): least squares on eq (17)'s errors with analytic
+    sensitivities; estimates with bootstrap 95 % intervals; identifiability (singular values,
+    undetermined directions, corr(mu, K_T), verdict)."""

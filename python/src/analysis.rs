@@ -5,7 +5,9 @@ use crate::convert::{Floats, not_found, to_py, value_error, vector3};
 use crate::robot::PyRobot;
 use impact_map::Robot;
 use impact_map::analysis::{self, AnalysisSettings, ImpactAnalysis, JointRecording};
-use impact_map::campaign::{self as core_campaign, CampaignSettings, TypeSummary, WorldVariation};
+use impact_map::campaign::{
+    self as core_campaign, CampaignSettings, SimulatedModel, TypeSummary, WorldVariation,
+};
 use nalgebra::{Unit, Vector3};
 use numpy::PyArray2;
 use numpy::ndarray::Array2;
@@ -158,9 +160,11 @@ fn stack<'py>(py: Python<'py>, rows: &[&Vec<f64>]) -> Bound<'py, PyArray2<f64>> 
 /// eq (17); `paper` the same fields from the paper (NaN where it prints none); `summaries` (the
 /// per-type dicts of `summary.json`); `failed_runs`.
 /// `plate_mu`, `kt_factor` and `b_rho_factor` change the simulated world only (the predictions keep
-/// mu = 0.3 / 0 and the robot file's K_T and b_rho).
+/// mu = 0.3 / 0 and the robot file's K_T and b_rho); `model` = 'flexible' (Model A) or 'rigid'
+/// (model 8 with M + B_theta and the impact map).
 #[pyfunction]
-#[pyo3(signature = (types = None, reps = 5, seed = 1, plate_mu = None, kt_factor = 1.0, b_rho_factor = 1.0))]
+#[pyo3(signature = (types = None, reps = 5, seed = 1, plate_mu = None, kt_factor = 1.0, b_rho_factor = 1.0, model = "flexible"))]
+#[allow(clippy::too_many_arguments)]
 pub fn campaign<'py>(
     py: Python<'py>,
     types: Option<Vec<u32>>,
@@ -169,6 +173,7 @@ pub fn campaign<'py>(
     plate_mu: Option<f64>,
     kt_factor: f64,
     b_rho_factor: f64,
+    model: &str,
 ) -> PyResult<Bound<'py, PyDict>> {
     let settings = CampaignSettings {
         types: types.unwrap_or_else(|| (1..=10).collect()),
@@ -178,6 +183,15 @@ pub fn campaign<'py>(
             plate_mu,
             torque_gain_factor: kt_factor,
             motor_inertia_factor: b_rho_factor,
+            model: match model {
+                "flexible" => SimulatedModel::Flexible,
+                "rigid" => SimulatedModel::Rigid,
+                other => {
+                    return Err(value_error(format!(
+                        "model {other:?}: expected 'flexible' (Model A) or 'rigid' (model 8)"
+                    )));
+                }
+            },
         },
     };
     settings
@@ -265,7 +279,110 @@ pub fn campaign<'py>(
         "paper_findings",
         to_py(py, &core_campaign::paper_findings(&summaries))?,
     )?;
+    // the analysed impacts, one per row, for `identify(**c["impacts"])`
+    let samples = core_campaign::impact_samples(&result).map_err(value_error)?;
+    let impacts = PyDict::new(py);
+    let rows = |f: &dyn Fn(&impact_map::analysis::ImpactSample) -> &Vec<f64>| -> Vec<&Vec<f64>> {
+        samples.iter().map(f).collect()
+    };
+    impacts.set_item("q", stack(py, &rows(&|s| &s.q)))?;
+    impacts.set_item("qdot_minus", stack(py, &rows(&|s| &s.qdot_minus)))?;
+    impacts.set_item("qdot_plus", stack(py, &rows(&|s| &s.qdot_plus)))?;
+    impacts.set_item(
+        "groups",
+        samples.iter().map(|s| s.group.clone()).collect::<Vec<_>>(),
+    )?;
+    d.set_item("impacts", impacts)?;
+    d.set_item(
+        "impact_labels",
+        samples.iter().map(|s| s.label.clone()).collect::<Vec<_>>(),
+    )?;
     d.set_item("failed_runs", failed)?;
     d.set_item("seed", seed)?;
     Ok(d)
+}
+
+/// Identify the refined map's parameters from recorded impacts (least squares on the eq (17)
+/// errors, analytic sensitivities, bootstrap 95 % intervals, identifiability report).
+///
+/// `q`, `qdot_minus`, `qdot_plus`: (K, nv) arrays, one impact per row (the state at the impact and
+/// the measured gross post-impact velocity, e.g. `analyze(...)["fitted_qdot_plus"]`, or a campaign's
+/// `impacts`). `params`: any of 'kt' (one K_T, b_theta = b_rho / (1 + K_T), eq 5),
+/// 'btheta-per-joint', 'mu', 'restitution'. `groups`: one label per impact; the bootstrap resamples
+/// whole groups (impacts that share a configuration and direction, e.g. an experiment type, share
+/// their systematic errors). Returns the report as a dict: estimates (name, value,
+/// std_error, interval_95, determined), residuals, identifiability (singular values, undetermined
+/// directions, correlation, verdict).
+#[pyfunction]
+#[pyo3(signature = (q, qdot_minus, qdot_plus, robot = None, params = vec!["kt".to_string(), "mu".to_string()], normal = None, bootstrap = 200, seed = 1, groups = None))]
+#[allow(clippy::too_many_arguments)]
+pub fn identify<'py>(
+    py: Python<'py>,
+    q: &Bound<'py, PyAny>,
+    qdot_minus: &Bound<'py, PyAny>,
+    qdot_plus: &Bound<'py, PyAny>,
+    robot: Option<&Bound<'py, PyRobot>>,
+    params: Vec<String>,
+    normal: Option<&Bound<'py, PyAny>>,
+    bootstrap: usize,
+    seed: u64,
+    groups: Option<Vec<String>>,
+) -> PyResult<Py<PyAny>> {
+    use impact_map::analysis::{IdentifySettings, ImpactSample, ParameterSet};
+    let robot = robot_or_panda(robot)?;
+    let normal = unit_normal(normal)?;
+    let rows = |obj: &Bound<'py, PyAny>, name: &str| -> PyResult<(usize, usize, Vec<f64>)> {
+        let f = Floats::extract(obj, name)?;
+        if f.shape.len() != 2 {
+            return Err(value_error(format!(
+                "{name}: expected shape (K, nv), one impact per row, got {:?}",
+                f.shape
+            )));
+        }
+        Ok((f.shape[0], f.shape[1], f.data))
+    };
+    let (k, n, qa) = rows(q, "q")?;
+    let (k2, n2, qm) = rows(qdot_minus, "qdot_minus")?;
+    let (k3, n3, qp) = rows(qdot_plus, "qdot_plus")?;
+    if (k, n) != (k2, n2) || (k, n) != (k3, n3) {
+        return Err(value_error(format!(
+            "q, qdot_minus and qdot_plus must have one shape, got ({k}, {n}), ({k2}, {n2}), ({k3}, {n3})"
+        )));
+    }
+    if let Some(g) = &groups
+        && g.len() != k
+    {
+        return Err(value_error(format!(
+            "groups: {} labels for {k} impacts",
+            g.len()
+        )));
+    }
+    let mut parameters = Vec::new();
+    for p in &params {
+        parameters.push(ParameterSet::parse(p).ok_or_else(|| {
+            value_error(format!(
+                "params: {p:?} is not one of kt, btheta-per-joint, mu, restitution"
+            ))
+        })?);
+    }
+    let samples: Vec<ImpactSample> = (0..k)
+        .map(|i| ImpactSample {
+            label: format!("row {i}"),
+            group: groups.as_ref().map_or(String::new(), |g| g[i].clone()),
+            q: qa[i * n..(i + 1) * n].to_vec(),
+            qdot_minus: qm[i * n..(i + 1) * n].to_vec(),
+            qdot_plus: qp[i * n..(i + 1) * n].to_vec(),
+            normal: [normal.x, normal.y, normal.z],
+        })
+        .collect();
+    let settings = IdentifySettings {
+        parameters,
+        bootstrap,
+        seed,
+        ..Default::default()
+    };
+    let id = py
+        .detach(|| impact_map::analysis::identify(&robot, &samples, &settings))
+        .map_err(value_error)?;
+    to_py(py, &id)
 }

@@ -345,3 +345,56 @@ def test_a_panic_cannot_take_python_down():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip().endswith("impact")
+
+
+# ---- identification (issue 17) ----------------------------------------------------------------
+
+
+def test_identify_equals_the_rust_library(cli, tmp_path):
+    """The same recordings through `impact-map identify --json` and through analyze_csv + identify."""
+    out = tmp_path / "campaign"
+    rec = tmp_path / "recordings"
+    cli("campaign", "--types", "1,5,9", "--reps", "2", "--out", str(out), "--recordings", str(rec))
+    files = sorted(rec.glob("*.csv"))
+    assert len(files) == 6
+    out = json.loads(cli("identify", *map(str, files), "--bootstrap", "30", "--json"))
+    rust = out["identification"]
+    used = [f for f in files if str(f) not in out["skipped"]]
+    rows = [im.analyze_csv(f, mu=[0.3]) for f in used]
+    py = im.identify(
+        np.array([r["q"] for r in rows]),
+        np.array([r["qdot_minus"] for r in rows]),
+        np.array([r["fitted_qdot_plus"] for r in rows]),
+        bootstrap=30,
+        groups=[f.stem.rsplit("_rep", 1)[0] for f in used],  # as the CLI groups typeNN_repR.csv
+    )
+    for a, b in zip(py["estimates"], rust["estimates"]):
+        assert a["name"] == b["name"]
+        assert a["value"] == pytest.approx(b["value"], rel=1e-12)
+        assert a["determined"] == b["determined"]
+        if b["interval_95"] is not None:
+            np.testing.assert_allclose(a["interval_95"], b["interval_95"], rtol=1e-12)
+    assert py["identifiability"]["verdict"] == rust["identifiability"]["verdict"]
+
+
+def test_identify_recovers_a_campaigns_torque_gain():
+    """A world simulated by the rigid model (8) with K_T = 6 (the Panda's 3 x 2) and plate mu 0.2; the
+    identification starts from its fixed start (K_T = 0, i.e. M + B_rho, and mu = 0.1) and must find
+    both (K_T within 10 %: the Sec. IV pipeline biases it by -2 ... -4 %; Model A data need the
+    restitution too, see tests/identify.rs)."""
+    c = im.campaign(reps=2, seed=3, plate_mu=0.2, kt_factor=2.0, model="rigid")
+    id_ = im.identify(**c["impacts"], bootstrap=50)
+    kt, mu = id_["estimates"]
+    assert kt["name"] == "K_T" and mu["name"] == "mu"
+    assert kt["start"] == 0.0 and mu["start"] == 0.1
+    assert abs(kt["value"] - 6.0) < 0.6 and abs(mu["value"] - 0.2) < 0.03
+
+
+def test_identify_errors():
+    q = np.zeros((3, 7))
+    with pytest.raises(ValueError, match="params"):
+        im.identify(q, q, q, params=["stiffness"])
+    with pytest.raises(ValueError, match="one shape"):
+        im.identify(q, q, np.zeros((2, 7)))
+    with pytest.raises(ValueError, match="same inertia"):
+        im.identify(q, q, q, params=["kt", "btheta-per-joint"])

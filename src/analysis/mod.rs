@@ -7,6 +7,7 @@ mod compare;
 mod detector;
 mod friction_id;
 mod ground_truth;
+mod identify;
 pub mod plots;
 mod record;
 mod tables;
@@ -26,9 +27,13 @@ pub use friction_id::{FrictionIdentification, identify_friction, mean_error_at};
 pub use ground_truth::{
     AnteMethod, GroundTruth, GroundTruthError, GroundTruthSettings, ground_truth,
 };
+pub use identify::{
+    Estimate, Identifiability, Identification, IdentifyError, IdentifySettings, ImpactSample,
+    POORLY_DETERMINED, ParameterSet, Profile, UNDETERMINED, identify, profiles,
+};
 pub use plots::{
-    PlotError, Trace, joint_color, plot_impact, plot_rigid_comparison, plot_type_means,
-    register_font,
+    PlotError, Trace, joint_color, plot_identify_profile, plot_impact, plot_rigid_comparison,
+    plot_type_means, register_font,
 };
 pub use record::{JointRecording, MIN_SAMPLES, RecordingError, TIME_STEP_TOLERANCE};
 pub use tables::{

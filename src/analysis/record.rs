@@ -163,6 +163,42 @@ impl JointRecording {
         self.q.iter().map(|c| c[i]).collect()
     }
 
+    /// The recording as CSV text that [`JointRecording::from_csv_str`] reads back exactly: columns `t`,
+    /// `q1..qN`, then `dq1..dqN` and `tau1..tauN` when recorded, then the extra columns (floats in
+    /// Rust's shortest round-trip form).
+    pub fn to_csv(&self) -> String {
+        let n = self.joints();
+        let mut header = vec!["t".to_string()];
+        header.extend((1..=n).map(|j| format!("q{j}")));
+        if self.qdot.is_some() {
+            header.extend((1..=n).map(|j| format!("dq{j}")));
+        }
+        if self.tau.is_some() {
+            header.extend((1..=n).map(|j| format!("tau{j}")));
+        }
+        header.extend(self.extra.iter().map(|(name, _)| name.clone()));
+        let mut out = header.join(",");
+        out.push('\n');
+        for i in 0..self.t.len() {
+            out += &self.t[i].to_string();
+            let groups = std::iter::once(&self.q)
+                .chain(self.qdot.iter())
+                .chain(self.tau.iter());
+            for g in groups {
+                for c in g {
+                    out.push(',');
+                    out += &c[i].to_string();
+                }
+            }
+            for (_, c) in &self.extra {
+                out.push(',');
+                out += &c[i].to_string();
+            }
+            out.push('\n');
+        }
+        out
+    }
+
     /// Read a CSV file.
     pub fn from_csv_file(path: &Path) -> Result<Self, RecordingError> {
         let text = crate::util::read_text(path).map_err(|e| RecordingError::Io {

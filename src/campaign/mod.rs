@@ -20,7 +20,8 @@ pub use paper::{
 };
 pub use report::{Findings, Report, experiment_types, write_report};
 pub use run::{simulate_run, simulated_world, varied_scenario};
-pub use shard::{merge, run_list, run_shard};
+
+pub use shard::{impact_samples, merge, run_list, run_shard};
 
 use crate::analysis::{AnalysisError, ImpactAnalysis, PlotError};
 use crate::robot::RobotFileError;
@@ -173,6 +174,20 @@ pub struct WorldVariation {
     pub torque_gain_factor: f64,
     /// Factor on the simulated robot's motor inertias `b_ρ` \[-\] (`b_θ` follows, eq 5); default 1.
     pub motor_inertia_factor: f64,
+    /// Which model simulates the world; default the flexible-joint Model A.
+    pub model: SimulatedModel,
+}
+
+/// The model that simulates a campaign's world.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SimulatedModel {
+    /// The flexible-joint simulator (Model A, eqs 1–6): the paper's physics, not its map's.
+    #[default]
+    Flexible,
+    /// The rigid-joint model (8) with `M + B_θ` and the impact map at the contact: the map's own
+    /// assumptions, for checking an estimator on data its model explains exactly.
+    Rigid,
 }
 
 impl Default for WorldVariation {
@@ -181,6 +196,7 @@ impl Default for WorldVariation {
             plate_mu: None,
             torque_gain_factor: 1.0,
             motor_inertia_factor: 1.0,
+            model: SimulatedModel::Flexible,
         }
     }
 }

@@ -2,7 +2,7 @@
 //! recorded with sensor noise and analysed like a real log (Sec. IV).
 
 use super::{
-    CampaignError, FORCE_JITTER, MUS, POSITION_NOISE_RAD, Q_JITTER_RAD, RunResult,
+    CampaignError, FORCE_JITTER, MUS, POSITION_NOISE_RAD, Q_JITTER_RAD, RunResult, SimulatedModel,
     VELOCITY_NOISE_RAD_S, WorldVariation,
 };
 use crate::analysis::{self, AnalysisSettings, JointRecording};
@@ -100,9 +100,38 @@ pub fn simulate_run(
     world: &WorldVariation,
 ) -> Result<(Scenario, JointRecording), CampaignError> {
     let sc = varied_scenario(ty, rep, seed)?;
-    let mut sim = simulated_world(&sc, world)?.simulator()?;
-    sim.run(sc.duration)?;
-    let mut rec = JointRecording::from_simulation(sim.recording());
+    let mut rec = match world.model {
+        SimulatedModel::Flexible => {
+            let mut sim = simulated_world(&sc, world)?.simulator()?;
+            sim.run(sc.duration)?;
+            JointRecording::from_simulation(sim.recording())
+        }
+        SimulatedModel::Rigid => {
+            let mut sim = simulated_world(&sc, world)?
+                .rigid_simulator(crate::predictor::InertiaVariant::MotorTheta)?;
+            sim.run(sc.duration)?;
+            let samples = sim.samples();
+            let n = sim.q().len();
+            let t: Vec<f64> = samples.iter().map(|s| s.0).collect();
+            let per_joint = |velocity: bool| -> Vec<Vec<f64>> {
+                (0..n)
+                    .map(|j| {
+                        samples
+                            .iter()
+                            .map(|s| if velocity { s.2[j] } else { s.1[j] })
+                            .collect()
+                    })
+                    .collect()
+            };
+            JointRecording {
+                t,
+                q: per_joint(false),
+                qdot: Some(per_joint(true)),
+                tau: None,
+                extra: Vec::new(),
+            }
+        }
+    };
     let mut rng = Stream::new(seed, ty, rep, Purpose::Noise);
     for col in rec.q.iter_mut() {
         col.iter_mut()

@@ -85,3 +85,25 @@ pub fn merge(shards: &[ShardResult]) -> Result<ShardResult, CampaignError> {
         runs,
     })
 }
+
+/// The analysed impacts of a campaign as samples for [`crate::analysis::identify`], labelled
+/// `type N rep R` and grouped by type (for the bootstrap), with each type's plate normal (the nominal
+/// scenario's plate).
+pub fn impact_samples(
+    result: &ShardResult,
+) -> Result<Vec<crate::analysis::ImpactSample>, CampaignError> {
+    let mut out = Vec::new();
+    for r in &result.runs {
+        let Some(a) = &r.analysis else { continue };
+        let sc = crate::assets::embedded_scenario(&format!("panda_type{:02}", r.experiment_type))?;
+        let n = sc.environment.plate.pose.rotation * nalgebra::Vector3::z();
+        let mut sample = crate::analysis::ImpactSample::from_analysis(
+            format!("type {} rep {}", r.experiment_type, r.rep),
+            a,
+            [n.x, n.y, n.z],
+        );
+        sample.group = format!("type {}", r.experiment_type);
+        out.push(sample);
+    }
+    Ok(out)
+}

@@ -26,12 +26,14 @@
 mod compare;
 mod impact_map;
 mod multi_contact;
+mod sensitivity;
 
 pub use compare::{
     JumpComparison, VariantPredictions, abs_error_deg_s, compare_jump, predict_variants,
 };
 pub use impact_map::predict;
 pub use multi_contact::{MultiContactPrediction, predict_multi};
+pub use sensitivity::{MapSensitivity, predict_with_sensitivity};
 
 pub use crate::actuation::{InertiaVariant, PerVariant};
 use crate::dynamics::{Data, InputError};

@@ -8,10 +8,12 @@
 //! font library is needed. One file per figure (`impact.rs`, `type_means.rs`); the plugin's live HUD
 //! plot draws with the same font ([`register_font`]) and joint colours ([`joint_color`]).
 
+mod identify_profile;
 mod impact;
 mod rigid_comparison;
 mod type_means;
 
+pub use identify_profile::plot_identify_profile;
 pub use impact::plot_impact;
 pub use rigid_comparison::{Trace, plot_rigid_comparison};
 pub use type_means::plot_type_means;

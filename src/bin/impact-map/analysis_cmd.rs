@@ -2,7 +2,7 @@
 
 use crate::common::load_robot;
 use impact_map::analysis::{self, AnalysisSettings, JointRecording};
-use impact_map::campaign::{self, CampaignSettings, ShardResult, WorldVariation};
+use impact_map::campaign::{self, CampaignSettings, ShardResult, SimulatedModel, WorldVariation};
 use indicatif::{ProgressBar, ProgressStyle};
 use nalgebra::{Unit, Vector3};
 use serde_json::json;
@@ -63,6 +63,14 @@ pub struct CampaignArgs {
     /// Factor on the simulated robot's motor inertias b_rho (the predictions keep panda.toml's).
     #[arg(long, default_value_t = 1.0)]
     b_rho_factor: f64,
+    /// The model that simulates the world: flexible (Model A, eqs 1-6) or rigid (model 8 with M + B_theta
+    /// and the impact map: the map's own assumptions, to check an estimator).
+    #[arg(long, default_value = "flexible", value_parser = ["flexible", "rigid"])]
+    model: String,
+    /// Also write each repetition's noisy recording as CSV (typeNN_repR.csv) into this directory, for
+    /// `impact-map analyze` or `impact-map identify`.
+    #[arg(long)]
+    recordings: Option<PathBuf>,
 }
 
 fn parse_types(s: &str) -> Result<Vec<u32>, String> {
@@ -194,6 +202,10 @@ pub fn run_campaign(a: &CampaignArgs) -> Result<ExitCode, String> {
                 plate_mu: a.plate_mu,
                 torque_gain_factor: a.kt_factor,
                 motor_inertia_factor: a.b_rho_factor,
+                model: match a.model.as_str() {
+                    "rigid" => SimulatedModel::Rigid,
+                    _ => SimulatedModel::Flexible,
+                },
             },
         };
         settings
@@ -230,6 +242,23 @@ pub fn run_campaign(a: &CampaignArgs) -> Result<ExitCode, String> {
         let tick = || bar.inc(1);
         let r = campaign::run_shard(&settings, index, count, &tick);
         bar.finish_and_clear();
+        if let Some(dir) = &a.recordings {
+            // the same simulations again (deterministic), written one at a time: memory stays flat
+            std::fs::create_dir_all(dir)
+                .map_err(|e| format!("--recordings {}: {e}", dir.display()))?;
+            for (k, (ty, rep)) in campaign::run_list(&settings).into_iter().enumerate() {
+                if k % count != index - 1 {
+                    continue;
+                }
+                let Ok((_, rec)) = campaign::simulate_run(ty, rep, settings.seed, &settings.world)
+                else {
+                    continue; // the run's failure is reported with the tables
+                };
+                let p = dir.join(format!("type{ty:02}_rep{rep}.csv"));
+                impact_map::util::write_atomic(&p, rec.to_csv().as_bytes())
+                    .map_err(|e| format!("{}: {e}", p.display()))?;
+            }
+        }
         if a.shard.is_some() {
             std::fs::create_dir_all(&a.out)
                 .map_err(|e| format!("--out {}: {e}", a.out.display()))?;

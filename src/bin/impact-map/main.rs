@@ -21,6 +21,7 @@ macro_rules! out {
 
 mod analysis_cmd;
 mod common;
+mod identify_cmd;
 mod model_cmd;
 mod predict_cmd;
 #[cfg(feature = "rapier")]
@@ -60,6 +61,9 @@ enum Command {
     /// Simulate the Panda experiment types of Table II with repetitions, analyse them and write the
     /// Table III/IV analogs, figures and a JSON summary.
     Campaign(analysis_cmd::CampaignArgs),
+    /// Identify the apparent motor inertia (a shared K_T, or b_theta per joint), mu and restitution from
+    /// recorded impacts: least squares on the eq (17) errors, bootstrap intervals, identifiability report.
+    Identify(identify_cmd::IdentifyArgs),
     /// Run a scenario in the Rapier world (the robot as a multibody with series-elastic joints) and
     /// print one impact report per impact: predictions vs the engine's velocity jump.
     #[cfg(feature = "rapier")]
@@ -111,6 +115,7 @@ fn run() -> ExitCode {
         Command::Sweep(a) => simulate_cmd::run_sweep(&a),
         Command::Analyze(a) => analysis_cmd::run_analyze(&a),
         Command::Campaign(a) => analysis_cmd::run_campaign(&a),
+        Command::Identify(a) => identify_cmd::run(&a),
         #[cfg(feature = "rapier")]
         Command::Rapier(a) => rapier_cmd::run(&a),
     };

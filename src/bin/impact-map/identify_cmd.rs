@@ -1,0 +1,206 @@
+//! `impact-map identify`: the refined map's parameters (K_T or per-joint b_theta, mu, restitution) from
+//! recorded impacts, with intervals and the identifiability report.
+
+use crate::common::load_robot;
+use impact_map::analysis::{
+    self, AnalysisSettings, IdentifySettings, ImpactSample, JointRecording, ParameterSet,
+};
+use indicatif::{ProgressBar, ProgressStyle};
+use nalgebra::Vector3;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// Arguments of `impact-map identify`.
+#[derive(clap::Args)]
+#[command(allow_negative_numbers = true)]
+pub struct IdentifyArgs {
+    /// Recordings (CSV as for `analyze`, one impact each; e.g. `campaign --recordings DIR` writes them).
+    /// Files named NAME_repR.csv are grouped by NAME for the bootstrap (repetitions of one experiment
+    /// share its systematic errors); other files are their own groups.
+    #[arg(required = true, num_args = 1..)]
+    recordings: Vec<PathBuf>,
+    /// Robot file (TOML); default: the embedded Panda.
+    #[arg(long)]
+    robot: Option<PathBuf>,
+    /// Surface normal (world), comma-separated.
+    #[arg(long, default_value = "0,0,1", allow_hyphen_values = true)]
+    normal: String,
+    /// Parameters to identify, comma-separated: kt (one K_T, b_theta = b_rho / (1 + K_T)),
+    /// btheta-per-joint, mu, restitution.
+    #[arg(long, default_value = "kt,mu")]
+    params: String,
+    /// Bootstrap resamples for the 95 % intervals (0: none).
+    #[arg(long, default_value_t = 200)]
+    bootstrap: usize,
+    /// Seed of the bootstrap.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Print one JSON object.
+    #[arg(long)]
+    json: bool,
+    /// Write the profile plot (rms error against K_T and mu, PNG and SVG) into this directory.
+    #[arg(long)]
+    plot: Option<PathBuf>,
+}
+
+/// The bootstrap group of a recording: its file stem up to `_rep` (`type03_rep2.csv` → `type03`, as
+/// `campaign --recordings` names them: the repetitions of one type share its configuration and its
+/// systematic errors); a name without `_rep` is its own group.
+fn group_of(path: &std::path::Path) -> String {
+    let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("");
+    match stem.rfind("_rep") {
+        Some(i) => stem[..i].to_string(),
+        None => String::new(),
+    }
+}
+
+/// Most recordings one call reads (each is analysed in memory, one at a time).
+const MAX_RECORDINGS: usize = 100_000;
+
+pub fn run(a: &IdentifyArgs) -> Result<ExitCode, String> {
+    let robot = load_robot(&a.robot)?;
+    let n = impact_map::util::parse_list(&a.normal).map_err(|e| format!("--normal: {e}"))?;
+    let normal = Vector3::from_iterator(n.iter().copied().chain(std::iter::repeat(0.0)).take(3));
+    if n.len() != 3 || !(normal.iter().all(|x| x.is_finite()) && normal.norm() > 1e-12) {
+        return Err("--normal: give three finite numbers, not all zero".into());
+    }
+    let normal = nalgebra::Unit::new_normalize(normal);
+    let mut parameters = Vec::new();
+    for p in a.params.split(',').map(str::trim) {
+        parameters.push(ParameterSet::parse(p).ok_or_else(|| {
+            format!("--params: {p:?} is not one of kt, btheta-per-joint, mu, restitution")
+        })?);
+    }
+    if a.recordings.len() > MAX_RECORDINGS {
+        return Err(format!(
+            "{} recordings given, at most {MAX_RECORDINGS}",
+            a.recordings.len()
+        ));
+    }
+    let bar = ProgressBar::new(a.recordings.len() as u64);
+    bar.set_style(
+        ProgressStyle::with_template("analysing [{bar:40}] {pos}/{len} recordings ({elapsed})")
+            .expect("valid template"),
+    );
+    let mut samples = Vec::with_capacity(a.recordings.len());
+    let mut skipped = Vec::new();
+    for path in &a.recordings {
+        let rec = JointRecording::from_csv_file(path).map_err(|e| e.to_string())?;
+        let an =
+            match analysis::analyze(&rec, &robot, &normal, &[0.3], &AnalysisSettings::default()) {
+                Ok(an) => an,
+                // a recording in which the detector finds no impact holds no sample: skipped, and said
+                Err(e @ analysis::AnalysisError::Detect(_)) => {
+                    bar.suspend(|| eprintln!("impact-map: skipped {}: {e}", path.display()));
+                    skipped.push(path.display().to_string());
+                    bar.inc(1);
+                    continue;
+                }
+                Err(e) => return Err(format!("{}: {e}", path.display())),
+            };
+        let mut sample = ImpactSample::from_analysis(
+            path.display().to_string(),
+            &an,
+            [normal.x, normal.y, normal.z],
+        );
+        sample.group = group_of(path);
+        samples.push(sample);
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    let settings = IdentifySettings {
+        parameters,
+        bootstrap: a.bootstrap,
+        seed: a.seed,
+        ..Default::default()
+    };
+    let id = analysis::identify(&robot, &samples, &settings).map_err(|e| e.to_string())?;
+    if let Some(dir) = &a.plot {
+        let value = |name: &str| {
+            id.estimates
+                .iter()
+                .find(|e| e.name == name)
+                .map_or(f64::NAN, |e| e.value)
+        };
+        let kts: Vec<f64> = (0..=24).map(|k| 0.5 * k as f64).collect();
+        let mus: Vec<f64> = (0..=24).map(|k| 0.025 * k as f64).collect();
+        let (pk, pm) =
+            analysis::profiles(&robot, &samples, &kts, &mus).map_err(|e| e.to_string())?;
+        std::fs::create_dir_all(dir).map_err(|e| format!("--plot {}: {e}", dir.display()))?;
+        for ext in ["png", "svg"] {
+            analysis::plot_identify_profile(
+                &pk,
+                &pm,
+                (value("K_T"), value("mu")),
+                &format!("profiles over {} impacts", samples.len()),
+                &dir.join(format!("identify_profile.{ext}")),
+            )
+            .map_err(|e| e.to_string())?;
+        }
+    }
+    if a.json {
+        let v = serde_json::json!({ "identification": id, "skipped": skipped });
+        out!(
+            "{}",
+            serde_json::to_string_pretty(&v).map_err(|e| format!("JSON: {e}"))?
+        );
+        return Ok(ExitCode::SUCCESS);
+    }
+    if !skipped.is_empty() {
+        out!("{} recordings skipped (no impact detected)", skipped.len());
+    }
+    out!(
+        "{} impacts, {} residuals; rms error {:.3} deg/s at the estimate ({:.3} at the start), {} iterations",
+        id.impacts,
+        id.impacts * robot.model.nv(),
+        id.residual_rms_deg_s,
+        id.start_residual_rms_deg_s,
+        id.iterations
+    );
+    out!(
+        "{:<14} {:>12} {:>12} {:>26} {:>10}",
+        "parameter",
+        "estimate",
+        "std error",
+        "95 % bootstrap interval",
+        "start"
+    );
+    for e in &id.estimates {
+        let se = e.std_error.map_or("-".into(), |s| format!("{s:.4}"));
+        let iv = match (e.determined, e.interval_95) {
+            (false, _) => "NOT DETERMINED".to_string(),
+            (true, Some((lo, hi))) => format!("[{lo:.4}, {hi:.4}]"),
+            (true, None) => "-".into(),
+        };
+        out!(
+            "{:<14} {:>12.4} {:>12} {:>26} {:>10.4}",
+            e.name,
+            e.value,
+            se,
+            iv,
+            e.start
+        );
+    }
+    out!(
+        "per-joint rms error [deg/s]: {}",
+        id.residual_rms_per_joint_deg_s
+            .iter()
+            .map(|x| format!("{x:.3}"))
+            .collect::<Vec<_>>()
+            .join(" ")
+    );
+    let r = &id.identifiability;
+    out!(
+        "relative singular values: {}",
+        r.relative_singular_values
+            .iter()
+            .map(|x| format!("{x:.2e}"))
+            .collect::<Vec<_>>()
+            .join(" ")
+    );
+    if let Some(c) = r.mu_torque_gain_correlation {
+        out!("corr(mu, K_T) = {c:.3}");
+    }
+    out!("{}", r.verdict);
+    Ok(ExitCode::SUCCESS)
+}
