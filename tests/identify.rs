@@ -141,7 +141,7 @@ fn campaign_samples(
 /// Known K_T and mu come back from recordings of simulated campaigns, from a start (K_T = 0, mu = 0.1)
 /// that does not know them. Data from the rigid model (8) with M + B_theta (the map's own physics,
 /// through the Sec. IV pipeline: detector, q̇⁻, 100 ms cubic fit, sensor noise): K_T within 10 %
-/// (measured -2 ... -4 %, the pipeline's bias: on exact impacts the estimator is exact, test above),
+/// (measured -0.9 ... -3.9 %, the pipeline's bias: on exact impacts the estimator is exact, test above),
 /// mu within 0.03 (measured 0.002) and inside its interval. The K_T interval does not cover that bias
 /// (README: "Identifying K_T and mu").
 #[test]
@@ -176,9 +176,9 @@ fn recovers_known_torque_gain_and_friction_from_rigid_model_recordings() {
 }
 
 /// From Model A recordings (the flexible-joint physics) the map with e = 0 mistakes the simulated
-/// impacts' small apparent restitution for a lighter motor: K_T comes out 17-35 % high. With e
+/// impacts' small apparent restitution for a lighter motor: K_T comes out 14-38 % high. With e
 /// identified too, K_T comes back within 15 % (measured -2 ... -10 %) and mu within 0.03 for
-/// mu <= 0.3 (measured 0.009), with e ≈ 0.1.
+/// mu <= 0.3 (measured 0.009), with e ≈ 0.12-0.13.
 #[test]
 fn model_a_recordings_need_restitution_for_the_torque_gain() {
     let robot = assets::panda().unwrap();

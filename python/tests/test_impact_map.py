@@ -380,7 +380,7 @@ def test_identify_equals_the_rust_library(cli, tmp_path):
 def test_identify_recovers_a_campaigns_torque_gain():
     """A world simulated by the rigid model (8) with K_T = 6 (the Panda's 3 x 2) and plate mu 0.2; the
     identification starts from its fixed start (K_T = 0, i.e. M + B_rho, and mu = 0.1) and must find
-    both (K_T within 10 %: the Sec. IV pipeline biases it by -2 ... -4 %; Model A data need the
+    both (K_T within 10 %: the Sec. IV pipeline biases it by -0.9 ... -3.9 %; Model A data need the
     restitution too, see tests/identify.rs)."""
     c = im.campaign(reps=2, seed=3, plate_mu=0.2, kt_factor=2.0, model="rigid")
     id_ = im.identify(**c["impacts"], bootstrap=50)
