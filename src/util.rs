@@ -8,6 +8,45 @@ use std::path::Path;
 /// `/dev/zero`) is an error after reading at most this much, not an unbounded read.
 pub const MAX_INPUT_BYTES: u64 = 64 * 1024 * 1024;
 
+/// A reader that fails (`InvalidData`, naming the limit) once more than [`MAX_INPUT_BYTES`] would be
+/// read: for inputs parsed as they stream in.
+pub struct LimitedReader<R> {
+    inner: R,
+    left: u64,
+}
+
+impl<R: std::io::Read> LimitedReader<R> {
+    /// Wrap `inner`.
+    pub fn new(inner: R) -> Self {
+        Self {
+            inner,
+            left: MAX_INPUT_BYTES,
+        }
+    }
+}
+
+impl<R: std::io::Read> std::io::Read for LimitedReader<R> {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        if self.left == 0 {
+            let mut one = [0u8; 1];
+            if self.inner.read(&mut one)? > 0 {
+                return Err(std::io::Error::new(
+                    std::io::ErrorKind::InvalidData,
+                    format!(
+                        "larger than the {} MiB input limit",
+                        MAX_INPUT_BYTES / (1024 * 1024)
+                    ),
+                ));
+            }
+            return Ok(0);
+        }
+        let n = (buf.len() as u64).min(self.left) as usize;
+        let got = self.inner.read(&mut buf[..n])?;
+        self.left -= got as u64;
+        Ok(got)
+    }
+}
+
 /// Read a UTF-8 text file of at most [`MAX_INPUT_BYTES`].
 pub fn read_text(path: &Path) -> std::io::Result<String> {
     read_text_from(std::fs::File::open(path)?)
@@ -55,6 +94,7 @@ pub fn write_atomic(path: &Path, contents: &[u8]) -> std::io::Result<()> {
         name.to_string_lossy(),
         std::process::id()
     ));
+    pending().push(tmp.clone());
     let result = (|| {
         let mut f = std::fs::File::create(&tmp)?;
         f.write_all(contents)?;
@@ -64,7 +104,25 @@ pub fn write_atomic(path: &Path, contents: &[u8]) -> std::io::Result<()> {
     if result.is_err() {
         let _ = std::fs::remove_file(&tmp);
     }
+    pending().retain(|p| p != &tmp);
     result
+}
+
+/// Temporary files of [`write_atomic`] calls in progress.
+fn pending() -> std::sync::MutexGuard<'static, Vec<std::path::PathBuf>> {
+    static PENDING: std::sync::Mutex<Vec<std::path::PathBuf>> = std::sync::Mutex::new(Vec::new());
+    PENDING
+        .lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner)
+}
+
+/// Remove the temporary files of [`write_atomic`] calls in progress: for an interrupt handler, so that
+/// Ctrl-C leaves neither a partial output (the target is only ever replaced whole) nor a stray
+/// temporary file.
+pub fn remove_pending_temp_files() {
+    for p in pending().drain(..) {
+        let _ = std::fs::remove_file(p);
+    }
 }
 
 /// Encode an 8-bit RGB image (`width × height × 3` bytes, row major) as PNG and write it atomically.

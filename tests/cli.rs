@@ -13,12 +13,8 @@ fn cli(args: &[&str], stdin: Option<&str>) -> (i32, String, String) {
             .stderr(std::process::Stdio::piped())
             .spawn()
             .unwrap();
-        child
-            .stdin
-            .take()
-            .unwrap()
-            .write_all(input.as_bytes())
-            .unwrap();
+        // the command may stop reading early (an input limit): a broken pipe here is its answer
+        let _ = child.stdin.take().unwrap().write_all(input.as_bytes());
         child.wait_with_output().unwrap()
     } else {
         cmd.output().unwrap()
@@ -344,7 +340,8 @@ fn runs_longer_than_max_steps_are_refused_up_front() {
         assert_eq!(code, 2, "{err}");
         assert!(err.contains("max_steps"), "{err}");
     }
-    // the sweep: a speed of 1e-300 gives a row with the error instead of a hang (a failed row: exit 2)
+    // the sweep: a speed of 1e-300 is refused before any run (it gave a failed row; now the case
+    // checks come first, see sweep_checks_every_case_before_running)
     let (code, out, err) = cli(
         &[
             "sweep",
@@ -357,8 +354,8 @@ fn runs_longer_than_max_steps_are_refused_up_front() {
         ],
         None,
     );
-    assert_eq!(code, 2, "a failed row exits 2: {err}");
-    assert!(out.contains("max_steps"), "{out}");
+    assert_eq!(code, 2, "{err}");
+    assert!(out.is_empty() && err.contains("max_steps"), "{out} {err}");
 }
 
 /// Regression (issue 14, class 11): a scenario ending 3 ms after the contact fitted the "100 ms" gross
@@ -430,7 +427,14 @@ fn an_endless_input_file_is_refused_after_the_input_limit() {
     if !std::path::Path::new("/dev/zero").exists() {
         return;
     }
+    // the cases are parsed as they stream in: /dev/zero stops at its first byte, and an endless
+    // valid prefix at the input limit
     let (code, _, err) = cli(&["predict", "--cases", "/dev/zero"], None);
+    assert_eq!(code, 2, "{err}");
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(err.contains("invalid JSON"), "{err}");
+    let endless = format!("[{}", " ".repeat(65 * 1024 * 1024));
+    let (code, _, err) = cli(&["predict", "--cases", "-"], Some(&endless));
     assert_eq!(code, 2, "{err}");
     assert_eq!(err.lines().count(), 1, "{err}");
     assert!(err.contains("64 MiB input limit"), "{err}");
@@ -513,4 +517,56 @@ fn identify_reads_a_campaigns_recordings() {
     assert_eq!(err.lines().count(), 1, "{err}");
     assert!(err.contains("--params"), "{err}");
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Regression (issue 14, class 5): `sweep --speeds 1e308` ran and failed inside the table, and
+/// `--speeds 1e-300` (an approach of 1e298 s) did too, both with exit 2 and an empty stderr. Now both
+/// are refused before any run with one line naming the bound.
+#[test]
+fn sweep_checks_every_case_before_running() {
+    let (code, out, err) = cli(
+        &["sweep", "planar_rrr", "--angles", "30", "--speeds", "1e308"],
+        None,
+    );
+    assert_eq!(code, 2);
+    assert!(out.is_empty(), "{out}");
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(err.contains("at most 10 m/s"), "{err}");
+    let (code, out, err) = cli(
+        &[
+            "sweep",
+            "planar_rrr",
+            "--angles",
+            "30",
+            "--speeds",
+            "1e-300",
+        ],
+        None,
+    );
+    assert_eq!(code, 2);
+    assert!(out.is_empty(), "{out}");
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(err.contains("max_steps"), "{err}");
+}
+
+/// Regression (issue 14, class 6): a recording of 1e300 rad printed a 5.7e301 deg/s "fitted velocity"
+/// with exit 0; values beyond any robot's are refused naming the row and column.
+#[test]
+fn analyze_refuses_implausible_recordings() {
+    let mut csv = String::from("t,q1,q2,q3,q4,q5,q6,q7\n");
+    for i in 0..400 {
+        let t = i as f64 * 1e-3;
+        let v = if i > 100 { 1e300 * (t - 0.1) } else { 0.0 };
+        csv += &format!("{t},{v},{v},{v},{v},{v},{v},{v}\n");
+    }
+    let path = std::env::temp_dir().join(format!("impact_map_huge_{}.csv", std::process::id()));
+    std::fs::write(&path, csv).unwrap();
+    let (code, out, err) = cli(&["analyze", path.to_str().unwrap()], None);
+    let _ = std::fs::remove_file(&path);
+    assert_eq!(code, 2, "{out}");
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(
+        err.contains("column 'q1'") && err.contains("plausible"),
+        "{err}"
+    );
 }

@@ -387,3 +387,59 @@ fn more_than_max_joints_is_an_error() {
         other => panic!("{:?}", other.map(|m| m.nv())),
     }
 }
+
+fn parse_message(text: &str) -> String {
+    match load(text) {
+        Err(ModelError::Parse { message, .. }) => message,
+        other => panic!("expected a parse error, got {:?}", other.map(|m| m.nv())),
+    }
+}
+
+/// Regressions (issue 14, class 12): urdf-rs's messages named neither line nor element ("invalid
+/// float literal", "expected 3 found 0", "No elements found"), and a misspelt element surfaced as
+/// "the joints form a loop". Each now names the line, the element and its link or joint.
+#[test]
+fn urdf_errors_locate_the_problem() {
+    let m = parse_message(&GOOD.replace(r#"<mass value="1.0"/>"#, r#"<mass value="1.x0"/>"#));
+    assert!(
+        m.contains("line 4") && m.contains("link 'l1'") && m.contains("'1.x0' is not a number"),
+        "{m}"
+    );
+    let m = parse_message(&GOOD.replace(r#"<axis xyz="0 1 0"/>"#, r#"<axis xyz=""/>"#));
+    assert!(
+        m.contains("joint 'j2'") && m.contains("expected 3 numbers, found 0"),
+        "{m}"
+    );
+    let m = parse_message(&GOOD[..GOOD.len() / 2]);
+    assert!(
+        m.contains("ends inside <") && m.contains("opened at line"),
+        "{m}"
+    );
+    let m = parse_message(
+        &GOOD
+            .replace("<link name=\"l2\">", "<lnk name=\"l2\">")
+            .replacen(
+                "</link>\n  <link name=\"tool\"/>",
+                "</lnk>\n  <link name=\"tool\"/>",
+                1,
+            ),
+    );
+    assert!(
+        m.contains("unknown element <lnk>") && m.contains("line 7"),
+        "{m}"
+    );
+    assert!(!m.contains('\n'));
+}
+
+/// Regression (found by tests/fuzz.rs): a link mass of 1e308 loaded and gave M(q) = inf; every URDF
+/// number but the axis direction is bounded by `model::MAX_ABS_VALUE` (1e9, SI units).
+#[test]
+fn a_number_beyond_the_model_bound_is_refused() {
+    let text = GOOD.replace(r#"<mass value="1.0"/>"#, r#"<mass value="1e308"/>"#);
+    match load(&text) {
+        Err(ModelError::OutOfRange { element, value, .. }) => {
+            assert!(element.contains("l1") && value == 1e308, "{element}")
+        }
+        other => panic!("{:?}", other.map(|m| m.nv())),
+    }
+}

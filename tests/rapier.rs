@@ -400,3 +400,30 @@ fn rapier_world_applies_the_scenario_joint_friction_like_the_simulator() {
     assert!(d < 2e-3, "{d}");
     assert!(effect > 3.0 * d, "friction applied: {effect} vs {d}");
 }
+
+/// Regression (issue 14, class 9): the Rapier world recorded at 1 kHz without a limit (≈ 1.5 GB per
+/// simulated hour). The recording is a ring of `max_record_samples`: it keeps the latest samples.
+#[test]
+fn the_recording_is_bounded() {
+    use impact_map::rapier::{RapierSettings, RapierWorld};
+    let sc = impact_map::assets::embedded_scenario("planar_rrr_30deg").unwrap();
+    let mut world = RapierWorld::from_scenario(
+        &sc,
+        RapierSettings {
+            max_record_samples: 100,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    world.run(0.45).unwrap();
+    let r = world.recording();
+    assert!(r.len() <= 100 && r.len() >= 90, "{} samples", r.len());
+    assert_eq!(r.q.len(), r.len() * r.n);
+    // the latest samples are kept
+    assert!(
+        (r.t.last().unwrap() - 0.45).abs() < 2e-3,
+        "{:?}",
+        r.t.last()
+    );
+    assert!(r.t.windows(2).all(|w| w[1] > w[0]));
+}

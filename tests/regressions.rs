@@ -3,7 +3,7 @@
 
 use impact_map::assets;
 use impact_map::control::{AfterImpact, ControlError, Controller, LineApproach};
-use impact_map::dynamics::{self, Data, InputError};
+use impact_map::dynamics::{self, Data};
 use impact_map::predictor::{PredictError, PredictorData};
 #[cfg(feature = "rapier")]
 use impact_map::rapier::{
@@ -153,16 +153,12 @@ fn forward_dynamics_errors_on_a_mass_matrix_that_is_not_positive_definite() {
     );
     let huge =
         assets::PLANAR_RRR_URDF.replacen("<mass value=\"3.8755\"/>", "<mass value=\"1e308\"/>", 1);
-    let huge = impact_map::model::from_urdf_str(&huge, Path::new("huge.urdf")).unwrap();
-    let mut data = Data::new(&huge);
-    let e = dynamics::forward_dynamics(&huge, &mut data, &q, &qd, &tau).unwrap_err();
-    assert!(
-        matches!(
-            e,
-            InputError::MassMatrixNotPositiveDefinite | InputError::NonFiniteResult { .. }
-        ),
-        "{e}"
-    );
+    // a mass of 1e308 no longer loads (model::MAX_ABS_VALUE, found by tests/fuzz.rs): the loader
+    // is the first line of defence, forward dynamics' positive-definiteness check the second
+    assert!(matches!(
+        impact_map::model::from_urdf_str(&huge, Path::new("huge.urdf")),
+        Err(impact_map::model::ModelError::OutOfRange { .. })
+    ));
 }
 
 /// The sweep accepted speed or angle 0: the case duration was infinite and `advance(∞)` cast to
@@ -402,4 +398,51 @@ fn monitor_fit_samples_carry_the_time_of_their_positions() {
     for (got, want) in r.simulated_qdot_plus.iter().zip(b.iter()) {
         assert!((got - want).abs() < 1e-9, "{got} vs {want}");
     }
+}
+
+/// Regressions (issue 14, class 12): a NaN plate centre was blamed on the plate size, and the
+/// line-approach controller's message listed every constraint instead of the bad field.
+#[test]
+fn scenario_errors_name_the_bad_field() {
+    let text = impact_map::assets::embedded("scenarios/planar_rrr_30deg.toml").unwrap();
+    let load = |t: &str| {
+        impact_map::sim::Scenario::from_toml_str(t, std::path::Path::new("s.toml"), |_| {
+            impact_map::assets::planar_rrr()
+        })
+        .unwrap_err()
+        .to_string()
+    };
+    let centre = regex_replace(text, "centre = [", "centre = [nan, ");
+    let e = load(&centre);
+    assert!(e.contains("plate.centre") && !e.contains("size"), "{e}");
+    assert!(e.starts_with("s.toml"), "{e}");
+    let speed = regex_line(text, "speed", "speed = -1");
+    let e = load(&speed);
+    assert!(e.contains("controller.speed = -1"), "{e}");
+    assert!(!e.contains("kp"), "{e}");
+}
+
+/// `text` with the first `from` replaced by `to`, dropping the number that followed it.
+fn regex_replace(text: &str, from: &str, to: &str) -> String {
+    let i = text.find(from).expect("present") + from.len();
+    let j = i + text[i..].find(',').expect("a list");
+    format!(
+        "{}{to}{}",
+        &text[..i - from.len()],
+        &text[j + 1..].trim_start()
+    )
+}
+
+/// `text` with the line that starts with `key` replaced by `line`.
+fn regex_line(text: &str, key: &str, line: &str) -> String {
+    text.lines()
+        .map(|l| {
+            if l.trim_start().starts_with(&format!("{key} ")) {
+                line.to_string()
+            } else {
+                l.to_string()
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("\n")
 }

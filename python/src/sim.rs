@@ -228,7 +228,7 @@ pub fn simulate<'py>(
     let mut sc = scenario_arg(scenario)?;
     sc.settings = overlay_settings(&sc.settings, settings)?;
     let duration = checked_duration(duration, &sc)?;
-    let label = sc.name.clone();
+    let label = sc.source.display().to_string();
     let d = PyDict::new(py);
     d.set_item("scenario", &sc.name)?;
     d.set_item("robot", &sc.robot.name)?;
@@ -331,7 +331,7 @@ pub fn rapier<'py>(
         }
     };
     let duration = checked_duration(duration, &sc)?;
-    let label = sc.name.clone();
+    let label = sc.source.display().to_string();
     let mut world = RapierWorld::from_scenario(
         &sc,
         RapierSettings {

@@ -83,6 +83,14 @@ pub enum AnalysisError {
     /// A prediction failed.
     #[error(transparent)]
     Predict(#[from] PredictError),
+    /// A result that is not finite (an overflow of extreme input).
+    #[error("{what} of joint {joint} is not finite (the recording's values overflow the analysis)")]
+    NonFinite {
+        /// The quantity.
+        what: &'static str,
+        /// 1-based joint.
+        joint: usize,
+    },
 }
 
 impl ImpactAnalysis {
@@ -167,6 +175,24 @@ pub fn analyze(
         }
     }
     let v = |x: &DVector<f64>| x.iter().copied().collect::<Vec<f64>>();
+    // non-finite results are errors naming the quantity, never printed (issue 14, class 6)
+    for (what, x) in [
+        ("qdot_minus", &gt.qdot_minus),
+        ("fitted_qdot_plus", &gt.qdot_plus),
+        ("q", &gt.q),
+    ] {
+        if let Some(j) = x.iter().position(|e| !e.is_finite()) {
+            return Err(AnalysisError::NonFinite { what, joint: j + 1 });
+        }
+    }
+    for p in &predictions {
+        if let Some(j) = p.abs_error_deg_s.iter().position(|e| !e.is_finite()) {
+            return Err(AnalysisError::NonFinite {
+                what: "abs_error_deg_s",
+                joint: j + 1,
+            });
+        }
+    }
     Ok(ImpactAnalysis {
         impact_index: impact.index,
         impact_time: impact.time,

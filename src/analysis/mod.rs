@@ -35,7 +35,10 @@ pub use plots::{
     PlotError, Trace, joint_color, plot_identify_profile, plot_impact, plot_rigid_comparison,
     plot_type_means, register_font,
 };
-pub use record::{JointRecording, MIN_SAMPLES, RecordingError, TIME_STEP_TOLERANCE};
+pub use record::{
+    JointRecording, MAX_ABS_POSITION_RAD, MAX_ABS_TORQUE_NM, MAX_ABS_VELOCITY_RAD_S, MIN_SAMPLES,
+    RecordingError, TIME_STEP_TOLERANCE,
+};
 pub use tables::{
     Better, ComparisonTable, ExperimentType, HIGHLIGHT_DEG_S, TableRow, Variant, compare,
     mean_abs_error, table_iii, table_iv,

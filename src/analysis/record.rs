@@ -13,6 +13,13 @@ use std::path::{Path, PathBuf};
 pub const TIME_STEP_TOLERANCE: f64 = 0.05;
 /// Fewest rows a recording may have (the detector needs 15 samples before and 100 ms after the impact).
 pub const MIN_SAMPLES: usize = 30;
+/// Largest joint position a recording may hold \[rad\] (1 600 turns: no robot joint gets there; beyond
+/// it the fits' squares lose all meaning long before they overflow).
+pub const MAX_ABS_POSITION_RAD: f64 = 1e4;
+/// Largest measured joint velocity a recording may hold [rad/s].
+pub const MAX_ABS_VELOCITY_RAD_S: f64 = 1e4;
+/// Largest measured joint torque a recording may hold [N·m].
+pub const MAX_ABS_TORQUE_NM: f64 = 1e6;
 
 /// Joint-space samples at a uniform rate.
 #[derive(Clone, Debug, PartialEq)]
@@ -126,6 +133,22 @@ pub enum RecordingError {
         expected: usize,
         /// What is counted.
         what: &'static str,
+    },
+    /// A value beyond what any robot records (see [`MAX_ABS_POSITION_RAD`] and its siblings).
+    #[error(
+        "{file}: row {row}, column '{column}': {value:e} is beyond the plausible bound {limit:e}"
+    )]
+    Implausible {
+        /// The file.
+        file: PathBuf,
+        /// 1-based data row.
+        row: usize,
+        /// Column name.
+        column: String,
+        /// The value.
+        value: f64,
+        /// The bound.
+        limit: f64,
     },
     /// Too few rows.
     #[error("{file}: {got} samples, at least {need} are needed")]
@@ -330,6 +353,7 @@ impl JointRecording {
             t,
         };
         rec.check_uniform_time(file)?;
+        rec.check_plausible(file)?;
         Ok(rec)
     }
 
@@ -418,7 +442,32 @@ impl JointRecording {
             extra: Vec::new(),
         };
         rec.check_uniform_time(label)?;
+        rec.check_plausible(label)?;
         Ok(rec)
+    }
+
+    /// Positions, velocities and torques within [`MAX_ABS_POSITION_RAD`], [`MAX_ABS_VELOCITY_RAD_S`]
+    /// and [`MAX_ABS_TORQUE_NM`] (regression: a log of 1e300 rad printed a 5.7e301 deg/s "fitted
+    /// velocity" with exit 0).
+    fn check_plausible(&self, file: &Path) -> Result<(), RecordingError> {
+        for (prefix, group, limit) in [
+            ("q", Some(&self.q), MAX_ABS_POSITION_RAD),
+            ("dq", self.qdot.as_ref(), MAX_ABS_VELOCITY_RAD_S),
+            ("tau", self.tau.as_ref(), MAX_ABS_TORQUE_NM),
+        ] {
+            for (j, c) in group.into_iter().flatten().enumerate() {
+                if let Some(i) = c.iter().position(|v| v.abs() > limit) {
+                    return Err(RecordingError::Implausible {
+                        file: file.to_path_buf(),
+                        row: i + 1,
+                        column: format!("{prefix}{}", j + 1),
+                        value: c[i],
+                        limit,
+                    });
+                }
+            }
+        }
+        Ok(())
     }
 
     /// Every step within [`TIME_STEP_TOLERANCE`] of the median step.

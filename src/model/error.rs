@@ -125,6 +125,18 @@ pub enum ModelError {
         /// The value.
         value: f64,
     },
+    /// A number beyond [`MAX_ABS_VALUE`](super::MAX_ABS_VALUE) (the dynamics would overflow).
+    #[error("{file}: {element} holds {value:e}, beyond the model's bound of ±{limit:e} (SI units)")]
+    OutOfRange {
+        /// The file.
+        file: PathBuf,
+        /// What holds it.
+        element: String,
+        /// The value.
+        value: f64,
+        /// The bound.
+        limit: f64,
+    },
     /// More moving joints than [`MAX_JOINTS`](super::MAX_JOINTS) (the n × n buffers grow as n²).
     #[error("{file}: {got} moving joints, more than the limit of {max}")]
     TooManyJoints {

@@ -13,7 +13,7 @@ mod error;
 mod urdf;
 
 pub use error::ModelError;
-pub use urdf::{MAX_JOINTS, MAX_XML_DEPTH, from_urdf_file, from_urdf_str};
+pub use urdf::{MAX_ABS_VALUE, MAX_JOINTS, MAX_XML_DEPTH, from_urdf_file, from_urdf_str};
 
 use nalgebra::{IsometryMatrix3, Matrix3, Unit, Vector3};
 

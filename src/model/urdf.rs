@@ -19,6 +19,10 @@ use std::path::{Path, PathBuf};
 /// Jacobians), so memory grows as n² (2.2 GB at 5 003 joints before this limit).
 pub const MAX_JOINTS: usize = 512;
 
+/// Largest magnitude of any number of a URDF (SI units: 1e9 kg, 1e9 m, 1e9 kg·m²): far beyond any
+/// robot, and small enough that `M(q)`, the bias forces and the energies stay finite.
+pub const MAX_ABS_VALUE: f64 = 1e9;
+
 /// The deepest element nesting a URDF may have (a URDF needs about 5).
 pub const MAX_XML_DEPTH: usize = 64;
 
@@ -70,6 +74,200 @@ fn xml_too_deep(text: &str, limit: usize) -> Option<(usize, usize)> {
     None
 }
 
+/// One start tag of a URDF, as the locating scan sees it.
+struct Tag {
+    name: String,
+    attrs: Vec<(String, String)>,
+    line: usize,
+    /// The enclosing `<link>` or `<joint>`: `link 'name'` / `joint 'name'`.
+    owner: Option<String>,
+    /// Element depth (1 for `<robot>`).
+    depth: usize,
+}
+
+/// The start tags of `text` (comments, CDATA, declarations skipped) and, when the text ends inside
+/// an element, that element and its line. A scan for error messages only: urdf-rs parses.
+fn scan_tags(text: &str) -> (Vec<Tag>, Option<(String, usize)>) {
+    let b = text.as_bytes();
+    let (mut i, mut line) = (0usize, 1usize);
+    let mut tags = Vec::new();
+    let mut open: Vec<(String, usize, Option<String>)> = Vec::new();
+    let find = |from: usize, pat: &[u8]| {
+        b[from..]
+            .windows(pat.len())
+            .position(|w| w == pat)
+            .map(|p| from + p + pat.len())
+    };
+    while i < b.len() {
+        if b[i] == b'\n' {
+            line += 1;
+            i += 1;
+            continue;
+        }
+        if b[i] != b'<' {
+            i += 1;
+            continue;
+        }
+        let rest = &b[i..];
+        let end = if rest.starts_with(b"<!--") {
+            find(i, b"-->")
+        } else if rest.starts_with(b"<![CDATA[") {
+            find(i, b"]]>")
+        } else if rest.starts_with(b"<?") {
+            find(i, b"?>")
+        } else {
+            find(i, b">")
+        };
+        let Some(next) = end else {
+            let unclosed = open.last().map(|(n, l, _)| (n.clone(), *l));
+            return (tags, unclosed.or(Some(("(a tag)".into(), line))));
+        };
+        let body = String::from_utf8_lossy(&b[i + 1..next - 1]).into_owned();
+        let start_line = line;
+        line += b[i..next].iter().filter(|&&c| c == b'\n').count();
+        i = next;
+        if body.starts_with('!') || body.starts_with('?') {
+            continue;
+        }
+        if let Some(name) = body.strip_prefix('/') {
+            let name = name.trim();
+            if let Some(k) = open.iter().rposition(|(n, _, _)| n == name) {
+                open.truncate(k);
+            }
+            continue;
+        }
+        let self_closing = body.ends_with('/');
+        let body = body.trim_end_matches('/');
+        let name: String = body.chars().take_while(|c| !c.is_whitespace()).collect();
+        let attrs = parse_attrs(&body[name.len()..]);
+        let owner = if name == "link" || name == "joint" {
+            attrs
+                .iter()
+                .find(|(k, _)| k == "name")
+                .map(|(_, v)| format!("{name} '{v}'"))
+        } else {
+            open.iter().rev().find_map(|(_, _, o)| o.clone())
+        };
+        tags.push(Tag {
+            name: name.clone(),
+            attrs,
+            line: start_line,
+            owner: owner.clone(),
+            depth: open.len() + 1,
+        });
+        if !self_closing {
+            open.push((name, start_line, owner));
+        }
+    }
+    (tags, open.last().map(|(n, l, _)| (n.clone(), *l)))
+}
+
+/// `key="value"` pairs of a tag body.
+fn parse_attrs(body: &str) -> Vec<(String, String)> {
+    let mut out = Vec::new();
+    let mut rest = body;
+    while let Some(eq) = rest.find('=') {
+        let key = rest[..eq].trim().to_string();
+        let after = rest[eq + 1..].trim_start();
+        let Some(q) = after.chars().next().filter(|c| *c == '"' || *c == '\'') else {
+            break;
+        };
+        let Some(close) = after[1..].find(q) else {
+            break;
+        };
+        out.push((key, after[1..1 + close].to_string()));
+        rest = &after[close + 2..];
+    }
+    out
+}
+
+/// How many numbers an attribute of an element must hold, for the attributes urdf-rs reads as
+/// numbers.
+fn numeric_arity(element: &str, attr: &str) -> Option<usize> {
+    Some(match (element, attr) {
+        ("origin", "xyz" | "rpy") | ("axis", "xyz") | ("box", "size") | ("mesh", "scale") => 3,
+        ("color", "rgba") => 4,
+        ("mass", "value")
+        | ("inertia", "ixx" | "ixy" | "ixz" | "iyy" | "iyz" | "izz")
+        | ("limit", "lower" | "upper" | "effort" | "velocity")
+        | ("dynamics", "damping" | "friction")
+        | ("cylinder" | "capsule", "radius" | "length")
+        | ("sphere", "radius")
+        | ("mimic", "multiplier" | "offset")
+        | (
+            "safety_controller",
+            "soft_lower_limit" | "soft_upper_limit" | "k_position" | "k_velocity",
+        ) => 1,
+        _ => return None,
+    })
+}
+
+/// The first problem the scan can name with its line and element: a file that ends inside an
+/// element, or a number attribute that is not numbers or has the wrong count.
+fn locate_problem(text: &str) -> Option<String> {
+    let (tags, unclosed) = scan_tags(text);
+    for t in &tags {
+        for (k, v) in &t.attrs {
+            let Some(n) = numeric_arity(&t.name, k) else {
+                continue;
+            };
+            let within = t
+                .owner
+                .as_deref()
+                .map(|o| format!(" in {o}"))
+                .unwrap_or_default();
+            let tokens: Vec<&str> = v.split_whitespace().collect();
+            if let Some(bad) = tokens.iter().find(|x| x.parse::<f64>().is_err()) {
+                return Some(format!(
+                    "line {}: <{} {k}=\"{v}\">{within}: '{bad}' is not a number",
+                    t.line, t.name
+                ));
+            }
+            if tokens.len() != n {
+                return Some(format!(
+                    "line {}: <{} {k}=\"{v}\">{within}: expected {n} number{}, found {}",
+                    t.line,
+                    t.name,
+                    if n == 1 { "" } else { "s" },
+                    tokens.len()
+                ));
+            }
+        }
+    }
+    unclosed.map(|(name, line)| {
+        format!("the file ends inside <{name}> opened at line {line} (truncated?)")
+    })
+}
+
+/// `s` with control characters (a newline inside a quoted value of a garbled file) escaped: an error
+/// message stays one line.
+fn printable(s: &str) -> String {
+    s.chars()
+        .map(|c| {
+            if c.is_control() {
+                c.escape_default().to_string()
+            } else {
+                c.to_string()
+            }
+        })
+        .collect()
+}
+
+/// Elements `<robot>` may hold; another one (a misspelt `<link>`) would be ignored by the parser and
+/// surface later as a confusing error.
+const ROBOT_CHILDREN: [&str; 5] = ["link", "joint", "material", "transmission", "gazebo"];
+
+/// The first child of `<robot>` that is not a URDF element: `(name, line)`.
+fn unknown_robot_child(text: &str) -> Option<(String, usize)> {
+    scan_tags(text)
+        .0
+        .into_iter()
+        .find(|t| {
+            t.depth == 2 && !ROBOT_CHILDREN.contains(&t.name.as_str()) && !t.name.contains(':')
+        })
+        .map(|t| (t.name, t.line))
+}
+
 /// Relative tolerance of the inertia triangle-inequality check (rounding in published tensors).
 const TRIANGLE_TOLERANCE: f64 = 1e-9;
 
@@ -100,10 +298,13 @@ pub fn from_urdf_str(text: &str, file: &Path) -> Result<Model, ModelError> {
     let robot = match parsed {
         Ok(Ok(r)) => r,
         Ok(Err(e)) => {
-            return Err(ModelError::Parse {
-                file,
-                message: e.to_string(),
+            // urdf-rs names neither line nor element ("invalid float literal", "expected 3 found
+            // 0", "No elements found"): locate the problem when the scan can
+            let message = printable(&match locate_problem(text) {
+                Some(m) => m,
+                None => e.to_string().replace('\n', " "),
             });
+            return Err(ModelError::Parse { file, message });
         }
         Err(_) => {
             return Err(ModelError::Parse {
@@ -112,6 +313,15 @@ pub fn from_urdf_str(text: &str, file: &Path) -> Result<Model, ModelError> {
             });
         }
     };
+    if let Some((name, line)) = unknown_robot_child(text) {
+        return Err(ModelError::Parse {
+            file,
+            message: printable(&format!(
+                "line {line}: unknown element <{name}> in <robot> (URDF has {})",
+                ROBOT_CHILDREN.map(|c| format!("<{c}>")).join(", ")
+            )),
+        });
+    }
     Builder { file }.build(&robot)
 }
 
@@ -126,14 +336,23 @@ fn pose(p: &urdf_rs::Pose) -> IsometryMatrix3<f64> {
 
 impl Builder {
     fn finite(&self, element: impl FnOnce() -> String, values: &[f64]) -> Result<(), ModelError> {
-        match values.iter().find(|v| !v.is_finite()) {
-            Some(&value) => Err(ModelError::NonFinite {
+        if let Some(&value) = values.iter().find(|v| !v.is_finite()) {
+            return Err(ModelError::NonFinite {
                 file: self.file.clone(),
                 element: element(),
                 value,
-            }),
-            None => Ok(()),
+            });
         }
+        // regression (fuzz): a mass of 1e308 loaded and gave M(q) = inf
+        if let Some(&value) = values.iter().find(|v| v.abs() > MAX_ABS_VALUE) {
+            return Err(ModelError::OutOfRange {
+                file: self.file.clone(),
+                element: element(),
+                value,
+                limit: MAX_ABS_VALUE,
+            });
+        }
+        Ok(())
     }
 
     fn finite_pose(&self, what: &str, p: &urdf_rs::Pose) -> Result<(), ModelError> {
@@ -197,7 +416,14 @@ impl Builder {
             children[p].push(ji);
             self.finite_pose(&format!("joint '{}'", j.name), &j.origin)?;
             if j.joint_type != T::Fixed {
-                self.finite(|| format!("joint '{}' <axis xyz>", j.name), &j.axis.xyz[..])?;
+                // a direction: any finite size is normalised (unit_axis), so no magnitude bound
+                if let Some(&value) = j.axis.xyz.iter().find(|v| !v.is_finite()) {
+                    return Err(ModelError::NonFinite {
+                        file: self.file.clone(),
+                        element: format!("joint '{}' <axis xyz>", j.name),
+                        value,
+                    });
+                }
                 let lim = &j.limit;
                 for (v, what) in [
                     (lim.lower, "lower"),

@@ -38,4 +38,6 @@ mod world;
 
 pub use contact::ContactState;
 pub use monitor::{DEBOUNCE_S, ImpactMonitor, ImpactReport, MAX_FAILURES, MonitorError, SAMPLE_S};
-pub use world::{ContactMode, RapierError, RapierSettings, RapierWorld};
+pub use world::{
+    ContactMode, DEFAULT_MAX_RECORD_SAMPLES, RapierError, RapierSettings, RapierWorld,
+};

@@ -47,7 +47,14 @@ pub struct RapierSettings {
     /// Restitution of the sphere and the plate in Rapier's contact [-], in [0, 1]; default 0
     /// (inelastic, eq 14).
     pub restitution: f64,
+    /// Most samples the recording keeps (a ring: when full, the oldest tenth is dropped); default
+    /// [`DEFAULT_MAX_RECORD_SAMPLES`] (10 min at 1 kHz, ≈ 140 MB for the Panda). A scene left running
+    /// keeps its memory bounded; `RapierWorld::set_recording(false)` stops recording altogether.
+    pub max_record_samples: usize,
 }
+
+/// Default [`RapierSettings::max_record_samples`]: 600 000 samples (10 min at 1 kHz).
+pub const DEFAULT_MAX_RECORD_SAMPLES: usize = 600_000;
 
 impl Default for RapierSettings {
     fn default() -> Self {
@@ -58,6 +65,7 @@ impl Default for RapierSettings {
             contact_substeps: 20,
             contact: ContactMode::Rapier,
             restitution: 0.0,
+            max_record_samples: DEFAULT_MAX_RECORD_SAMPLES,
         }
     }
 }
@@ -86,6 +94,13 @@ impl RapierSettings {
         }
         if !(0.0..=1.0).contains(&self.restitution) {
             return bad("restitution", self.restitution, "must lie in [0, 1]");
+        }
+        if self.max_record_samples < 10 {
+            return bad(
+                "max_record_samples",
+                self.max_record_samples as f64,
+                "must be >= 10",
+            );
         }
         Ok(())
     }
@@ -483,6 +498,10 @@ impl RapierWorld {
     fn record_sample(&mut self) {
         if !self.record {
             return;
+        }
+        let max = self.settings.max_record_samples;
+        if self.recording.len() >= max {
+            self.recording.drop_oldest(max.div_ceil(10));
         }
         self.recording.push(
             Sample {

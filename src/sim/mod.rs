@@ -38,4 +38,6 @@ pub use simulator::Simulator;
 #[cfg(feature = "rapier")]
 pub(crate) use simulator::check_robot;
 pub use summary::{ImpactSummary, SummaryError, summarize};
-pub use sweep::{SweepError, SweepRow, planar_sweep};
+pub use sweep::{
+    MAX_APPROACH_SPEED, SweepError, SweepRow, planar_sweep, planar_sweep_with_progress,
+};

@@ -83,6 +83,26 @@ impl Recording {
         self.penetration.push(s.penetration);
     }
 
+    /// Drop the `k` oldest samples (all of them when `k` ≥ the length).
+    pub fn drop_oldest(&mut self, k: usize) {
+        let k = k.min(self.len());
+        let n = self.n;
+        self.t.drain(..k);
+        for c in [
+            &mut self.q,
+            &mut self.qdot,
+            &mut self.theta,
+            &mut self.theta_dot,
+            &mut self.tau,
+            &mut self.tau_act,
+            &mut self.u,
+        ] {
+            c.drain(..k * n);
+        }
+        self.normal_force.drain(..k);
+        self.penetration.drain(..k);
+    }
+
     /// Number of samples.
     pub fn len(&self) -> usize {
         self.t.len()

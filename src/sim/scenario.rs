@@ -273,12 +273,23 @@ impl Scenario {
             )));
         }
         let p = &sf.plate;
-        if p.size.iter().any(|s| !(s.is_finite() && *s > 0.0))
-            || p.centre.iter().chain(&p.rpy).any(|x| !x.is_finite())
-        {
+        // each field its own message (regression: a NaN centre was blamed on the size)
+        if p.size.iter().any(|s| !(s.is_finite() && *s > 0.0)) {
             return Err(bad(format!(
-                "plate: size {:?} must be positive and centre/rpy finite",
+                "plate.size = {:?}: each side must be finite and > 0 m",
                 p.size
+            )));
+        }
+        if p.centre.iter().any(|x| !x.is_finite()) {
+            return Err(bad(format!(
+                "plate.centre = {:?}: must be finite (m)",
+                p.centre
+            )));
+        }
+        if p.rpy.iter().any(|x| !x.is_finite()) {
+            return Err(bad(format!(
+                "plate.rpy = {:?}: must be finite (rad)",
+                p.rpy
             )));
         }
         if !(p.mu.is_finite() && p.mu >= 0.0) {
@@ -367,14 +378,26 @@ impl Scenario {
                         robot.name
                     )));
                 }
-                let ok = (0.0..90.0).contains(approach_angle_deg)
-                    && *approach_angle_deg > 0.0
-                    && [*speed, *ramp_time, *kp]
-                        .iter()
-                        .all(|v| v.is_finite() && *v > 0.0)
-                    && [*depth, *kd].iter().all(|v| v.is_finite() && *v >= 0.0);
-                if !ok {
-                    return Err(bad("controller line_approach: need 0 < approach_angle_deg < 90, speed, ramp_time, kp > 0, depth, kd >= 0".into()));
+                // the bad field by name (regression: one message listed every constraint)
+                if !(*approach_angle_deg > 0.0 && *approach_angle_deg < 90.0) {
+                    return Err(bad(format!(
+                        "controller.approach_angle_deg = {approach_angle_deg}: must lie strictly between 0 and 90 deg"
+                    )));
+                }
+                for (field, v, positive) in [
+                    ("speed", *speed, true),
+                    ("ramp_time", *ramp_time, true),
+                    ("kp", *kp, true),
+                    ("depth", *depth, false),
+                    ("kd", *kd, false),
+                ] {
+                    let ok = v.is_finite() && if positive { v > 0.0 } else { v >= 0.0 };
+                    if !ok {
+                        return Err(bad(format!(
+                            "controller.{field} = {v}: must be finite and {}",
+                            if positive { "> 0" } else { ">= 0" }
+                        )));
+                    }
                 }
             }
         }

@@ -96,14 +96,50 @@ fn main() -> ExitCode {
             );
         }));
     }
+    // Ctrl-C: outputs are only ever replaced whole (write_atomic), so nothing partial is left; remove
+    // a temporary file being written and exit 130 (the shell's convention for SIGINT)
+    let _ = ctrlc::set_handler(|| {
+        impact_map::util::remove_pending_temp_files();
+        eprintln!("impact-map: interrupted");
+        std::process::exit(130);
+    });
     match std::panic::catch_unwind(run) {
         Ok(code) => code,
         Err(_) => ExitCode::from(EXIT_INTERNAL),
     }
 }
 
+/// clap's errors as one line (regression, issue 14: `--inertia motor` printed four lines); help and
+/// version as clap prints them.
+fn clap_error(e: clap::Error) -> ExitCode {
+    use clap::error::ErrorKind;
+    if matches!(
+        e.kind(),
+        ErrorKind::DisplayHelp
+            | ErrorKind::DisplayVersion
+            | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand
+    ) {
+        let _ = e.print();
+        return ExitCode::from(if e.exit_code() == 0 { 0 } else { 2 });
+    }
+    let text = e.render().to_string();
+    let message: Vec<&str> = text
+        .lines()
+        .map(str::trim)
+        .filter(|l| {
+            !l.is_empty() && !l.starts_with("For more information") && !l.starts_with("Usage:")
+        })
+        .map(|l| l.strip_prefix("error: ").unwrap_or(l))
+        .collect();
+    eprintln!("impact-map: error: {} (see --help)", message.join(" "));
+    ExitCode::from(2)
+}
+
 fn run() -> ExitCode {
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => return clap_error(e),
+    };
     if std::env::var_os("IMPACT_MAP_TEST_INTERNAL_ERROR").is_some() {
         // a deliberate internal error, for the test of the panic hook only
         panic!("deliberate internal error (IMPACT_MAP_TEST_INTERNAL_ERROR is set)");

@@ -32,27 +32,111 @@ pub struct Args {
     /// JSON file with an array of cases {"q": [...], "qdot": [...], "mu"?: x, "normal"?: [x, y, z]}, or - for stdin.
     #[arg(long)]
     cases: String,
+    /// JSON Lines in and out: one case per input line, one result per output line. Without it the
+    /// results are a JSON array; either way each case is read, predicted and written before the next
+    /// (memory stays flat in the number of cases).
+    #[arg(long)]
+    jsonl: bool,
+}
+
+/// Where the cases come from: a file, or stdin for `-`.
+fn input(a: &Args) -> Result<Box<dyn std::io::BufRead>, String> {
+    use impact_map::util::LimitedReader;
+    if a.cases == "-" {
+        return Ok(Box::new(std::io::BufReader::new(LimitedReader::new(
+            std::io::stdin(),
+        ))));
+    }
+    let f = std::fs::File::open(&a.cases).map_err(|e| format!("--cases {}: {e}", a.cases))?;
+    Ok(Box::new(std::io::BufReader::new(LimitedReader::new(f))))
+}
+
+/// Writes the results as they come: a pretty JSON array, or JSON Lines.
+struct Writer {
+    out: std::io::BufWriter<std::io::Stdout>,
+    jsonl: bool,
+    written: usize,
+}
+
+impl Writer {
+    fn case(&mut self, v: &Value) -> std::io::Result<()> {
+        use std::io::Write;
+        if self.jsonl {
+            serde_json::to_writer(&mut self.out, v)?;
+            writeln!(self.out)?;
+        } else {
+            let text = serde_json::to_string_pretty(v).map_err(std::io::Error::other)?;
+            let sep = if self.written == 0 { "[\n" } else { ",\n" };
+            write!(self.out, "{sep}")?;
+            for (k, line) in text.lines().enumerate() {
+                if k > 0 {
+                    writeln!(self.out)?;
+                }
+                write!(self.out, "  {line}")?;
+            }
+        }
+        self.written += 1;
+        Ok(())
+    }
+
+    fn finish(&mut self) -> std::io::Result<()> {
+        use std::io::Write;
+        if !self.jsonl {
+            if self.written == 0 {
+                writeln!(self.out, "[]")?;
+            } else {
+                writeln!(self.out, "\n]")?;
+            }
+        }
+        self.out.flush()
+    }
+}
+
+/// Visits the elements of a JSON array one at a time (memory flat in the number of cases).
+struct EachCase<'a, F: FnMut(Value) -> Result<(), std::io::Error>>(
+    &'a mut F,
+    &'a mut Option<std::io::Error>,
+);
+
+impl<'de, F: FnMut(Value) -> Result<(), std::io::Error>> serde::de::Visitor<'de>
+    for EachCase<'_, F>
+{
+    type Value = ();
+    fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        f.write_str("a JSON array of cases")
+    }
+    fn visit_seq<A: serde::de::SeqAccess<'de>>(self, mut seq: A) -> Result<(), A::Error> {
+        while let Some(v) = seq.next_element::<Value>()? {
+            if let Err(e) = (self.0)(v) {
+                *self.1 = Some(e);
+                return Err(serde::de::Error::custom("output failed"));
+            }
+        }
+        Ok(())
+    }
 }
 
 pub fn run(a: &Args) -> Result<ExitCode, String> {
     let robot = load_robot(&a.robot)?;
-    let text = if a.cases == "-" {
-        impact_map::util::read_text_from(std::io::stdin().lock())
-            .map_err(|e| format!("--cases -: cannot read stdin: {e}"))?
-    } else {
-        impact_map::util::read_text(std::path::Path::new(&a.cases))
-            .map_err(|e| format!("--cases {}: {e}", a.cases))?
-    };
-    let cases: Vec<Value> = match serde_json::from_str(&text) {
-        Ok(Value::Array(v)) => v,
-        Ok(_) => {
+    for (flag, v, ok) in [
+        ("--mu", a.mu, a.mu >= 0.0),
+        (
+            "--restitution",
+            a.restitution,
+            (0.0..=1.0).contains(&a.restitution),
+        ),
+    ] {
+        if !(v.is_finite() && ok) {
             return Err(format!(
-                "--cases {}: expected a JSON array of cases",
-                a.cases
+                "{flag} {v}: must be finite{}",
+                if flag == "--mu" {
+                    " and >= 0"
+                } else {
+                    " and in [0, 1]"
+                }
             ));
         }
-        Err(e) => return Err(format!("--cases {}: invalid JSON: {e}", a.cases)),
-    };
+    }
     let settings = PredictorSettings {
         inertia: InertiaVariant::parse(&a.inertia).expect("clap restricts the values"),
         mu: a.mu,
@@ -65,26 +149,85 @@ pub fn run(a: &Args) -> Result<ExitCode, String> {
         ..Default::default()
     };
     let mut data = PredictorData::new(&robot).map_err(|e| format!("{}: {e}", robot.name))?;
-    let mut failed = 0;
-    let out: Vec<Value> = cases
-        .iter()
-        .enumerate()
-        .map(|(i, c)| match one_case(&robot, &mut data, c, &settings) {
+    let mut reader = input(a)?;
+    let mut w = Writer {
+        out: std::io::BufWriter::new(std::io::stdout()),
+        jsonl: a.jsonl,
+        written: 0,
+    };
+    let (mut total, mut failed) = (0usize, 0usize);
+    let mut each = |c: Value| -> std::io::Result<()> {
+        let v = match one_case(&robot, &mut data, &c, &settings) {
             Ok(v) => v,
             Err(e) => {
                 failed += 1;
-                json!({ "error": format!("case {i}: {e}") })
+                json!({ "error": format!("case {total}: {e}") })
             }
-        })
-        .collect();
-    out!(
-        "{}",
-        serde_json::to_string_pretty(&out).expect("finite numbers")
-    );
+        };
+        total += 1;
+        w.case(&v)
+    };
+    let mut write_error = None;
+    let parsed: Result<(), String> = if a.jsonl {
+        let mut line = String::new();
+        let mut number = 0;
+        loop {
+            line.clear();
+            match std::io::BufRead::read_line(&mut reader, &mut line) {
+                Ok(0) => break Ok(()),
+                Ok(_) => {}
+                Err(e) => break Err(format!("--cases {}: {e}", a.cases)),
+            }
+            number += 1;
+            if line.trim().is_empty() {
+                continue;
+            }
+            match serde_json::from_str::<Value>(&line) {
+                Ok(v) => {
+                    if let Err(e) = each(v) {
+                        write_error = Some(e);
+                        break Ok(());
+                    }
+                }
+                Err(e) => {
+                    break Err(format!(
+                        "--cases {}: line {number}: invalid JSON: {e}",
+                        a.cases
+                    ));
+                }
+            }
+        }
+    } else {
+        let mut de = serde_json::Deserializer::from_reader(&mut reader);
+        match serde::Deserializer::deserialize_seq(&mut de, EachCase(&mut each, &mut write_error)) {
+            Ok(()) => de
+                .end()
+                .map_err(|e| format!("--cases {}: invalid JSON after the array: {e}", a.cases)),
+            Err(_) if write_error.is_some() => Ok(()),
+            Err(e) if e.is_data() && total == 0 => Err(format!(
+                "--cases {}: expected a JSON array of cases (or --jsonl: one case per line)",
+                a.cases
+            )),
+            Err(e) => Err(format!("--cases {}: invalid JSON: {e}", a.cases)),
+        }
+    };
+    if let Some(e) = write_error {
+        if e.kind() == std::io::ErrorKind::BrokenPipe {
+            return Ok(ExitCode::SUCCESS);
+        }
+        return Err(format!("stdout: {e}"));
+    }
+    // what was streamed stays valid JSON even when the input broke off
+    if let Err(e) = w.finish() {
+        if e.kind() == std::io::ErrorKind::BrokenPipe {
+            return Ok(ExitCode::SUCCESS);
+        }
+        return Err(format!("stdout: {e}"));
+    }
+    parsed?;
     if failed > 0 {
         eprintln!(
-            "impact-map: error: {failed} of {} cases failed (see their \"error\" entries)",
-            out.len()
+            "impact-map: error: {failed} of {total} cases failed (see their \"error\" entries)"
         );
         return Ok(ExitCode::from(2));
     }

@@ -2,6 +2,9 @@
 
 use crate::simulate_cmd::load_scenario;
 use impact_map::rapier::{ContactMode, RapierSettings, RapierWorld};
+use impact_map::sim::Stop;
+use impact_map::sim::schedule::{self, BaseStepper};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use serde_json::json;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -47,14 +50,43 @@ pub fn run(a: &RapierArgs) -> Result<ExitCode, String> {
             ..Default::default()
         },
     )
-    .map_err(|e| format!("{}: {e}", sc.name))?;
+    .map_err(|e| format!("{}: {e}", sc.source.display()))?;
     let start = std::time::Instant::now();
+    // refused up front when over the step bound; then in 1000 chunks with a progress bar (shown on a
+    // terminal after 1 s), the last `run` recording the final sample
+    let steps = (duration * world.settings().physics_hz).ceil();
+    if steps > world.max_steps() as f64 {
+        return Err(format!(
+            "{}: a run to t = {duration} s takes {steps:.3e} physics steps, more than max_steps = {} ([simulation] max_steps raises the bound)",
+            sc.source.display(),
+            world.max_steps()
+        ));
+    }
+    let bar = ProgressBar::with_draw_target(Some(1000), ProgressDrawTarget::hidden());
+    bar.set_style(
+        ProgressStyle::with_template("{msg} [{bar:40}] {percent}% ({elapsed})")
+            .expect("valid template"),
+    );
+    bar.set_message(format!("rapier {duration} s"));
+    for k in 1..1000u64 {
+        let t = duration * k as f64 / 1000.0;
+        while !matches!(
+            schedule::advance(&mut world, t)
+                .map_err(|e| format!("{}: {e}", sc.source.display()))?,
+            Stop::Reached
+        ) {}
+        if bar.is_hidden() && start.elapsed() > std::time::Duration::from_secs(1) {
+            bar.set_draw_target(ProgressDrawTarget::stderr());
+        }
+        bar.set_position(k);
+    }
     world
         .run(duration)
-        .map_err(|e| format!("{}: {e}", sc.name))?;
+        .map_err(|e| format!("{}: {e}", sc.source.display()))?;
+    bar.finish_and_clear();
     let reports = world.take_reports();
     for f in world.monitor_failures() {
-        eprintln!("{}: {f}", sc.name);
+        eprintln!("{}: {f}", sc.source.display());
     }
     let wall = start.elapsed().as_secs_f64();
     if let Some(out) = &a.out {

@@ -1,7 +1,7 @@
 //! `impact-map simulate` and `impact-map sweep`: the flexible-joint simulator.
 
 use impact_map::assets;
-use impact_map::sim::{Scenario, Stop, planar_sweep, summarize};
+use impact_map::sim::{Scenario, Stop, planar_sweep_with_progress, summarize};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use serde_json::json;
 use std::path::{Path, PathBuf};
@@ -63,10 +63,10 @@ fn run_rigid(a: &SimArgs, sc: &Scenario, variant: &str) -> Result<ExitCode, Stri
         .ok_or_else(|| format!("--rigid {variant}: expected link, rho or theta"))?;
     let mut sim = sc
         .rigid_simulator(inertia)
-        .map_err(|e| format!("{}: {e}", sc.name))?;
+        .map_err(|e| format!("{}: {e}", sc.source.display()))?;
     let start = Instant::now();
     sim.run(sc.duration)
-        .map_err(|e| format!("{}: {e}", sc.name))?;
+        .map_err(|e| format!("{}: {e}", sc.source.display()))?;
     if let Some(out) = &a.out {
         let mut csv = String::from("t");
         let n = sim.q().len();
@@ -145,7 +145,9 @@ pub fn run_simulate(a: &SimArgs) -> Result<ExitCode, String> {
     if let Some(v) = &a.rigid {
         return run_rigid(a, &sc, v);
     }
-    let mut sim = sc.simulator().map_err(|e| format!("{}: {e}", sc.name))?;
+    let mut sim = sc
+        .simulator()
+        .map_err(|e| format!("{}: {e}", sc.source.display()))?;
     let bar = ProgressBar::with_draw_target(Some(1000), ProgressDrawTarget::hidden());
     bar.set_style(
         ProgressStyle::with_template("{msg} [{bar:40}] {percent}% ({elapsed})")
@@ -158,7 +160,7 @@ pub fn run_simulate(a: &SimArgs) -> Result<ExitCode, String> {
         loop {
             match sim
                 .advance(k as f64 * chunk)
-                .map_err(|e| format!("{}: {e}", sc.name))?
+                .map_err(|e| format!("{}: {e}", sc.source.display()))?
             {
                 Stop::Reached => break,
                 Stop::ContactStarted(_) | Stop::ContactEnded(_) => {}
@@ -179,7 +181,7 @@ pub fn run_simulate(a: &SimArgs) -> Result<ExitCode, String> {
     // a contact without a summary (the fit window cut short, a failed prediction) is an error, not a
     // silent null (regression: "contact_time": null although the contact happened, exit 0)
     if let (Err(e), Some(_)) = (&summary, sim.impact_time()) {
-        return Err(format!("{}: {e}", sc.name));
+        return Err(format!("{}: {e}", sc.source.display()));
     }
     if a.json {
         let v = match &summary {
@@ -246,8 +248,16 @@ pub fn run_sweep(a: &SweepArgs) -> Result<ExitCode, String> {
     };
     let angles = impact_map::util::parse_list(&a.angles).map_err(|e| format!("--angles: {e}"))?;
     let speeds = impact_map::util::parse_list(&a.speeds).map_err(|e| format!("--speeds: {e}"))?;
-    let rows =
-        planar_sweep(&base, &angles, &speeds).map_err(|e| format!("sweep {}: {e}", a.study))?;
+    let bar = ProgressBar::new((angles.len() * speeds.len()) as u64);
+    bar.set_style(
+        ProgressStyle::with_template("sweep [{bar:40}] {pos}/{len} runs ({elapsed})")
+            .expect("valid template"),
+    );
+    let tick = || bar.inc(1);
+    let rows = planar_sweep_with_progress(&base, &angles, &speeds, &tick)
+        .map_err(|e| format!("sweep {}: {e}", a.study));
+    bar.finish_and_clear();
+    let rows = rows?;
     if a.json {
         out!(
             "{}",
@@ -282,8 +292,18 @@ pub fn run_sweep(a: &SweepArgs) -> Result<ExitCode, String> {
             }
         }
     }
-    if rows.iter().any(|r| r.error.is_some()) {
-        return Ok(ExitCode::from(2));
+    // a failed run exits 2 with one line on stderr naming it (regression: exit 2, empty stderr)
+    let failed: Vec<_> = rows.iter().filter(|r| r.error.is_some()).collect();
+    if let Some(first) = failed.first() {
+        return Err(format!(
+            "sweep {}: {} of {} runs failed (first: angle {} deg, speed {} m/s: {})",
+            a.study,
+            failed.len(),
+            rows.len(),
+            first.approach_angle_deg,
+            first.speed,
+            first.error.as_deref().unwrap_or("?")
+        ));
     }
     Ok(ExitCode::SUCCESS)
 }
