@@ -446,3 +446,26 @@ fn regex_line(text: &str, key: &str, line: &str) -> String {
         .collect::<Vec<_>>()
         .join("\n")
 }
+
+/// Regressions (issue 14, class 2): `torque_gain = 1e308` and a contact stiffness of 1e308 loaded and
+/// the simulator stopped with "M(q) is not positive definite"; both are refused at load, naming the
+/// parameter (and the joint).
+#[test]
+fn absurd_gains_and_stiffnesses_are_refused_at_load() {
+    let toml = assets::PANDA_TOML.replacen("torque_gain = 3.0", "torque_gain = 1e308", 1);
+    let e = impact_map::Robot::from_toml_str(&toml, Path::new("r.toml"), |_| {
+        Ok((assets::PANDA_URDF.to_string(), "panda.urdf".into()))
+    })
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.contains("torque_gain") && e.contains("at most 1e9"),
+        "{e}"
+    );
+    let law = impact_map::contact::HuntCrossley {
+        stiffness: 1e308,
+        ..Default::default()
+    };
+    let e = law.validate().unwrap_err().to_string();
+    assert!(e.contains("stiffness") && e.contains("at most 1e15"), "{e}");
+}

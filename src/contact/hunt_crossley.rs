@@ -58,18 +58,19 @@ impl HuntCrossley {
                 expected,
             })
         };
-        if !(self.stiffness.is_finite() && self.stiffness > 0.0) {
+        // bounded (regression: a stiffness of 1e308 overflowed the contact force at the impact)
+        if !(self.stiffness.is_finite() && self.stiffness > 0.0 && self.stiffness <= 1e15) {
             return bad(
                 "stiffness k_c",
                 self.stiffness,
-                "must be finite and > 0 [N/m^eta]",
+                "must be finite, > 0 and at most 1e15 [N/m^eta] (Table I: 3.2e9)",
             );
         }
-        if !(self.damping.is_finite() && self.damping >= 0.0) {
+        if !(self.damping.is_finite() && self.damping >= 0.0 && self.damping <= 1e18) {
             return bad(
                 "damping d_c",
                 self.damping,
-                "must be finite and >= 0 [N s/m^(eta+1)]",
+                "must be finite, >= 0 and at most 1e18 [N s/m^(eta+1)] (Table I: 3.2e12)",
             );
         }
         // η beyond 3 has no physical use and makes δ^η underflow to 0 N for micrometre penetrations

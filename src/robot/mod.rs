@@ -6,4 +6,4 @@ mod error;
 mod robot_file;
 
 pub use error::RobotFileError;
-pub use robot_file::{ContactSpec, Robot};
+pub use robot_file::{ContactSpec, MAX_ACTUATOR_VALUE, Robot};

@@ -60,6 +60,11 @@ struct JointEntry {
     torque_loop_hz: Option<f64>,
 }
 
+/// Largest value of an actuator parameter of a robot file (stiffness [N·m/rad], damping, motor
+/// inertia [kg·m²], torque-loop gain, apparent inertia): 1e9, five orders above the Panda's, below
+/// where the simulators' states overflow.
+pub const MAX_ACTUATOR_VALUE: f64 = 1e9;
+
 /// The end-effector contact: a sphere of `radius` whose tip is the origin of frame `frame`, the
 /// sphere's centre lying `radius` behind it along the frame's −z axis.
 #[derive(Clone, Debug, PartialEq)]
@@ -194,16 +199,26 @@ impl Robot {
                     reason: reason.to_string(),
                 }
             };
+            // bounded by MAX_ACTUATOR_VALUE (regression: torque_gain = 1e308 loaded and the first
+            // step blew up as "M(q) is not positive definite")
             let positive = |parameter: &'static str, value: f64| {
-                if value.is_finite() && value > 0.0 {
+                if value.is_finite() && value > 0.0 && value <= MAX_ACTUATOR_VALUE {
                     Ok(value)
                 } else {
-                    Err(bad(parameter, value, "must be finite and > 0"))
+                    Err(bad(
+                        parameter,
+                        value,
+                        &format!("must be finite, > 0 and at most {MAX_ACTUATOR_VALUE:e}"),
+                    ))
                 }
             };
             let stiffness = positive("stiffness", e.stiffness)?;
-            if !(e.damping.is_finite() && e.damping >= 0.0) {
-                return Err(bad("damping", e.damping, "must be finite and >= 0"));
+            if !(e.damping.is_finite() && e.damping >= 0.0 && e.damping <= MAX_ACTUATOR_VALUE) {
+                return Err(bad(
+                    "damping",
+                    e.damping,
+                    &format!("must be finite, >= 0 and at most {MAX_ACTUATOR_VALUE:e}"),
+                ));
             }
             let motor_inertia = positive("motor_inertia", e.motor_inertia)?;
             let (torque_gain, apparent_inertia) = match (e.torque_gain, e.apparent_inertia) {

@@ -208,7 +208,9 @@ pub enum SimError {
         got: usize,
     },
     /// `M(q)` could not be factored (e.g. a link mass of 1e308 kg, or a state far out of range).
-    #[error("t = {time:.6} s: M(q) is not numerically positive definite")]
+    #[error(
+        "t = {time:.6} s: M(q) is not numerically positive definite: the state left the range the dynamics can represent (a torque-loop gain, stiffness or contact stiffness too large for the step, or extreme masses)"
+    )]
     MassMatrix {
         /// Simulated time \[s\].
         time: f64,
