@@ -8,6 +8,22 @@ use std::path::Path;
 /// `/dev/zero`) is an error after reading at most this much, not an unbounded read.
 pub const MAX_INPUT_BYTES: u64 = 64 * 1024 * 1024;
 
+/// A number for a message: plain decimal in the everyday range, scientific notation outside it (so
+/// `1e308` prints as `1e308`, not as 309 digits).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Num(pub f64);
+
+impl std::fmt::Display for Num {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let x = self.0;
+        if x == 0.0 || !x.is_finite() || (1e-4..1e15).contains(&x.abs()) {
+            write!(f, "{x}")
+        } else {
+            write!(f, "{x:e}")
+        }
+    }
+}
+
 /// A reader that fails (`InvalidData`, naming the limit) once more than [`MAX_INPUT_BYTES`] would be
 /// read: for inputs parsed as they stream in.
 pub struct LimitedReader<R> {

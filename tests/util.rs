@@ -55,3 +55,24 @@ fn write_png_rgb_round_trips_and_checks_the_buffer() {
     assert!(!dir.join("bad.png").exists());
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// Messages print numbers readably: `1e308` as `1e308`, not 309 digits (issue 14's hostile corpus).
+#[test]
+fn messages_print_huge_numbers_in_scientific_notation() {
+    use impact_map::util::Num;
+    assert_eq!(Num(1e308).to_string(), "1e308");
+    assert_eq!(Num(-2.5e-9).to_string(), "-2.5e-9");
+    assert_eq!(Num(0.3).to_string(), "0.3");
+    assert_eq!(Num(3.2e9).to_string(), "3200000000");
+    assert_eq!(Num(f64::NAN).to_string(), "NaN");
+    let law = impact_map::contact::HuntCrossley {
+        stiffness: 1e308,
+        ..Default::default()
+    };
+    assert!(
+        law.validate()
+            .unwrap_err()
+            .to_string()
+            .contains("= 1e308 must")
+    );
+}

@@ -88,7 +88,7 @@ impl HuntCrossley {
 
 /// A contact-law parameter out of range.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("contact {parameter} = {value} {expected}")]
+#[error("contact {parameter} = {} {expected}", crate::util::Num(*.value))]
 pub struct ContactLawError {
     /// The parameter, e.g. `stiffness k_c`.
     pub parameter: &'static str,

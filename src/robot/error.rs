@@ -47,7 +47,7 @@ pub enum RobotFileError {
         joint: String,
     },
     /// An actuator parameter is out of range.
-    #[error("{file}:{line}: joint '{joint}': {parameter} = {value} {reason}")]
+    #[error("{file}:{line}: joint '{joint}': {parameter} = {} {reason}", crate::util::Num(*.value))]
     InvalidParameter {
         /// The robot file.
         file: PathBuf,
@@ -71,7 +71,7 @@ pub enum RobotFileError {
         frame: String,
     },
     /// A top-level parameter is out of range.
-    #[error("{file}: {parameter} = {value} {reason}")]
+    #[error("{file}: {parameter} = {} {reason}", crate::util::Num(*.value))]
     InvalidValue {
         /// The robot file.
         file: PathBuf,
