@@ -6,6 +6,9 @@
 //! random byte edits (replace, delete, insert), random numbers spliced into number fields, or random
 //! text.
 
+mod common;
+
+use common::garble;
 use impact_map::analysis::{self, AnalysisSettings, JointRecording};
 use impact_map::assets;
 use impact_map::predictor::{self, Contact, FrictionLaw, PredictorData, PredictorSettings};
@@ -27,25 +30,6 @@ fn config() -> ProptestConfig {
         failure_persistence: None,
         ..ProptestConfig::default()
     }
-}
-
-/// Apply byte edits `(position, byte, op)`: op 0 replaces, 1 deletes, 2 inserts.
-fn garble(text: &str, edits: &[(usize, u8, u8)]) -> String {
-    let mut bytes = text.as_bytes().to_vec();
-    for &(pos, b, op) in edits {
-        if bytes.is_empty() {
-            break;
-        }
-        let p = pos % bytes.len();
-        match op {
-            0 => bytes[p] = b,
-            1 => {
-                bytes.remove(p);
-            }
-            _ => bytes.insert(p, b),
-        }
-    }
-    String::from_utf8_lossy(&bytes).into_owned()
 }
 
 /// Replace the `k`-th number-looking token of `text` with `value`'s text.

@@ -1,6 +1,9 @@
 //! Every bad-URDF and bad-robot-file case yields its own error variant, naming the element; garbled
 //! text never panics.
 
+mod common;
+
+use common::garble;
 use impact_map::model::{ModelError, from_urdf_str};
 use impact_map::robot::RobotFileError;
 use impact_map::{Robot, assets};
@@ -303,25 +306,6 @@ fn embedded_assets_load_and_missing_files_are_errors() {
     let from_disk =
         Robot::from_file(&Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/panda.toml")).unwrap();
     assert_eq!(from_disk.model.nv(), 7);
-}
-
-/// Apply byte edits `(position, byte, op)` to `text`: op 0 replaces, 1 deletes, 2 inserts.
-fn garble(text: &str, edits: &[(usize, u8, u8)]) -> String {
-    let mut bytes = text.as_bytes().to_vec();
-    for &(pos, b, op) in edits {
-        if bytes.is_empty() {
-            break;
-        }
-        let p = pos % bytes.len();
-        match op {
-            0 => bytes[p] = b,
-            1 => {
-                bytes.remove(p);
-            }
-            _ => bytes.insert(p, b),
-        }
-    }
-    String::from_utf8_lossy(&bytes).into_owned()
 }
 
 proptest! {

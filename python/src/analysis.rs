@@ -201,15 +201,7 @@ pub fn campaign<'py>(
     let types = core_campaign::experiment_types(&result);
     let summaries: Vec<TypeSummary> =
         core_campaign::type_summaries(&types, &impact_map::assets::paper_tables());
-    let failed: Vec<String> = result
-        .runs
-        .iter()
-        .filter_map(|r| {
-            r.error
-                .as_ref()
-                .map(|e| format!("type {} rep {}: {e}", r.experiment_type, r.rep))
-        })
-        .collect();
+    let failed = result.failed_runs();
     let d = PyDict::new(py);
     d.set_item(
         "types",

@@ -325,23 +325,7 @@ impl JointRecording {
             }
         }
         let t = columns[t_col].clone();
-        if t.len() < MIN_SAMPLES {
-            return Err(RecordingError::TooFewSamples {
-                file: f(),
-                got: t.len(),
-                need: MIN_SAMPLES,
-            });
-        }
-        for i in 1..t.len() {
-            if t[i] <= t[i - 1] {
-                return Err(RecordingError::TimeNotIncreasing {
-                    file: f(),
-                    row: i + 1,
-                    t: t[i],
-                    previous: t[i - 1],
-                });
-            }
-        }
+        check_time_rows(&t, &f())?;
         let rec = JointRecording {
             q: q_cols.iter().map(|&c| columns[c].clone()).collect(),
             qdot: dq_cols.map(|cs| cs.iter().map(|&c| columns[c].clone()).collect()),
@@ -417,23 +401,7 @@ impl JointRecording {
                 });
             }
         }
-        if t.len() < MIN_SAMPLES {
-            return Err(RecordingError::TooFewSamples {
-                file: f(),
-                got: t.len(),
-                need: MIN_SAMPLES,
-            });
-        }
-        for i in 1..t.len() {
-            if t[i] <= t[i - 1] {
-                return Err(RecordingError::TimeNotIncreasing {
-                    file: f(),
-                    row: i + 1,
-                    t: t[i],
-                    previous: t[i - 1],
-                });
-            }
-        }
+        check_time_rows(&t, &f())?;
         let rec = JointRecording {
             t,
             q,
@@ -509,5 +477,26 @@ impl JointRecording {
             tau: None,
             extra: Vec::new(),
         }
+    }
+}
+
+/// At least [`MIN_SAMPLES`] time stamps, strictly increasing (the CSV reader's and `from_arrays`'
+/// check; rows 1-based).
+fn check_time_rows(t: &[f64], file: &Path) -> Result<(), RecordingError> {
+    if t.len() < MIN_SAMPLES {
+        return Err(RecordingError::TooFewSamples {
+            file: file.to_path_buf(),
+            got: t.len(),
+            need: MIN_SAMPLES,
+        });
+    }
+    match (1..t.len()).find(|&i| t[i] <= t[i - 1]) {
+        Some(i) => Err(RecordingError::TimeNotIncreasing {
+            file: file.to_path_buf(),
+            row: i + 1,
+            t: t[i],
+            previous: t[i - 1],
+        }),
+        None => Ok(()),
     }
 }

@@ -256,3 +256,17 @@ pub struct ShardResult {
     /// Runs of this shard.
     pub runs: Vec<RunResult>,
 }
+
+impl ShardResult {
+    /// One line per failed run: `type N rep R: why`.
+    pub fn failed_runs(&self) -> Vec<String> {
+        self.runs
+            .iter()
+            .filter_map(|r| {
+                r.error
+                    .as_ref()
+                    .map(|e| format!("type {} rep {}: {e}", r.experiment_type, r.rep))
+            })
+            .collect()
+    }
+}

@@ -204,15 +204,7 @@ pub fn write_report(dir: &Path, result: &ShardResult) -> Result<Report, Campaign
     };
     let friction_rho = identify(&types, InertiaVariant::MotorRho).ok();
     files.extend(write_figures(dir, result, &types)?);
-    let failed_runs: Vec<String> = result
-        .runs
-        .iter()
-        .filter_map(|r| {
-            r.error
-                .as_ref()
-                .map(|e| format!("type {} rep {}: {e}", r.experiment_type, r.rep))
-        })
-        .collect();
+    let failed_runs = result.failed_runs();
     let summary = serde_json::json!({
         "settings": result.settings,
         "noise": { "position_rad": POSITION_NOISE_RAD, "velocity_rad_s": VELOCITY_NOISE_RAD_S, "q_jitter_rad": Q_JITTER_RAD, "force_jitter": FORCE_JITTER },

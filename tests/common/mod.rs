@@ -39,3 +39,23 @@ impl Rng {
         DVector::from_iterator(n, (0..n).map(|_| self.range(-s, s)))
     }
 }
+
+/// Apply byte edits `(position, byte, op)` to `text`: op 0 replaces, 1 deletes, 2 inserts (garbled
+/// inputs for the loaders' property tests).
+pub fn garble(text: &str, edits: &[(usize, u8, u8)]) -> String {
+    let mut bytes = text.as_bytes().to_vec();
+    for &(pos, b, op) in edits {
+        if bytes.is_empty() {
+            break;
+        }
+        let p = pos % bytes.len();
+        match op {
+            0 => bytes[p] = b,
+            1 => {
+                bytes.remove(p);
+            }
+            _ => bytes.insert(p, b),
+        }
+    }
+    String::from_utf8_lossy(&bytes).into_owned()
+}
