@@ -11,27 +11,47 @@
 //! estimator and of its intervals), and data from the flexible-joint Model A (the paper's physics) with
 //! `K_T`, μ identified and with `K_T`, μ, `e` identified.
 //!
-//! Run: `cargo run --release --example identify_validation -- [SEEDS] [REPS]` (default 10 seeds,
-//! 3 repetitions of each of the ten types per campaign).
+//! With `calibrated` as the first argument, the same tables for the simulation-calibrated
+//! identification (`analysis::identify_calibrated`, indirect inference): the map's fit of every run is
+//! calibrated by simulating the campaign's experiments in the same model (`campaign::
+//! calibration_simulator`, seeds independent of the data's), starting from the map's estimate; data
+//! from Model A with `K_T`, μ and `e` fitted (`e` a nuisance), and from the rigid model with `K_T`, μ.
+//!
+//! Run: `cargo run --release --example identify_validation -- [calibrated] [SEEDS] [REPS]` (default 10
+//! seeds, 3 repetitions of each of the ten types per campaign).
 
-use impact_map::analysis::{self, IdentifySettings, ParameterSet};
+use impact_map::analysis::{self, CalibrationSettings, Estimate, IdentifySettings, ParameterSet};
 use impact_map::assets;
 use impact_map::campaign::{self, CampaignSettings, SimulatedModel, WorldVariation};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let seeds: u64 = std::env::args().nth(1).map_or(Ok(10), |s| s.parse())?;
-    let reps: usize = std::env::args().nth(2).map_or(Ok(3), |s| s.parse())?;
+    let mut args: Vec<String> = std::env::args().skip(1).collect();
+    let calibrated = args.first().is_some_and(|a| a == "calibrated");
+    if calibrated {
+        args.remove(0);
+    }
+    let seeds: u64 = args.first().map_or(Ok(10), |s| s.parse())?;
+    let reps: usize = args.get(1).map_or(Ok(3), |s| s.parse())?;
     let robot = assets::panda()?;
     let start = std::time::Instant::now();
     use ParameterSet::{Mu, Restitution, TorqueGain};
-    for (model, params) in [
-        (SimulatedModel::Rigid, vec![TorqueGain, Mu]),
-        (SimulatedModel::Flexible, vec![TorqueGain, Mu]),
-        (SimulatedModel::Flexible, vec![TorqueGain, Mu, Restitution]),
-    ] {
-        table(&robot, model, &params, seeds, reps)?;
+    if calibrated {
+        for (model, params) in [
+            (SimulatedModel::Flexible, vec![TorqueGain, Mu, Restitution]),
+            (SimulatedModel::Rigid, vec![TorqueGain, Mu]),
+        ] {
+            table(&robot, model, &params, seeds, reps, true)?;
+        }
+    } else {
+        for (model, params) in [
+            (SimulatedModel::Rigid, vec![TorqueGain, Mu]),
+            (SimulatedModel::Flexible, vec![TorqueGain, Mu]),
+            (SimulatedModel::Flexible, vec![TorqueGain, Mu, Restitution]),
+        ] {
+            table(&robot, model, &params, seeds, reps, false)?;
+        }
+        one_direction(&robot)?;
     }
-    one_direction(&robot)?;
     println!("\n({:.1} s)", start.elapsed().as_secs_f64());
     Ok(())
 }
@@ -42,12 +62,18 @@ fn table(
     params: &[ParameterSet],
     seeds: u64,
     reps: usize,
+    calibrated: bool,
 ) -> Result<(), Box<dyn std::error::Error>> {
     let id_settings = IdentifySettings {
         parameters: params.to_vec(),
         ..Default::default()
     };
-    println!("\nsimulated by {model:?}, parameters identified {params:?}:\n");
+    let what = if calibrated {
+        "calibrated by simulation, map parameters"
+    } else {
+        "parameters identified"
+    };
+    println!("\nsimulated by {model:?}, {what} {params:?}:\n");
     println!(
         "| true K_T | true mu | K_T: mean ± sd | mean 95 % interval | covered | mu: mean ± sd | mean 95 % interval | covered | rms [deg/s] | corr(mu, K_T) |"
     );
@@ -63,6 +89,7 @@ fn table(
                     seed,
                     world: WorldVariation {
                         plate_mu: Some(mu),
+                        torque_gain: None,
                         torque_gain_factor: kt_factor,
                         motor_inertia_factor: 1.0,
                         model,
@@ -71,17 +98,48 @@ fn table(
                 let result = campaign::run_shard(&settings, 1, 1, &|| {});
                 let samples = campaign::impact_samples(&result)?;
                 let id = analysis::identify(robot, &samples, &id_settings)?;
-                rows.push(id);
+                let calibrated_estimates = if calibrated {
+                    // the experiments' simulator: the same types and repetitions in the same model,
+                    // nothing of the truth (K_T, mu come from the calibration)
+                    let world = WorldVariation {
+                        model,
+                        ..Default::default()
+                    };
+                    // simulation seeds independent across the repeated runs (a rule fixed before
+                    // the runs: CALIBRATION_SEED + 1000 × the data's seed), so that the runs are
+                    // repetitions of the whole procedure, binding-function noise included
+                    let sim = campaign::calibration_simulator(
+                        settings.types.clone(),
+                        reps,
+                        world,
+                        campaign::CALIBRATION_SEED + 1000 * seed,
+                    );
+                    let c = analysis::identify_calibrated(
+                        robot,
+                        &samples,
+                        &id_settings,
+                        &CalibrationSettings::default(),
+                        &sim,
+                    )?;
+                    Some(c.estimates)
+                } else {
+                    None
+                };
+                rows.push((id, calibrated_estimates));
             }
+            let estimate = |r: &(analysis::Identification, Option<Vec<Estimate>>), k: usize| {
+                r.1.as_ref()
+                    .map_or(r.0.estimates[k].clone(), |c| c[k].clone())
+            };
             let stat = |k: usize, truth: f64| {
-                let v: Vec<f64> = rows.iter().map(|r| r.estimates[k].value).collect();
+                let v: Vec<f64> = rows.iter().map(|r| estimate(r, k).value).collect();
                 let m = v.iter().sum::<f64>() / v.len() as f64;
                 let sd = (v.iter().map(|x| (x - m).powi(2)).sum::<f64>()
                     / (v.len() - 1).max(1) as f64)
                     .sqrt();
                 let iv: Vec<(f64, f64)> = rows
                     .iter()
-                    .filter_map(|r| r.estimates[k].interval_95)
+                    .filter_map(|r| estimate(r, k).interval_95)
                     .collect();
                 let lo = iv.iter().map(|i| i.0).sum::<f64>() / iv.len().max(1) as f64;
                 let hi = iv.iter().map(|i| i.1).sum::<f64>() / iv.len().max(1) as f64;
@@ -90,10 +148,10 @@ fn table(
             };
             let (km, ks, klo, khi, kc) = stat(0, kt_true);
             let (mm, ms, mlo, mhi, mc) = stat(1, mu);
-            let rms = rows.iter().map(|r| r.residual_rms_deg_s).sum::<f64>() / rows.len() as f64;
+            let rms = rows.iter().map(|r| r.0.residual_rms_deg_s).sum::<f64>() / rows.len() as f64;
             let corr = rows
                 .iter()
-                .filter_map(|r| r.identifiability.mu_torque_gain_correlation)
+                .filter_map(|r| r.0.identifiability.mu_torque_gain_correlation)
                 .sum::<f64>()
                 / rows.len() as f64;
             println!(

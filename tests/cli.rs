@@ -516,6 +516,44 @@ fn identify_reads_a_campaigns_recordings() {
     assert_eq!(code, 2);
     assert_eq!(err.lines().count(), 1, "{err}");
     assert!(err.contains("--params"), "{err}");
+    // calibrated by simulating the recordings' experiments (types 1, 5, 9 x 2 repetitions, named in
+    // the files) in Model A: the world's K_T and mu, started from the map's fit
+    let mut cal = vec![
+        "identify",
+        "--json",
+        "--bootstrap",
+        "20",
+        "--calibrate",
+        "flexible",
+        "--calibration-sims",
+        "1",
+    ];
+    cal.extend(files.iter().map(String::as_str));
+    let (code, stdout, err) = cli(&cal, None);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    let c = &v["calibration"];
+    assert_eq!(c["estimates"][0]["name"], "K_T");
+    assert_eq!(
+        c["estimates"][0]["start"],
+        v["identification"]["estimates"][0]["value"]
+    );
+    assert!(c["simulated_campaigns"].as_u64().unwrap() >= 5, "{c}");
+    // a file that does not name its experiment cannot be calibrated: one line naming it
+    let other = dir.join("mine.csv");
+    std::fs::copy(&files[0], &other).unwrap();
+    let (code, _, err) = cli(
+        &[
+            "identify",
+            "--calibrate",
+            "flexible",
+            other.to_str().unwrap(),
+        ],
+        None,
+    );
+    assert_eq!(code, 2);
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(err.contains("mine.csv") && err.contains("typeNN"), "{err}");
     let _ = std::fs::remove_dir_all(&dir);
 }
 

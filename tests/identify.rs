@@ -129,6 +129,7 @@ fn campaign_samples(
         seed,
         world: WorldVariation {
             plate_mu: Some(mu),
+            torque_gain: None,
             torque_gain_factor: kt_factor,
             motor_inertia_factor: 1.0,
             model,
@@ -340,4 +341,175 @@ fn exact_rigid_impacts_give_the_parameters_back_to_solver_precision() {
     assert!((kt - 6.0).abs() < 1e-6, "K_T {kt}");
     assert!((mu - 0.45).abs() < 1e-8, "mu {mu}");
     assert!(id.residual_rms_deg_s < 1e-8);
+}
+
+/// The exact impacts (q, q̇⁻, normal) of the ten types at the rigid model's impact, with q̇⁺ from the map
+/// at `K_T` = `kt` on every joint and μ = `mu`: data the map explains exactly.
+fn exact_map_impacts(kt: f64, mu: f64) -> Vec<ImpactSample> {
+    use impact_map::predictor::{InertiaVariant, predict};
+    let mut robot = assets::panda().unwrap();
+    for a in &mut robot.actuators.joints {
+        a.torque_gain = kt;
+        a.apparent_inertia = a.motor_inertia / (1.0 + kt);
+    }
+    let mut data = PredictorData::new(&robot).unwrap();
+    let mut out = Vec::new();
+    for ty in 1..=10u32 {
+        let sc = campaign::varied_scenario(ty, 0, 1).unwrap();
+        let mut sim = sc.rigid_simulator(InertiaVariant::MotorTheta).unwrap();
+        sim.run(sc.duration).unwrap();
+        let i = sim.impact().expect("every type hits the plate");
+        let n = sc.environment.plate.pose.rotation * nalgebra::Vector3::z();
+        let contact = Contact::end_effector(&robot, nalgebra::Unit::new_normalize(n));
+        let settings = PredictorSettings {
+            mu,
+            ..Default::default()
+        };
+        let p = predict(
+            &robot.model,
+            &mut data,
+            &i.q,
+            &i.qdot_minus,
+            &contact,
+            &settings,
+        )
+        .unwrap();
+        out.push(ImpactSample {
+            label: format!("type {ty}"),
+            group: format!("type {ty}"),
+            q: i.q.as_slice().to_vec(),
+            qdot_minus: i.qdot_minus.as_slice().to_vec(),
+            qdot_plus: p.qdot_plus.as_slice().to_vec(),
+            normal: [n.x, n.y, n.z],
+        });
+    }
+    out
+}
+
+/// Cross-check of the calibration's machinery on a binding function known in closed form: a
+/// "simulator" whose world with (K_T, μ) produces exact map impacts at (0.8 K_T, 0.9 μ), so the map's
+/// fit of it is exactly b(K_T, μ) = (0.8 K_T, 0.9 μ). Data from the world (6, 0.45) are exact impacts
+/// at (4.8, 0.405); the calibration must return (6, 0.45) and the bias (−1.2, −0.045).
+#[test]
+fn calibration_inverts_a_known_binding_function() {
+    let robot = assets::panda().unwrap();
+    let data = exact_map_impacts(0.8 * 6.0, 0.9 * 0.45);
+    let sim = |w: &analysis::WorldParameters, _s: usize| -> Result<Vec<ImpactSample>, String> {
+        Ok(exact_map_impacts(
+            0.8 * w.torque_gain.unwrap(),
+            0.9 * w.mu.unwrap(),
+        ))
+    };
+    let c = analysis::identify_calibrated(
+        &robot,
+        &data,
+        &IdentifySettings {
+            bootstrap: 0,
+            ..Default::default()
+        },
+        &analysis::CalibrationSettings {
+            simulations: 1,
+            ..Default::default()
+        },
+        &sim,
+    )
+    .unwrap();
+    let (kt, mu) = (c.estimates[0].value, c.estimates[1].value);
+    eprintln!(
+        "known binding: K_T {kt}, mu {mu}, bias {:?}, B {:?}, {} iterations",
+        c.bias, c.binding_jacobian, c.iterations
+    );
+    assert!(c.converged);
+    assert!((kt - 6.0).abs() < 1e-5, "K_T {kt}");
+    assert!((mu - 0.45).abs() < 1e-6, "mu {mu}");
+    assert!((c.bias[0] + 1.2).abs() < 1e-5 && (c.bias[1] + 0.045).abs() < 1e-6);
+    assert!((c.binding_jacobian[0][0] - 0.8).abs() < 1e-5);
+    assert!((c.binding_jacobian[1][1] - 0.9).abs() < 1e-5);
+}
+
+/// Model A data (the flexible-joint physics), K_T = 6 and plate μ = 0.45: the map's own fit (K_T, μ
+/// and e) puts μ at ≈ 0.38 (the compliant impact does not slide throughout); calibrated by simulating
+/// the same experiments in Model A (seeds independent of the data's, started from the map's fit),
+/// K_T comes back within 10 % and μ within 0.03, each inside its interval. Measured: README,
+/// "Calibrated by simulation".
+#[test]
+fn calibration_recovers_model_a_friction_and_torque_gain() {
+    let robot = assets::panda().unwrap();
+    let types: Vec<u32> = (1..=10).collect();
+    let samples = campaign_samples(SimulatedModel::Flexible, types.clone(), 2, 1, 2.0, 0.45);
+    let settings = IdentifySettings {
+        parameters: vec![
+            ParameterSet::TorqueGain,
+            ParameterSet::Mu,
+            ParameterSet::Restitution,
+        ],
+        bootstrap: 100,
+        ..Default::default()
+    };
+    let sim = campaign::calibration_simulator(
+        types,
+        2,
+        WorldVariation::default(),
+        campaign::CALIBRATION_SEED,
+    );
+    let c = analysis::identify_calibrated(
+        &robot,
+        &samples,
+        &settings,
+        &analysis::CalibrationSettings {
+            simulations: 2,
+            ..Default::default()
+        },
+        &sim,
+    )
+    .unwrap();
+    let (kt, mu) = (&c.estimates[0], &c.estimates[1]);
+    let map_mu = c.uncalibrated.estimates[1].value;
+    eprintln!(
+        "Model A, truth K_T 6, mu 0.45: map K_T {:.3} mu {map_mu:.4}; calibrated K_T {:.3} {:?}, mu {:.4} {:?}; {} campaigns",
+        kt.start, kt.value, kt.interval_95, mu.value, mu.interval_95, c.simulated_campaigns
+    );
+    assert!(map_mu < 0.45 - 0.03, "the map's mu bias is gone? {map_mu}");
+    assert!((kt.value - 6.0).abs() < 0.6, "K_T {}", kt.value);
+    assert!((mu.value - 0.45).abs() < 0.03, "mu {}", mu.value);
+    for (e, truth) in [(kt, 6.0), (mu, 0.45)] {
+        let (lo, hi) = e.interval_95.unwrap();
+        assert!(lo <= truth && truth <= hi, "{} interval {lo}..{hi}", e.name);
+    }
+}
+
+/// A simulator that ignores the world parameters gives a binding function with no slope: refused,
+/// naming it, rather than answered; per-joint b_theta has no world parameter.
+#[test]
+fn calibration_refuses_what_it_cannot_invert() {
+    let robot = assets::panda().unwrap();
+    let data = exact_map_impacts(3.0, 0.3);
+    let deaf = |_: &analysis::WorldParameters, _: usize| Ok(data.clone());
+    let s = IdentifySettings {
+        bootstrap: 0,
+        ..Default::default()
+    };
+    let e = analysis::identify_calibrated(
+        &robot,
+        &data,
+        &s,
+        &analysis::CalibrationSettings::default(),
+        &deaf,
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("do not respond"), "{e}");
+    let e = analysis::identify_calibrated(
+        &robot,
+        &data,
+        &IdentifySettings {
+            parameters: vec![ParameterSet::MotorInertiaPerJoint],
+            ..s
+        },
+        &analysis::CalibrationSettings::default(),
+        &deaf,
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("per-joint b_theta"), "{e}");
 }

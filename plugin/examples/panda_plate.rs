@@ -5,6 +5,8 @@
 //! 100 ms, as in the paper's Sec. IV) and the error (17) of each prediction; the plot scrolls the joint
 //! velocities. Watch how `M + B_θ` lands on the simulated jump and `M` misses it.
 //!
+//! The experiment restarts 3 s (simulated) after each first impact, so the scene keeps showing impacts.
+//!
 //! Keys: R restart · 1–0 experiment type 1–10 (Table II) · I inertia variant shown · F friction on/off ·
 //! K torque-loop gain K_T · Space pause · . single step · drag/wheel/arrows camera.
 //!
@@ -31,7 +33,8 @@ fn main() -> AppExit {
     // the ten experiment types of the paper's Table II, as embedded scenarios
     let types: Vec<String> = (1..=10).map(|i| format!("panda_type{i:02}")).collect();
     let physics = match ImpactMapPlugin::embedded(&types[args.experiment.unwrap_or(1) - 1]) {
-        Ok(p) => p,
+        // the experiment loops: 3 s of simulated time after each first impact, the arm starts again
+        Ok(p) => p.looping_after(3.0),
         Err(e) => {
             eprintln!("panda_plate: {e}");
             return AppExit::error();

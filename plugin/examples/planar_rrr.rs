@@ -37,7 +37,8 @@ fn main() -> AppExit {
         .map_err(PluginError::from)
         .and_then(|sc| ImpactMapPlugin::new(sc, settings))
     {
-        Ok(p) => p,
+        Ok(p) => p.looping_after(3.0), // restart 3 s after each first impact
+
         Err(e) => {
             eprintln!("planar_rrr: {e}");
             return AppExit::error();

@@ -60,6 +60,7 @@ pub struct ImpactMapPlugin {
     world: std::sync::Mutex<Option<RapierWorld>>,
     clock: ImpactMapClock,
     schedule: InternedScheduleLabel,
+    looping: ImpactMapLoop,
 }
 
 impl std::fmt::Debug for ImpactMapPlugin {
@@ -68,6 +69,7 @@ impl std::fmt::Debug for ImpactMapPlugin {
             .field("scenario", &self.scenario.name)
             .field("clock", &self.clock)
             .field("schedule", &self.schedule)
+            .field("looping", &self.looping)
             .finish()
     }
 }
@@ -116,6 +118,7 @@ impl ImpactMapPlugin {
             world: std::sync::Mutex::new(Some(world)),
             clock: ImpactMapClock::default(),
             schedule: FixedUpdate.intern(),
+            looping: ImpactMapLoop::default(),
         })
     }
 
@@ -144,6 +147,14 @@ impl ImpactMapPlugin {
         self
     }
 
+    /// The same plugin restarting the experiment `seconds` of simulated time after the first impact of
+    /// each run ([`ImpactMapLoop`]; the teaching scenes use 3 s), so that a display keeps showing
+    /// impacts. Not finite or negative: never (the default).
+    pub fn looping_after(mut self, seconds: f64) -> Self {
+        self.looping.restart_after = (seconds.is_finite() && seconds >= 0.0).then_some(seconds);
+        self
+    }
+
     /// The schedule the systems run in.
     pub fn schedule(&self) -> InternedScheduleLabel {
         self.schedule
@@ -153,6 +164,16 @@ impl ImpactMapPlugin {
     pub fn clock(&self) -> &ImpactMapClock {
         &self.clock
     }
+}
+
+/// The experiment loop, read in `Prepare`: `restart_after` seconds of simulated time after the first
+/// impact of a run, the world is rebuilt as by a [`RestartWorld`] with the current scenario and
+/// settings (history and trace cleared, [`ImpactMapStatus::restarts`] counts it). Default: `None`,
+/// never; [`ImpactMapPlugin::looping_after`] sets it, and it can be changed at run time.
+#[derive(Resource, Clone, Copy, Debug, Default, PartialEq)]
+pub struct ImpactMapLoop {
+    /// Simulated seconds after the first impact of a run before the restart \[s\]; `None`: never.
+    pub restart_after: Option<f64>,
 }
 
 /// Run control read in `Prepare`.
@@ -213,12 +234,13 @@ pub struct RestartWorld {
     pub settings: Option<RapierSettings>,
 }
 
-/// What the plugin has done: physics steps run, restarts, the last error.
+/// What the plugin has done: physics steps run, restarts (by [`RestartWorld`] or the
+/// [`ImpactMapLoop`]), the last error.
 #[derive(Resource, Clone, Debug, Default, PartialEq)]
 pub struct ImpactMapStatus {
     /// Physics periods advanced since the app started (over all restarts).
     pub physics_steps: u64,
-    /// Worlds built by [`RestartWorld`].
+    /// Worlds rebuilt, by [`RestartWorld`] or by the [`ImpactMapLoop`].
     pub restarts: u32,
     /// The last error (a world that diverged, a restart that failed), or `None`.
     pub error: Option<String>,
@@ -319,6 +341,7 @@ impl Plugin for ImpactMapPlugin {
             data,
         })
         .insert_resource(self.clock)
+        .insert_resource(self.looping)
         .init_resource::<ImpactMapControl>()
         .init_resource::<ImpactHistory>()
         .init_resource::<ImpactMapStatus>()

@@ -2,8 +2,9 @@
 //! (the world on the plugin's clock) and `Writeback` (transforms, messages, history, trace).
 
 use crate::{
-    ImpactHistory, ImpactMapClock, ImpactMapControl, ImpactMapStatus, ImpactMapTrace,
-    ImpactMapWorld, ImpactReportMessage, PlateEntity, RestartWorld, RobotLink, to_transform,
+    ImpactHistory, ImpactMapClock, ImpactMapControl, ImpactMapLoop, ImpactMapStatus,
+    ImpactMapTrace, ImpactMapWorld, ImpactReportMessage, PlateEntity, RestartWorld, RobotLink,
+    to_transform,
 };
 use bevy::prelude::*;
 use impact_map::dynamics::{self, Data};
@@ -47,9 +48,18 @@ pub(crate) fn prepare(
     mut status: ResMut<ImpactMapStatus>,
     mut history: ResMut<ImpactHistory>,
     mut trace: ResMut<ImpactMapTrace>,
+    looping: Res<ImpactMapLoop>,
     entities: Query<Entity, Or<(With<RobotLink>, With<PlateEntity>)>>,
 ) {
-    if let Some(r) = restarts.read().last() {
+    // an explicit restart, or the loop's: a while after the first impact of this run
+    let looped = looping.restart_after.and_then(|after| {
+        history
+            .0
+            .first()
+            .filter(|first| w.world.time() >= first.time + after)
+            .map(|_| RestartWorld::default())
+    });
+    if let Some(r) = restarts.read().last().cloned().or(looped) {
         let scenario = r.scenario.clone().unwrap_or_else(|| w.scenario.clone());
         let settings = r.settings.unwrap_or(*w.world.settings());
         match RapierWorld::from_scenario(&scenario, settings) {

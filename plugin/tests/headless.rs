@@ -333,3 +333,68 @@ fn the_plugin_leaves_time_fixed_alone_and_runs_in_a_chosen_schedule() {
     assert!(bevy_impact_map::ImpactMapClock::new(f64::NAN, 10).is_err());
     assert!(bevy_impact_map::ImpactMapClock::new(1.0, 0).is_err());
 }
+
+/// The experiment loop (issue 16, 3b): with `looping_after(0.5)`, 0.5 s of simulated time after the
+/// first impact the world restarts by itself (time back near zero, history cleared, entities respawned
+/// once), and the next run's first impact is the same report again: a display keeps showing the
+/// teaching impact, not a later stray contact. Without it (the default) nothing restarts.
+#[test]
+fn the_loop_restarts_after_the_first_impact_and_repeats_it() {
+    use bevy_impact_map::{ImpactMapLoop, ImpactMapStatus, ImpactMapWorld};
+    let mut app = App::new();
+    app.add_plugins(MinimalPlugins)
+        .add_plugins(
+            ImpactMapPlugin::embedded("panda_type01")
+                .expect("embedded scenario")
+                .looping_after(0.5),
+        )
+        .insert_resource(bevy::time::TimeUpdateStrategy::FixedTimesteps(1))
+        .insert_resource(Time::<Fixed>::from_hz(FIXED_HZ))
+        .init_resource::<Received>()
+        .add_systems(FixedUpdate, collect.after(ImpactMapSystems::Writeback));
+    app.update();
+    let links = link_count(&mut app);
+    let mut first_runs = Vec::new();
+    let mut restarts_seen = 0;
+    // three runs: impact at ≈ 0.2 s, restart 0.5 s later, each ≈ 0.7 s = 175 fixed steps
+    for _ in 0..600 {
+        app.update();
+        let status = app.world().resource::<ImpactMapStatus>();
+        if status.restarts > restarts_seen {
+            restarts_seen = status.restarts;
+            let t = app.world().resource::<ImpactMapWorld>().world().time();
+            assert!(t < 0.01, "the world restarted at t = {t}");
+            assert!(app.world().resource::<ImpactHistory>().0.is_empty());
+            assert_eq!(link_count(&mut app), links, "entities respawned once");
+        }
+        if let Some(r) = app.world().resource::<ImpactHistory>().0.first()
+            && first_runs.len() == restarts_seen as usize
+        {
+            first_runs.push(r.clone());
+        }
+    }
+    assert!(restarts_seen >= 2, "{restarts_seen} restarts in 2.4 s");
+    assert!(
+        first_runs.len() >= 3,
+        "{} runs with an impact",
+        first_runs.len()
+    );
+    for r in &first_runs[1..] {
+        assert_eq!(r, &first_runs[0], "every run repeats the teaching impact");
+    }
+    // the loop is a resource: switched off at run time, the world runs on
+    app.world_mut()
+        .resource_mut::<ImpactMapLoop>()
+        .restart_after = None;
+    let before = app.world().resource::<ImpactMapStatus>().restarts;
+    for _ in 0..300 {
+        app.update();
+    }
+    assert_eq!(app.world().resource::<ImpactMapStatus>().restarts, before);
+    // and by default there is none
+    let mut plain = app_for("panda_type01");
+    for _ in 0..300 {
+        plain.update();
+    }
+    assert_eq!(plain.world().resource::<ImpactMapStatus>().restarts, 0);
+}

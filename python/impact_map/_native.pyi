@@ -262,7 +262,14 @@ def identify(
     bootstrap: int = 200,
     seed: int = 1,
     groups: Optional[Sequence[str]] = None,
+    calibrate: Optional[Literal["flexible", "rigid"]] = None,
+    types: Optional[Sequence[int]] = None,
+    reps: Optional[int] = None,
+    simulations: int = 3,
+    calibration_seed: int = 1000001,
 ) -> dict[str, Any]:
     """The map's parameters from impacts (K, nv): least squares on eq (17)'s errors with analytic
     sensitivities; estimates with bootstrap 95 % intervals; identifiability (singular values,
-    undetermined directions, corr(mu, K_T), verdict)."""
+    undetermined directions, corr(mu, K_T), verdict). With `calibrate` ('flexible' or 'rigid'): also
+    `calibration`, the world's K_T and mu calibrated by simulating the experiments `types` x `reps`
+    (default: the groups 'type N') in that model (indirect inference)."""

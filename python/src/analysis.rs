@@ -181,6 +181,7 @@ pub fn campaign<'py>(
         seed,
         world: WorldVariation {
             plate_mu,
+            torque_gain: None,
             torque_gain_factor: kt_factor,
             motor_inertia_factor: b_rho_factor,
             model: match model {
@@ -305,8 +306,16 @@ pub fn campaign<'py>(
 /// their systematic errors). Returns the report as a dict: estimates (name, value,
 /// std_error, interval_95, determined), residuals, identifiability (singular values, undetermined
 /// directions, correlation, verdict).
+///
+/// `calibrate='flexible'` (Model A) or `'rigid'` (model 8): calibrate by simulation (indirect
+/// inference, `analysis::identify_calibrated`): the campaign's experiments `types` × `reps` are
+/// simulated with candidate world K_T and mu (`simulations` campaigns per evaluation) until the map's
+/// fit of them matches the data's; `types` and `reps` default to the groups named 'type N' (a
+/// campaign's impacts). The dict then has `calibration`: the world's estimates, the bias removed, the
+/// binding Jacobian, iterations, simulated campaigns, converged. Simulation `s` has seed
+/// `calibration_seed + s` (default `campaign::CALIBRATION_SEED`).
 #[pyfunction]
-#[pyo3(signature = (q, qdot_minus, qdot_plus, robot = None, params = vec!["kt".to_string(), "mu".to_string()], normal = None, bootstrap = 200, seed = 1, groups = None))]
+#[pyo3(signature = (q, qdot_minus, qdot_plus, robot = None, params = vec!["kt".to_string(), "mu".to_string()], normal = None, bootstrap = 200, seed = 1, groups = None, calibrate = None, types = None, reps = None, simulations = 3, calibration_seed = impact_map::campaign::CALIBRATION_SEED))]
 #[allow(clippy::too_many_arguments)]
 pub fn identify<'py>(
     py: Python<'py>,
@@ -319,6 +328,11 @@ pub fn identify<'py>(
     bootstrap: usize,
     seed: u64,
     groups: Option<Vec<String>>,
+    calibrate: Option<String>,
+    types: Option<Vec<u32>>,
+    reps: Option<usize>,
+    simulations: usize,
+    calibration_seed: u64,
 ) -> PyResult<Py<PyAny>> {
     use impact_map::analysis::{IdentifySettings, ImpactSample, ParameterSet};
     let robot = robot_or_panda(robot)?;
@@ -373,8 +387,87 @@ pub fn identify<'py>(
         seed,
         ..Default::default()
     };
-    let id = py
-        .detach(|| impact_map::analysis::identify(&robot, &samples, &settings))
+    let Some(model) = calibrate else {
+        let id = py
+            .detach(|| impact_map::analysis::identify(&robot, &samples, &settings))
+            .map_err(value_error)?;
+        return to_py(py, &id);
+    };
+    let model = match model.as_str() {
+        "flexible" => SimulatedModel::Flexible,
+        "rigid" => SimulatedModel::Rigid,
+        other => {
+            return Err(value_error(format!(
+                "calibrate: {other:?} is not 'flexible' or 'rigid'"
+            )));
+        }
+    };
+    // the experiments: given, or the campaign's groups 'type N'
+    let mut counts: Vec<(u32, usize)> = Vec::new();
+    for s in &samples {
+        if let Some(t) = s.group.strip_prefix("type ").and_then(|t| t.parse().ok()) {
+            match counts.iter_mut().find(|(x, _)| *x == t) {
+                Some((_, c)) => *c += 1,
+                None => counts.push((t, 1)),
+            }
+        }
+    }
+    counts.sort();
+    let types = match types {
+        Some(t) => t,
+        None if !counts.is_empty() => counts.iter().map(|c| c.0).collect(),
+        None => {
+            return Err(value_error(
+                "calibrate: give types (the experiment types to simulate) or groups named 'type N'",
+            ));
+        }
+    };
+    let reps = reps.unwrap_or_else(|| counts.iter().map(|c| c.1).max().unwrap_or(1));
+    let world = WorldVariation {
+        model,
+        ..Default::default()
+    };
+    let probe = impact_map::campaign::CampaignSettings {
+        types: types.clone(),
+        reps,
+        seed: 1,
+        world,
+    };
+    probe.validate().map_err(value_error)?;
+    let sim = impact_map::campaign::calibration_simulator(types, reps, world, calibration_seed);
+    let c = py
+        .detach(|| {
+            impact_map::analysis::identify_calibrated(
+                &robot,
+                &samples,
+                &settings,
+                &impact_map::analysis::CalibrationSettings {
+                    simulations,
+                    ..Default::default()
+                },
+                &sim,
+            )
+        })
         .map_err(value_error)?;
-    to_py(py, &id)
+    let v = serde_json::json!({
+        "estimates": c.uncalibrated.estimates,
+        "impacts": c.uncalibrated.impacts,
+        "residual_rms_deg_s": c.uncalibrated.residual_rms_deg_s,
+        "residual_rms_per_joint_deg_s": c.uncalibrated.residual_rms_per_joint_deg_s,
+        "mean_abs_error_per_joint_deg_s": c.uncalibrated.mean_abs_error_per_joint_deg_s,
+        "start_residual_rms_deg_s": c.uncalibrated.start_residual_rms_deg_s,
+        "iterations": c.uncalibrated.iterations,
+        "identifiability": c.uncalibrated.identifiability,
+        "bootstrap_fits": c.uncalibrated.bootstrap_fits,
+        "calibration": {
+            "estimates": c.estimates,
+            "bias": c.bias,
+            "binding_jacobian": c.binding_jacobian,
+            "mismatch": c.mismatch,
+            "iterations": c.iterations,
+            "simulated_campaigns": c.simulated_campaigns,
+            "converged": c.converged,
+        },
+    });
+    to_py(py, &v)
 }

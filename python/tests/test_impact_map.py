@@ -390,6 +390,24 @@ def test_identify_recovers_a_campaigns_torque_gain():
     assert abs(kt["value"] - 6.0) < 0.6 and abs(mu["value"] - 0.2) < 0.03
 
 
+def test_identify_calibrated_by_simulation():
+    """The same kind of campaign (rigid model, K_T = 6, plate mu 0.2), calibrated by simulating its
+    experiments (groups 'type N' give the types and repetitions) in the rigid model: the world's K_T
+    and mu come back, the calibration's start is the map's fit, and the calibrated K_T is closer to the
+    truth than the map's (the pipeline's bias removed; tests/identify.rs checks Model A)."""
+    c = im.campaign(reps=2, seed=3, plate_mu=0.2, kt_factor=2.0, model="rigid")
+    id_ = im.identify(**c["impacts"], bootstrap=50, calibrate="rigid", simulations=1)
+    cal = id_["calibration"]
+    kt, mu = cal["estimates"]
+    assert kt["name"] == "K_T" and mu["name"] == "mu"
+    assert kt["start"] == id_["estimates"][0]["value"]
+    assert abs(kt["value"] - 6.0) < 0.6 and abs(mu["value"] - 0.2) < 0.03
+    assert abs(kt["value"] - 6.0) < abs(kt["start"] - 6.0)
+    assert cal["simulated_campaigns"] >= 5
+    with pytest.raises(ValueError, match="calibrate"):
+        im.identify(**c["impacts"], calibrate="stiff")
+
+
 def test_identify_errors():
     q = np.zeros((3, 7))
     with pytest.raises(ValueError, match="params"):

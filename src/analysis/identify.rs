@@ -195,6 +195,11 @@ pub struct Identification {
     pub identifiability: Identifiability,
     /// Bootstrap resamples that converged (of [`IdentifySettings::bootstrap`]).
     pub bootstrap_fits: usize,
+    /// The estimate of each converged bootstrap resample (`bootstrap_fits` vectors, in the order of
+    /// [`Identification::estimates`]); for intervals of functions of the parameters
+    /// ([`super::calibrate`]). Not serialised.
+    #[serde(skip)]
+    pub bootstrap_estimates: Vec<Vec<f64>>,
 }
 
 /// Errors of the identification.
@@ -234,6 +239,10 @@ pub enum IdentifyError {
         /// The valid range.
         expected: &'static str,
     },
+    /// A calibration failed ([`super::identify_calibrated`]): a simulated campaign, or a binding
+    /// function that does not respond to the world parameters.
+    #[error("calibration: {0}")]
+    Calibration(String),
     /// The map failed at an impact.
     #[error("impact '{label}': {source}")]
     Predict {
@@ -511,7 +520,7 @@ impl Rng {
     }
 }
 
-fn percentile(sorted: &[f64], p: f64) -> f64 {
+pub(super) fn percentile(sorted: &[f64], p: f64) -> f64 {
     let x = p * (sorted.len() - 1) as f64;
     let (i, f) = (x.floor() as usize, x - x.floor());
     if i + 1 < sorted.len() {
@@ -666,6 +675,7 @@ pub fn identify(
 
     // bootstrap over impacts
     let mut samples: Vec<Vec<f64>> = vec![Vec::new(); p];
+    let mut replicates: Vec<Vec<f64>> = Vec::new();
     let mut rng = Rng(settings.seed ^ 0x5DEECE66D);
     let mut fits = 0;
     // groups: impacts with the same non-empty group name together, the others alone
@@ -695,6 +705,7 @@ pub fn identify(
             for i in 0..p {
                 samples[i].push(t[i]);
             }
+            replicates.push(t);
         }
     }
     let estimates: Vec<Estimate> = (0..p)
@@ -773,6 +784,7 @@ pub fn identify(
             verdict,
         },
         bootstrap_fits: fits,
+        bootstrap_estimates: replicates,
     })
 }
 

@@ -3,6 +3,7 @@
 //! of ref. \[1\] for comparison), the comparison procedure with the error of eq (17), Tables III/IV,
 //! friction identification and plots.
 
+mod calibrate;
 mod compare;
 mod detector;
 mod friction_id;
@@ -17,6 +18,9 @@ pub use crate::fit::{
     DEFAULT_FIT_DEGREE, DEFAULT_FIT_WINDOW, FitError, PolynomialFit, fit_polynomial, gross_velocity,
 };
 pub use crate::predictor::abs_error_deg_s;
+pub use calibrate::{
+    Calibration, CalibrationSettings, ExperimentSimulator, WorldParameters, identify_calibrated,
+};
 pub use compare::{
     AnalysisError, AnalysisSettings, ImpactAnalysis, VariantResult, analyze, predict_variant,
 };

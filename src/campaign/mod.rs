@@ -9,11 +9,13 @@
 //! its filtered velocity signal; assumptions, not datasheet values). The runs of a campaign can be split
 //! into shards ([`run_shard`]) whose partial results [`merge`] combines into the same tables.
 
+mod calibration;
 mod paper;
 mod report;
 mod run;
 mod shard;
 
+pub use calibration::{CALIBRATION_SEED, calibration_simulator};
 pub use paper::{
     PaperFinding, PaperType, TypeErrors, TypeSummary, mean_gross_difference_deg_s,
     paper_as_summaries, paper_findings, side_by_side_markdown, type_summaries,
@@ -170,6 +172,9 @@ impl CampaignSettings {
 pub struct WorldVariation {
     /// Friction coefficient of the simulated plate \[-\] (`None`: the scenario's).
     pub plate_mu: Option<f64>,
+    /// Every joint's torque-loop gain `k_T` \[-\] of the simulated robot, before
+    /// [`WorldVariation::torque_gain_factor`] (`None`: the robot file's; `b_θ` follows, eq 5).
+    pub torque_gain: Option<f64>,
     /// Factor on the simulated robot's torque-loop gains `k_T` \[-\] (`b_θ` follows, eq 5); default 1.
     pub torque_gain_factor: f64,
     /// Factor on the simulated robot's motor inertias `b_ρ` \[-\] (`b_θ` follows, eq 5); default 1.
@@ -194,6 +199,7 @@ impl Default for WorldVariation {
     fn default() -> Self {
         Self {
             plate_mu: None,
+            torque_gain: None,
             torque_gain_factor: 1.0,
             motor_inertia_factor: 1.0,
             model: SimulatedModel::Flexible,
@@ -215,6 +221,11 @@ impl WorldVariation {
             && !(mu.is_finite() && mu >= 0.0)
         {
             return bad("plate_mu", mu, "must be finite and >= 0");
+        }
+        if let Some(k) = self.torque_gain
+            && !(k.is_finite() && (0.0..=crate::robot::MAX_ACTUATOR_VALUE).contains(&k))
+        {
+            return bad("torque_gain", k, "must be finite, >= 0 and <= 1e9");
         }
         for (p, v) in [
             ("torque_gain_factor", self.torque_gain_factor),

@@ -76,6 +76,9 @@ pub fn simulated_world(sc: &Scenario, world: &WorldVariation) -> Result<Scenario
         sim.environment.friction.mu = mu;
     }
     for j in &mut sim.robot.actuators.joints {
+        if let Some(k) = world.torque_gain {
+            j.torque_gain = k;
+        }
         j.motor_inertia *= world.motor_inertia_factor;
         j.apparent_inertia = j.motor_inertia / (1.0 + j.torque_gain);
     }

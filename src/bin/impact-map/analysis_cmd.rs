@@ -200,6 +200,7 @@ pub fn run_campaign(a: &CampaignArgs) -> Result<ExitCode, String> {
             seed: a.seed,
             world: WorldVariation {
                 plate_mu: a.plate_mu,
+                torque_gain: None,
                 torque_gain_factor: a.kt_factor,
                 motor_inertia_factor: a.b_rho_factor,
                 model: match a.model.as_str() {

@@ -3,8 +3,10 @@
 
 use crate::common::load_robot;
 use impact_map::analysis::{
-    self, AnalysisSettings, IdentifySettings, ImpactSample, JointRecording, ParameterSet,
+    self, AnalysisSettings, CalibrationSettings, IdentifySettings, ImpactSample, JointRecording,
+    ParameterSet, WorldParameters,
 };
+use impact_map::campaign::{self, SimulatedModel, WorldVariation};
 use indicatif::{ProgressBar, ProgressStyle};
 use nalgebra::Vector3;
 use std::path::PathBuf;
@@ -41,6 +43,43 @@ pub struct IdentifyArgs {
     /// Write the profile plot (rms error against K_T and mu, PNG and SVG) into this directory.
     #[arg(long)]
     plot: Option<PathBuf>,
+    /// Calibrate by simulation (indirect inference): simulate the recorded experiments in this model
+    /// (flexible: Model A; rigid: model 8) with candidate K_T and mu until the map's fit of the
+    /// simulations matches the data's, and report the world's K_T and mu. Needs a campaign's
+    /// recordings (typeNN_repR.csv: the experiments to simulate) and the embedded Panda.
+    #[arg(long, value_parser = ["flexible", "rigid"])]
+    calibrate: Option<String>,
+    /// Simulated campaigns averaged per evaluation of the calibration.
+    #[arg(long, default_value_t = 3)]
+    calibration_sims: usize,
+    /// Seed of the calibration's first simulated campaign (simulation s has seed + s); keep it away
+    /// from the data's campaign seed.
+    #[arg(long, default_value_t = campaign::CALIBRATION_SEED)]
+    calibration_seed: u64,
+}
+
+/// The experiments of a campaign's recordings (`typeNN_repR.csv`): the types, and the repetitions of
+/// the most repeated one; an error naming the first file of another name.
+fn campaign_experiments(paths: &[PathBuf]) -> Result<(Vec<u32>, usize), String> {
+    let mut counts: Vec<(u32, usize)> = Vec::new();
+    for path in paths {
+        let ty = group_of(path)
+            .strip_prefix("type")
+            .and_then(|t| t.parse::<u32>().ok())
+            .ok_or_else(|| {
+                format!(
+                    "--calibrate: {} is not named typeNN_repR.csv, so the experiment to simulate is unknown (use a campaign's recordings)",
+                    path.display()
+                )
+            })?;
+        match counts.iter_mut().find(|(t, _)| *t == ty) {
+            Some((_, c)) => *c += 1,
+            None => counts.push((ty, 1)),
+        }
+    }
+    counts.sort();
+    let reps = counts.iter().map(|c| c.1).max().unwrap_or(1);
+    Ok((counts.into_iter().map(|c| c.0).collect(), reps))
 }
 
 /// The bootstrap group of a recording: its file stem up to `_rep` (`type03_rep2.csv` → `type03`, as
@@ -58,6 +97,16 @@ fn group_of(path: &std::path::Path) -> String {
 const MAX_RECORDINGS: usize = 100_000;
 
 pub fn run(a: &IdentifyArgs) -> Result<ExitCode, String> {
+    let experiments = match &a.calibrate {
+        Some(_) if a.robot.is_some() => {
+            return Err(
+                "--calibrate simulates the campaign's embedded Panda scenarios: --robot cannot be used with it"
+                    .into(),
+            );
+        }
+        Some(_) => Some(campaign_experiments(&a.recordings)?),
+        None => None,
+    };
     let robot = load_robot(&a.robot)?;
     let n = impact_map::util::parse_list(&a.normal).map_err(|e| format!("--normal: {e}"))?;
     let normal = Vector3::from_iterator(n.iter().copied().chain(std::iter::repeat(0.0)).take(3));
@@ -114,7 +163,49 @@ pub fn run(a: &IdentifyArgs) -> Result<ExitCode, String> {
         seed: a.seed,
         ..Default::default()
     };
-    let id = analysis::identify(&robot, &samples, &settings).map_err(|e| e.to_string())?;
+    let calibration = match (&a.calibrate, experiments) {
+        (Some(model), Some((types, reps))) => {
+            let world = WorldVariation {
+                model: if model == "rigid" {
+                    SimulatedModel::Rigid
+                } else {
+                    SimulatedModel::Flexible
+                },
+                ..Default::default()
+            };
+            let spinner = ProgressBar::new_spinner();
+            spinner.set_style(
+                ProgressStyle::with_template(
+                    "calibrating {spinner} {pos} simulated campaigns ({elapsed})",
+                )
+                .expect("valid template"),
+            );
+            let sim = campaign::calibration_simulator(types, reps, world, a.calibration_seed);
+            let counted = |p: &WorldParameters, s: usize| {
+                let out = sim(p, s);
+                spinner.inc(1);
+                out
+            };
+            let c = analysis::identify_calibrated(
+                &robot,
+                &samples,
+                &settings,
+                &CalibrationSettings {
+                    simulations: a.calibration_sims,
+                    ..Default::default()
+                },
+                &counted,
+            )
+            .map_err(|e| e.to_string());
+            spinner.finish_and_clear();
+            Some(c?)
+        }
+        _ => None,
+    };
+    let id = match &calibration {
+        Some(c) => c.uncalibrated.clone(),
+        None => analysis::identify(&robot, &samples, &settings).map_err(|e| e.to_string())?,
+    };
     if let Some(dir) = &a.plot {
         let value = |name: &str| {
             id.estimates
@@ -139,7 +230,22 @@ pub fn run(a: &IdentifyArgs) -> Result<ExitCode, String> {
         }
     }
     if a.json {
-        let v = serde_json::json!({ "identification": id, "skipped": skipped });
+        let v = match &calibration {
+            Some(c) => serde_json::json!({
+                "identification": id,
+                "calibration": {
+                    "estimates": c.estimates,
+                    "bias": c.bias,
+                    "binding_jacobian": c.binding_jacobian,
+                    "mismatch": c.mismatch,
+                    "iterations": c.iterations,
+                    "simulated_campaigns": c.simulated_campaigns,
+                    "converged": c.converged,
+                },
+                "skipped": skipped,
+            }),
+            None => serde_json::json!({ "identification": id, "skipped": skipped }),
+        };
         out!(
             "{}",
             serde_json::to_string_pretty(&v).map_err(|e| format!("JSON: {e}"))?
@@ -202,5 +308,37 @@ pub fn run(a: &IdentifyArgs) -> Result<ExitCode, String> {
         out!("corr(mu, K_T) = {c:.3}");
     }
     out!("{}", r.verdict);
+    if let Some(c) = &calibration {
+        out!(
+            "calibrated by simulation ({} simulated campaigns, {} iterations{}): the world's parameters",
+            c.simulated_campaigns,
+            c.iterations,
+            if c.converged { "" } else { ", NOT CONVERGED" }
+        );
+        out!(
+            "{:<14} {:>12} {:>12} {:>26} {:>10} {:>10}",
+            "parameter",
+            "estimate",
+            "std error",
+            "95 % interval",
+            "map's",
+            "bias"
+        );
+        for (e, b) in c.estimates.iter().zip(&c.bias) {
+            let se = e.std_error.map_or("-".into(), |s| format!("{s:.4}"));
+            let iv = e
+                .interval_95
+                .map_or("-".into(), |(lo, hi)| format!("[{lo:.4}, {hi:.4}]"));
+            out!(
+                "{:<14} {:>12.4} {:>12} {:>26} {:>10.4} {:>+10.4}",
+                e.name,
+                e.value,
+                se,
+                iv,
+                e.start,
+                b
+            );
+        }
+    }
     Ok(ExitCode::SUCCESS)
 }

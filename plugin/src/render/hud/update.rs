@@ -28,6 +28,7 @@ pub(super) fn update_status(
     history: Res<ImpactHistory>,
     settings: Res<HudSettings>,
     stats: Res<FrameStats>,
+    looping: Res<crate::ImpactMapLoop>,
     mut texts: Query<(&HudText, &mut Text)>,
 ) {
     let w = world.world();
@@ -53,7 +54,7 @@ pub(super) fn update_status(
         s += &settings.note;
         s.push('\n');
     }
-    match (history.0.last(), w.contact()) {
+    match (history.0.first(), w.contact()) {
         (Some(r), Some(c)) => {
             let p = r.predicted_normal_impulse;
             let duration = c.end_time.map_or(String::from("ongoing"), |e| {
@@ -63,6 +64,13 @@ pub(super) fn update_status(
                 "impact at t = {:.4} s; contact impulse {:.3} N s ({duration})\n  rigid map Lambda_N: M {:.3}, M+B_rho {:.3}, M+B_theta {:.3} N s\n",
                 r.time, c.impulse, p.link, p.rho, p.theta
             );
+            if let Some(after) = looping.restart_after {
+                s += &format!(
+                    "  run {}: restarts in {:.1} s\n",
+                    status.restarts + 1,
+                    (r.time + after - w.time()).max(0.0)
+                );
+            }
         }
         (None, Some(c)) if c.active => {
             s += "contact: sampling 100 ms for the gross post-impact velocity...\n";
@@ -100,7 +108,7 @@ pub(super) fn update_bars(
     mut markers: Query<(&Marker, &mut Node, &mut Visibility)>,
     mut texts: Query<(&HudText, &mut Text)>,
 ) {
-    let report = history.0.last();
+    let report = history.0.first();
     let live: Vec<f64> = world
         .world()
         .qdot()
