@@ -197,7 +197,7 @@ pub struct Identification {
     pub bootstrap_fits: usize,
     /// The estimate of each converged bootstrap resample (`bootstrap_fits` vectors, in the order of
     /// [`Identification::estimates`]); for intervals of functions of the parameters
-    /// ([`super::calibrate`]). Not serialised.
+    /// ([`super::identify_calibrated`]). Not serialised.
     #[serde(skip)]
     pub bootstrap_estimates: Vec<Vec<f64>>,
 }
