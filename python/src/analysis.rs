@@ -449,25 +449,10 @@ pub fn identify<'py>(
             )
         })
         .map_err(value_error)?;
-    let v = serde_json::json!({
-        "estimates": c.uncalibrated.estimates,
-        "impacts": c.uncalibrated.impacts,
-        "residual_rms_deg_s": c.uncalibrated.residual_rms_deg_s,
-        "residual_rms_per_joint_deg_s": c.uncalibrated.residual_rms_per_joint_deg_s,
-        "mean_abs_error_per_joint_deg_s": c.uncalibrated.mean_abs_error_per_joint_deg_s,
-        "start_residual_rms_deg_s": c.uncalibrated.start_residual_rms_deg_s,
-        "iterations": c.uncalibrated.iterations,
-        "identifiability": c.uncalibrated.identifiability,
-        "bootstrap_fits": c.uncalibrated.bootstrap_fits,
-        "calibration": {
-            "estimates": c.estimates,
-            "bias": c.bias,
-            "binding_jacobian": c.binding_jacobian,
-            "mismatch": c.mismatch,
-            "iterations": c.iterations,
-            "simulated_campaigns": c.simulated_campaigns,
-            "converged": c.converged,
-        },
-    });
+    // the identification's dict with the calibration beside it
+    let mut v = serde_json::to_value(&c.uncalibrated)
+        .map_err(|e| value_error(format!("result not representable: {e}")))?;
+    v["calibration"] = serde_json::to_value(&c)
+        .map_err(|e| value_error(format!("result not representable: {e}")))?;
     to_py(py, &v)
 }

@@ -83,7 +83,9 @@ pub struct Calibration {
     /// The world's parameters (`K_T`, `mu`): calibrated estimate, its start (the map's estimate),
     /// standard error and 95 % interval.
     pub estimates: Vec<Estimate>,
-    /// The map's fit to the data (the auxiliary estimate, with its nuisance parameters).
+    /// The map's fit to the data (the auxiliary estimate, with its nuisance parameters). Not
+    /// serialised with the calibration: callers print it as the identification beside it.
+    #[serde(skip)]
     pub uncalibrated: Identification,
     /// At the calibrated estimate: the map's estimate on simulated data minus the world's value, per
     /// world parameter (the bias that was removed).

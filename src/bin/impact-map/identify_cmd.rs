@@ -231,19 +231,9 @@ pub fn run(a: &IdentifyArgs) -> Result<ExitCode, String> {
     }
     if a.json {
         let v = match &calibration {
-            Some(c) => serde_json::json!({
-                "identification": id,
-                "calibration": {
-                    "estimates": c.estimates,
-                    "bias": c.bias,
-                    "binding_jacobian": c.binding_jacobian,
-                    "mismatch": c.mismatch,
-                    "iterations": c.iterations,
-                    "simulated_campaigns": c.simulated_campaigns,
-                    "converged": c.converged,
-                },
-                "skipped": skipped,
-            }),
+            Some(c) => {
+                serde_json::json!({ "identification": id, "calibration": c, "skipped": skipped })
+            }
             None => serde_json::json!({ "identification": id, "skipped": skipped }),
         };
         out!(
