@@ -1,12 +1,13 @@
-//! Criterion benchmarks of the flexible-joint simulator on the Panda (`panda_type01`), both schemes side
-//! by side: `torque_loop` (the default: RK4 at the 250 µs torque-loop period in free flight, 20 sub-steps
-//! of 12.5 µs in contact) and `classic` (50 µs everywhere, 4 sub-steps in contact).
+//! Criterion benchmarks of the flexible-joint simulator on the Panda (`panda_type01`), three schemes side
+//! by side: `multirate` (the default: RK4 at the 250 µs torque-loop period in free flight,
+//! error-controlled Dormand–Prince steps in contact, the link dynamics frozen at each step's midpoint),
+//! `torque_loop` (the same steps with ABA at every stage, `SimSettings::exact_stages`) and `classic`
+//! (50 µs everywhere, 4 RK4 sub-steps of 12.5 µs in contact, CRBA + Cholesky at every stage).
 //! Run: `cargo bench --bench simulator`.
 //!
-//! * `sim_step_panda/contact/SCHEME`: one base step in contact (20 or 4 RK4 sub-steps of 12.5 µs with the
-//!   Hunt–Crossley contact).
+//! * `sim_step_panda/contact/SCHEME`: the base step in which the impact starts (Hunt–Crossley contact).
 //! * `sim_step_panda/free/SCHEME`: one base step without contact (250 or 50 µs, 4 derivative evaluations).
-//! * `panda_impact_1s/SCHEME`: one simulated second of `panda_type01` (push, impact, rebound).
+//! * `panda_impact_1s/SCHEME`: one simulated second of `panda_type01` (push, impact, 0.7 s resting on the plate).
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use impact_map::assets;
@@ -14,7 +15,8 @@ use impact_map::sim::{SimSettings, Stop};
 
 fn bench(c: &mut Criterion) {
     for (name, settings) in [
-        ("torque_loop", SimSettings::default()),
+        ("multirate", SimSettings::default()),
+        ("torque_loop", SimSettings::exact_stages()),
         ("classic", SimSettings::classic()),
     ] {
         let mut sc = assets::embedded_scenario("panda_type01").unwrap();

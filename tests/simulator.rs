@@ -100,12 +100,14 @@ fn gross_theta_error(settings: SimSettings) -> (DVector<f64>, f64) {
 
 #[test]
 fn halving_the_step_changes_the_gross_velocity_by_a_few_millionths_of_the_jump() {
-    // measured on planar_rrr_30deg: 8.1e-8 (classic) and 1.4e-5 (torque loop, adaptive in contact; halving
-    // dt also halves the contact-start resolution) of the jump (README); before the contact start was
-    // located to the sub-step it was 4.1e-5 (classic)
+    // measured on planar_rrr_30deg: 8.1e-8 (classic), 1.4e-5 (torque loop with exact stages, adaptive
+    // in contact; halving dt also halves the contact-start resolution) and 6.2e-6 (the multirate
+    // default) of the jump (README); before the contact start was located to the sub-step it was
+    // 4.1e-5 (classic)
     for (base, bound) in [
         (SimSettings::classic(), 3e-7),
-        (SimSettings::default(), 4.5e-5),
+        (SimSettings::exact_stages(), 4.5e-5),
+        (SimSettings::default(), 2e-5),
     ] {
         let half = SimSettings {
             dt: base.dt / 2.0,
@@ -136,36 +138,48 @@ fn gross_with(name: &str, settings: SimSettings) -> (DVector<f64>, DVector<f64>,
     )
 }
 
-/// The torque-loop scheme (the default: RK4 at the 250 µs torque-loop period in free flight,
-/// error-controlled Dormand–Prince in contact) is converged: against fixed RK4 steps 4× finer (62.5 µs,
-/// 3.1 µs in contact) the gross q̇⁺ moves by less than 0.5 % of the jump and the contact start by less
-/// than 0.1 ms; and it agrees with the classic scheme (50 µs, RK4 sub-steps of 12.5 µs) as closely.
+/// The torque-loop schemes are converged: against fixed RK4 steps 4× finer with the link dynamics exact
+/// at every stage (62.5 µs, 3.1 µs in contact, ABA) the gross q̇⁺ moves by less than 0.5 % of the jump
+/// and the contact start by less than 0.1 ms, for the multirate default (the link dynamics frozen at
+/// each step's midpoint, Bogacki–Shampine in contact) and for the exact-stage scheme (ABA at every
+/// stage, Dormand–Prince in contact); and both agree with the classic scheme (50 µs, RK4 sub-steps of
+/// 12.5 µs) as closely. Measured (README): multirate 0.0003 %, 0.0028 %, 0.0008 % of the jump; exact
+/// stages 0.113 %, 0.008 %, 0.002 % (panda_type01, panda_type05, planar_rrr_30deg).
 #[test]
 fn torque_loop_scheme_converges_against_four_times_finer_steps() {
     for name in ["panda_type01", "panda_type05", "planar_rrr_30deg"] {
-        let base = SimSettings::default();
-        // the reference: fixed RK4 steps, 4x finer everywhere (62.5 us, 3.1 us in contact)
+        let exact = SimSettings::exact_stages();
+        // the reference: fixed RK4 steps, 4x finer everywhere (62.5 us, 3.1 us in contact), ABA at every
+        // stage
         let fine = SimSettings {
-            dt: base.dt / 4.0,
+            dt: exact.dt / 4.0,
             contact_tolerance: None,
-            ..base
+            ..exact
         };
-        let (g, _, t) = gross_with(name, base);
         let (g_ref, qm_ref, t_ref) = gross_with(name, fine);
         let (g_classic, _, t_classic) = gross_with(name, SimSettings::classic());
         let jump = (&g_ref - &qm_ref).norm();
-        let change = (&g - &g_ref).norm() / jump;
-        let vs_classic = (&g - &g_classic).norm() / jump;
-        println!(
-            "{name}: vs 4x finer {:.4} % of the jump, contact {:.1} us; vs classic {:.4} %, contact {:.1} us",
-            100.0 * change,
-            (t - t_ref).abs() * 1e6,
-            100.0 * vs_classic,
-            (t - t_classic).abs() * 1e6
-        );
-        assert!(change < 0.005, "{name}: {change}");
-        assert!((t - t_ref).abs() < 1e-4, "{name}: contact {t} vs {t_ref}");
-        assert!(vs_classic < 0.005, "{name}: {vs_classic}");
+        for (scheme, settings) in [
+            ("multirate", SimSettings::default()),
+            ("exact stages", exact),
+        ] {
+            let (g, _, t) = gross_with(name, settings);
+            let change = (&g - &g_ref).norm() / jump;
+            let vs_classic = (&g - &g_classic).norm() / jump;
+            println!(
+                "{name}, {scheme}: vs 4x finer {:.4} % of the jump, contact {:.1} us; vs classic {:.4} %, contact {:.1} us",
+                100.0 * change,
+                (t - t_ref).abs() * 1e6,
+                100.0 * vs_classic,
+                (t - t_classic).abs() * 1e6
+            );
+            assert!(change < 0.005, "{name}, {scheme}: {change}");
+            assert!(
+                (t - t_ref).abs() < 1e-4,
+                "{name}, {scheme}: contact {t} vs {t_ref}"
+            );
+            assert!(vs_classic < 0.005, "{name}, {scheme}: {vs_classic}");
+        }
     }
 }
 
@@ -279,14 +293,17 @@ fn stiff_spring_limit_approaches_the_rigid_model() {
 }
 
 /// Undamped series-elastic arm, no contact, no torque loop (k_T = 0) and no command: link kinetic +
-/// motor kinetic + spring + gravity energy is conserved, with both schemes (RK4's drift grows as dt⁴:
-/// 50 µs classic, 250 µs torque-loop).
+/// motor kinetic + spring + gravity energy is conserved, with every scheme (RK4's drift grows as dt⁴:
+/// 50 µs classic, 250 µs exact stages; the multirate scheme's frozen link dynamics make it second
+/// order, so its drift is larger).
 #[test]
 fn undamped_passive_sea_arm_conserves_energy() {
-    // measured 6.5e-12 J (classic) and 1.5e-8 J (torque loop) over 1 s (README)
+    // measured 6.5e-12 J (classic), 1.5e-8 J (exact stages) and 1.26e-5 J (multirate, the default)
+    // over 1 s (README)
     for (settings, bound) in [
         (SimSettings::classic(), 2e-11),
-        (SimSettings::default(), 4.5e-8),
+        (SimSettings::exact_stages(), 4.5e-8),
+        (SimSettings::default(), 4e-5),
     ] {
         passive_sea_energy_drift(settings, bound);
     }

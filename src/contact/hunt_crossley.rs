@@ -41,9 +41,10 @@ impl HuntCrossley {
         if delta < 0.0 || delta.is_nan() {
             return 0.0;
         }
-        let elastic = self.stiffness * delta.powf(self.exponent);
+        let power = delta.powf(self.exponent);
+        let elastic = self.stiffness * power;
         if delta_dot >= 0.0 {
-            elastic + self.damping * delta.powf(self.exponent) * delta_dot
+            elastic + self.damping * power * delta_dot
         } else {
             elastic * (self.damping / self.stiffness * delta_dot).exp()
         }

@@ -1,5 +1,5 @@
 //! The impacted plate: a fixed finite cuboid, and its contact with the end-effector sphere through
-//! parry3d-f64 (penetration δ, outward normal, contact point).
+//! a closed form checked against parry3d-f64 (penetration δ, outward normal, contact point).
 
 use crate::convert::{from_glam_vec, to_glam_pose, to_glam_vec};
 use nalgebra::{IsometryMatrix3, Rotation3, Translation3, Vector3};
@@ -44,7 +44,58 @@ impl Plate {
 
     /// Contact of a sphere (centre `centre` in the world, radius `radius`) with the plate, if their gap is
     /// below `prediction` \[m\] (0: touching or penetrating only).
+    ///
+    /// Closed form (the closest point of a box, Ericson 2005, §5.1.3): with the centre `c` in the plate's
+    /// frame and `b = clamp(c, −h, h)` its closest point on the box, outside the box the normal is
+    /// `(c − b)/|c − b|` and the gap `|c − b| − r`; inside, the face of least depth gives the normal and
+    /// the penetration `r + depth`. The deepest point of the sphere is `c − r n`. Agrees with parry3d's
+    /// `query::contact` to 1e-12 m (test `closed_form_agrees_with_parry`), at a fraction of its cost: the
+    /// simulator queries it at every derivative evaluation in contact.
     pub fn sphere_contact(
+        &self,
+        centre: &Vector3<f64>,
+        radius: f64,
+        prediction: f64,
+    ) -> Option<PlateContact> {
+        let rot = self.pose.rotation.matrix();
+        let local = rot.transpose() * (centre - self.pose.translation.vector);
+        let h = &self.half_extents;
+        let closest = Vector3::new(
+            local.x.clamp(-h.x, h.x),
+            local.y.clamp(-h.y, h.y),
+            local.z.clamp(-h.z, h.z),
+        );
+        let d = local - closest;
+        let dist2 = d.norm_squared();
+        let (normal_local, dist) = if dist2 > 0.0 {
+            let dist = dist2.sqrt();
+            (d / dist, dist - radius)
+        } else {
+            // the centre inside the box: leave through the face of least depth
+            let mut best = (h.x - local.x.abs(), 0usize);
+            for (axis, depth) in [(1, h.y - local.y.abs()), (2, h.z - local.z.abs())] {
+                if depth < best.0 {
+                    best = (depth, axis);
+                }
+            }
+            let mut n = Vector3::zeros();
+            n[best.1] = if local[best.1] < 0.0 { -1.0 } else { 1.0 };
+            (n, -best.0 - radius)
+        };
+        if !(dist <= prediction) {
+            return None;
+        }
+        let normal = rot * normal_local;
+        Some(PlateContact {
+            penetration: -dist,
+            normal,
+            point: centre - normal * radius,
+        })
+    }
+
+    /// The same contact through parry3d-f64's `query::contact` (the reference of the closed form in
+    /// [`Plate::sphere_contact`]).
+    pub fn sphere_contact_parry(
         &self,
         centre: &Vector3<f64>,
         radius: f64,
@@ -66,5 +117,60 @@ impl Plate {
             normal: from_glam_vec(c.normal1),
             point: from_glam_vec(c.point2),
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Cross-algorithm check: the closed form against parry over centres around, above, beside, below
+    /// and inside a tilted plate (corners, edges and faces), for both the gap and the normal.
+    #[test]
+    fn closed_form_agrees_with_parry() {
+        let plate = Plate::new(
+            Vector3::new(0.6, -0.1, 0.5),
+            Vector3::new(0.5, 0.3, 0.02),
+            Vector3::new(0.2, -0.3, 0.7),
+        );
+        let r = 0.03;
+        let mut seed = 7u64;
+        let mut next = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        let (mut compared, mut inside) = (0, 0);
+        let (mut worst, mut worst_normal): (f64, f64) = (0.0, 0.0);
+        for _ in 0..20_000 {
+            let local = Vector3::new(0.35 * next(), 0.22 * next(), 0.06 * next());
+            let centre = (plate.pose * nalgebra::Point3::from(local)).coords;
+            let ours = plate.sphere_contact(&centre, r, 0.05);
+            let theirs = plate.sphere_contact_parry(&centre, r, 0.05);
+            match (ours, theirs) {
+                (Some(a), Some(b)) => {
+                    compared += 1;
+                    if a.penetration > r {
+                        inside += 1;
+                    }
+                    worst = worst
+                        .max((a.penetration - b.penetration).abs())
+                        .max((a.point - b.point).norm());
+                    worst_normal = worst_normal.max((a.normal - b.normal).norm());
+                }
+                (None, None) => {}
+                (a, b) => panic!("at {local:?}: closed form {a:?}, parry {b:?}"),
+            }
+        }
+        println!(
+            "{compared} contacts compared ({inside} with the centre inside), worst {worst:.2e} m, normal {worst_normal:.2e}"
+        );
+        assert!(compared > 5_000 && inside > 100, "{compared}, {inside}");
+        assert!(worst < 1e-12, "worst difference {worst} m");
+        assert!(
+            worst_normal < 1e-9,
+            "worst normal difference {worst_normal}"
+        );
     }
 }

@@ -44,10 +44,24 @@ impl SigmoidFriction {
 
     /// The friction torque of joint `j` at link velocity `qdot` \[N·m\].
     pub fn torque(&self, j: usize, qdot: f64) -> f64 {
-        let s = |x: f64| 1.0 / (1.0 + (-x).exp());
-        let (p1, p2, p3) = (self.phi1[j], self.phi2[j], self.phi3[j]);
-        p1 * s(p2 * (qdot + p3)) - p1 * s(p2 * p3)
+        self.torque_with_offset(j, qdot, self.offset(j))
     }
+
+    /// The constant term `φ1 σ(φ2 φ3)` of joint `j` [N·m] (the torque at rest is zero).
+    pub fn offset(&self, j: usize) -> f64 {
+        self.phi1[j] * sigmoid(self.phi2[j] * self.phi3[j])
+    }
+
+    /// [`SigmoidFriction::torque`] with its constant term `offset` ([`SigmoidFriction::offset`])
+    /// computed once by the caller: the same value, one `exp` instead of two.
+    pub fn torque_with_offset(&self, j: usize, qdot: f64, offset: f64) -> f64 {
+        self.phi1[j] * sigmoid(self.phi2[j] * (qdot + self.phi3[j])) - offset
+    }
+}
+
+/// The logistic function `1 / (1 + e^(−x))`.
+fn sigmoid(x: f64) -> f64 {
+    1.0 / (1.0 + (-x).exp())
 }
 
 /// Joint friction of every joint (the terms left empty are off).
@@ -191,6 +205,18 @@ impl JointFriction {
     /// The friction torque of joint `j` at link velocity `qdot` \[N·m\], opposing the motion in the
     /// sense of the identified model; a validated friction has every index.
     pub fn torque(&self, j: usize, qdot: f64) -> f64 {
+        self.torque_with_offset(j, qdot, self.sigmoid_offset(j))
+    }
+
+    /// The sigmoid term's constant part of joint `j` [N·m] (0 without a sigmoid term), for
+    /// [`JointFriction::torque_with_offset`].
+    pub fn sigmoid_offset(&self, j: usize) -> f64 {
+        self.sigmoid.as_ref().map_or(0.0, |s| s.offset(j))
+    }
+
+    /// [`JointFriction::torque`] with the sigmoid's constant part ([`JointFriction::sigmoid_offset`])
+    /// computed once by the caller (the simulator's stages): the same value, one `exp` fewer.
+    pub fn torque_with_offset(&self, j: usize, qdot: f64, sigmoid_offset: f64) -> f64 {
         let mut t = 0.0;
         if let Some(fv) = self.viscous.get(j) {
             t += fv * qdot;
@@ -199,7 +225,7 @@ impl JointFriction {
             t += fc * (qdot / self.coulomb_speed).tanh();
         }
         if let Some(s) = &self.sigmoid {
-            t += s.torque(j, qdot);
+            t += s.torque_with_offset(j, qdot, sigmoid_offset);
         }
         t
     }

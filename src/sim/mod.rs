@@ -31,8 +31,8 @@ pub use recording::{Recording, Sample};
 pub use rigid::{RigidImpact, RigidSimulator};
 pub use scenario::{ControllerSpec, PlateSpec, Scenario, ScenarioError, SimulationSpec};
 pub use settings::{
-    DEFAULT_MAX_STEPS, Environment, ForwardDynamics, JointFriction, JointFrictionError,
-    MAX_CONTACT_SUBSTEPS, SigmoidFriction, SimError, SimSettings, Stop,
+    ContactMethod, DEFAULT_MAX_STEPS, Environment, ForwardDynamics, JointFriction,
+    JointFrictionError, MAX_CONTACT_SUBSTEPS, SigmoidFriction, SimError, SimSettings, Stop,
 };
 pub use simulator::Simulator;
 #[cfg(feature = "rapier")]

@@ -19,7 +19,9 @@
 //! approach_angle_deg = 30.0
 //! speed = 0.1
 //! [simulation]                     # optional: dt, contact_substeps, contact_tolerance, control_hz,
-//!                                  # record_hz, max_speed, forward_dynamics ("aba" | "crba_cholesky")
+//!                                  # record_hz, max_speed, max_steps, contact_method
+//!                                  # ("bogacki_shampine32" | "dormand_prince54"), forward_dynamics
+//!                                  # ("frozen_midpoint" | "aba" | "crba_cholesky")
 //! [joint_friction]                 # optional, link side: viscous = [...], coulomb = [...],
 //!                                  # coulomb_speed = 0.01; [joint_friction.sigmoid] phi1/phi2/phi3 (Gaz 2019)
 //! ```

@@ -9,10 +9,12 @@ use crate::dynamics::InputError;
 pub use super::joint_friction::{JointFriction, JointFrictionError, SigmoidFriction};
 
 /// Integration and sampling settings. `Default`: the torque-loop scheme, RK4 at the torque-loop period
-/// (dt 2.5e-4 s, one step per eq (4b) update) in free flight and 20 sub-steps of 12.5 µs while in or
-/// about to be in contact; 1 kHz control and recording, divergence bound 100 rad/s.
-/// [`SimSettings::classic`] is the earlier scheme (dt 5e-5 s, 4 sub-steps of 12.5 µs), kept for
-/// comparison: both step the contact alike, and they differ only in free flight.
+/// (dt 2.5e-4 s, one step per eq (4b) update) in free flight and error-controlled Dormand–Prince 5(4)
+/// steps while in or about to be in contact (the contact start located to 12.5 µs), with the multirate
+/// link dynamics ([`ForwardDynamics::FrozenMidpoint`]); 1 kHz control and recording, divergence bound
+/// 100 rad/s. [`SimSettings::exact_stages`] is the same with ABA at every stage (the default until
+/// 2026-12-16), [`SimSettings::classic`] the earliest scheme (dt 5e-5 s, 4 RK4 sub-steps of 12.5 µs in
+/// contact, CRBA + Cholesky at every stage); both are kept for comparison.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct SimSettings {
@@ -37,19 +39,57 @@ pub struct SimSettings {
     /// (a duration of 1e12 s or a step of 1e-12 s would otherwise run for days). Default 10 000 000
     /// (2 500 s simulated at the default step, about 70 s of compute in free flight).
     pub max_steps: u64,
-    /// How the link accelerations are computed; default the articulated-body algorithm (classic:
-    /// CRBA + RNEA + Cholesky). Both give the same `q̈` to 1e-10 (`tests/dynamics.rs`).
+    /// The error-controlled integrator in contact (with `contact_tolerance`); default Dormand–Prince 5(4).
+    pub contact_method: ContactMethod,
+    /// How the link accelerations are computed; default the multirate scheme
+    /// ([`ForwardDynamics::FrozenMidpoint`]; [`SimSettings::exact_stages`]: ABA at every stage; classic:
+    /// CRBA + RNEA + Cholesky at every stage). ABA and CRBA give the same `q̈` to 1e-10
+    /// (`tests/dynamics.rs`).
     pub forward_dynamics: ForwardDynamics,
 }
 
-/// The link-side forward-dynamics algorithm of the flexible-joint simulator.
+/// The embedded Runge–Kutta pair of the error-controlled contact steps ([`SimSettings::contact_tolerance`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ContactMethod {
+    /// Dormand & Prince (1980) 5(4): 7 derivative evaluations per step, order 5.
+    #[default]
+    DormandPrince54,
+    /// Bogacki & Shampine (1989) 3(2): 4 derivative evaluations per step, order 3.
+    BogackiShampine32,
+}
+
+impl ContactMethod {
+    pub(crate) fn pair(self) -> &'static super::simulator::EmbeddedPair {
+        match self {
+            Self::DormandPrince54 => &super::simulator::DORMAND_PRINCE_54,
+            Self::BogackiShampine32 => &super::simulator::BOGACKI_SHAMPINE_32,
+        }
+    }
+}
+
+/// How the flexible-joint simulator computes the link accelerations `q̈ = M(q)⁻¹ (τ_J + τ_ext − h(q, q̇))`
+/// (eq 2's link side).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum ForwardDynamics {
-    /// The articulated-body algorithm, O(n) (Featherstone 2008, ch. 7).
+    /// The multirate scheme (the default): the slow terms once per base step, the fast ones at every
+    /// stage. At the start of each base step of `dt` the configuration-dependent terms are evaluated at
+    /// the step's predicted midpoint `q_m = q + q̇ dt/2 + a dt²/8`, `q̇_m = q̇ + a dt/2` (`a`: the mean
+    /// link acceleration of the previous base step): `M(q_m)` by CRBA and its Cholesky factor, the bias
+    /// `h(q_m, q̇_m)` (Coriolis, centrifugal and gravity) by RNEA, and the sphere centre `c_m` with its
+    /// 6 × n Jacobian `J_m`. Every stage of the step then evaluates the joint springs and motors (eqs
+    /// 1–4), the joint friction and the contact (eq 6) exactly at its own state, with the sphere centre
+    /// `c = c_m + J_m,lin (q − q_m)`, and solves with the frozen factor. Freezing the slow terms at the
+    /// midpoint errs by O(dt³) per step, so the scheme is second order in `dt` for the link dynamics
+    /// (`tests/simulator.rs` checks it against 4× finer steps of the exact scheme); the stiff parts
+    /// (springs, sensor filter, contact) keep the order of the integrator. One CRBA + RNEA + Cholesky
+    /// per base step instead of one ABA per stage.
     #[default]
+    FrozenMidpoint,
+    /// The articulated-body algorithm at every stage, O(n) (Featherstone 2008, ch. 7).
     Aba,
-    /// CRBA for `M(q)`, RNEA for the bias, Cholesky solve (ch. 5–6).
+    /// CRBA for `M(q)`, RNEA for the bias and a Cholesky solve at every stage (ch. 5–6).
     CrbaCholesky,
 }
 
@@ -63,12 +103,24 @@ impl Default for SimSettings {
             max_speed: 100.0,
             contact_tolerance: Some(1e-7),
             max_steps: DEFAULT_MAX_STEPS,
-            forward_dynamics: ForwardDynamics::Aba,
+            contact_method: ContactMethod::BogackiShampine32,
+            forward_dynamics: ForwardDynamics::FrozenMidpoint,
         }
     }
 }
 
 impl SimSettings {
+    /// The torque-loop scheme with the link dynamics exact at every stage (ABA per derivative
+    /// evaluation): the default until 2026-12-16, kept so that it is benched and tested beside the
+    /// multirate default ([`ForwardDynamics::FrozenMidpoint`]).
+    pub fn exact_stages() -> Self {
+        Self {
+            forward_dynamics: ForwardDynamics::Aba,
+            contact_method: ContactMethod::DormandPrince54,
+            ..Self::default()
+        }
+    }
+
     /// The classic scheme (the default until 2026-12): RK4 at 50 µs everywhere, 4 sub-steps of 12.5 µs
     /// in contact, CRBA + Cholesky forward dynamics. Five times the free-flight steps of the default; kept so that both are benched and
     /// tested side by side.

@@ -4,11 +4,11 @@ use super::schedule::{self, BaseStepper, RateSchedule, check_link_and_motor};
 use super::{Environment, ForwardDynamics, SimError, SimSettings, Stop};
 use super::{Recording, Sample};
 use crate::actuation::{ActuatorState, link_torque, motor_derivatives, torque_loop_update};
-use crate::contact::{end_effector_contact, sphere_centre};
+use crate::contact::{Plate, end_effector_contact, sphere_centre};
 use crate::control::Controller;
 use crate::dynamics::{self, Data, cholesky};
 use crate::robot::Robot;
-use nalgebra::{DMatrix, DVector, DVectorView, DVectorViewMut};
+use nalgebra::{DMatrix, DVector, DVectorView, DVectorViewMut, Vector3};
 
 /// Preallocated buffers of the derivative evaluation.
 #[derive(Clone, Debug)]
@@ -31,6 +31,59 @@ struct Workspace {
     /// Dormand–Prince stages and the error estimate.
     kd: [DVector<f64>; 7],
     err: DVector<f64>,
+    /// The slow terms of the multirate scheme ([`ForwardDynamics::FrozenMidpoint`]).
+    frozen: Frozen,
+}
+
+/// The slow terms of [`ForwardDynamics::FrozenMidpoint`], evaluated once per base step at the step's
+/// predicted midpoint; the Cholesky factor of `M(q_m)` lives in `Data::chol`.
+#[derive(Clone, Debug)]
+struct Frozen {
+    /// Whether the terms belong to the current base step (false before the first step).
+    valid: bool,
+    /// Predicted midpoint configuration `q_m` \[rad\], n.
+    q: DVector<f64>,
+    /// Predicted midpoint velocity `q̇_m` [rad/s], n.
+    qd: DVector<f64>,
+    /// Bias `h(q_m, q̇_m)` = Coriolis, centrifugal and gravity torques [N·m], n.
+    bias: DVector<f64>,
+    /// Sphere centre at `q_m`, world frame \[m\] (None: the contact frame is fixed to the base).
+    centre: Option<Vector3<f64>>,
+    /// Jacobian of the sphere centre at `q_m`, 6 × n (rows: linear x, y, z [m/rad], angular x, y, z
+    /// [rad/rad]).
+    jac: DMatrix<f64>,
+    /// Mean link acceleration over the last base step [rad/s²], n: the midpoint predictor's `a`.
+    accel: DVector<f64>,
+    /// Link velocity at the start of the current base step [rad/s], n.
+    qd_start: DVector<f64>,
+}
+
+/// The sphere–plate contact of the multirate scheme at link state `(q, q̇)`: the sphere centre moved
+/// from the frozen midpoint by `J_m,lin (q − q_m)`, the contact point's velocity `v_c + ω × (p − c)`.
+/// Returns `(penetration [m], normal, point velocity [m/s], lever p − c [m])`.
+fn frozen_contact(
+    frozen: &Frozen,
+    plate: &Plate,
+    radius: f64,
+    q: &DVector<f64>,
+    qd: &DVector<f64>,
+    margin: f64,
+) -> Option<(f64, Vector3<f64>, Vector3<f64>, Vector3<f64>)> {
+    let mut centre = frozen.centre?;
+    let (mut v, mut w) = (Vector3::zeros(), Vector3::zeros());
+    let jac = &frozen.jac;
+    for j in 0..q.len() {
+        let (lin, ang) = (
+            Vector3::new(jac[(0, j)], jac[(1, j)], jac[(2, j)]),
+            Vector3::new(jac[(3, j)], jac[(4, j)], jac[(5, j)]),
+        );
+        centre += lin * (q[j] - frozen.q[j]);
+        v += lin * qd[j];
+        w += ang * qd[j];
+    }
+    let c = plate.sphere_contact(&centre, radius, margin)?;
+    let lever = c.point - centre;
+    Some((c.penetration, c.normal, v + w.cross(&lever), lever))
 }
 
 /// The blocks of the state vector `y = (q, q̇, θ, θ̇, τ_m)`, n values each.
@@ -94,6 +147,8 @@ pub struct Simulator {
     h_contact: f64,
     ws: Workspace,
     recording: Recording,
+    /// The joint friction's constant terms ([`JointFriction::sigmoid_offset`](super::JointFriction::sigmoid_offset)), computed once.
+    friction_offsets: Vec<f64>,
 }
 
 impl Simulator {
@@ -143,7 +198,24 @@ impl Simulator {
             ytmp: DVector::zeros(PARTS * n),
             kd: std::array::from_fn(|_| DVector::zeros(PARTS * n)),
             err: DVector::zeros(PARTS * n),
+            frozen: Frozen {
+                valid: false,
+                q: DVector::zeros(n),
+                qd: DVector::zeros(n),
+                bias: DVector::zeros(n),
+                centre: None,
+                jac: DMatrix::zeros(6, n),
+                accel: DVector::zeros(n),
+                qd_start: DVector::zeros(n),
+            },
         };
+        let friction_offsets = (0..n)
+            .map(|i| {
+                env.joint_friction
+                    .as_ref()
+                    .map_or(0.0, |f| f.sigmoid_offset(i))
+            })
+            .collect();
         let mut sim = Self {
             env,
             settings,
@@ -163,6 +235,7 @@ impl Simulator {
             h_contact: settings.dt / settings.contact_substeps as f64,
             ws,
             recording: Recording::new(n),
+            friction_offsets,
             robot,
         };
         sim.load_actuator_state();
@@ -261,6 +334,9 @@ impl Simulator {
         if due.record {
             self.record_sample();
         }
+        if self.settings.forward_dynamics == ForwardDynamics::FrozenMidpoint {
+            self.freeze(t)?;
+        }
         // fine steps while in contact or about to touch (the gap closes within two base steps);
         // `self.gap` was measured at the end of the previous step, i.e. at this state
         let fine = self.in_contact
@@ -301,6 +377,14 @@ impl Simulator {
         self.step += 1;
         self.load_actuator_state();
         self.check_state()?;
+        if self.ws.frozen.valid {
+            // the mean link acceleration of this step, for the next step's midpoint
+            let ws = &mut self.ws;
+            let inv = 1.0 / self.settings.dt;
+            for i in 0..ws.q.len() {
+                ws.frozen.accel[i] = (ws.qd[i] - ws.frozen.qd_start[i]) * inv;
+            }
+        }
         let ce = self.measure_contact();
         self.last_contact = ce;
         self.peak_penetration = self.peak_penetration.max(ce.penetration);
@@ -323,6 +407,38 @@ impl Simulator {
         Ok(event)
     }
 
+    /// The slow terms of the multirate scheme for the base step starting at time `t` \[s\] from the
+    /// state in `ws.q`, `ws.qd`: `M(q_m)` factored, `h(q_m, q̇_m)`, the sphere centre and its Jacobian
+    /// (see [`ForwardDynamics::FrozenMidpoint`]).
+    fn freeze(&mut self, t: f64) -> Result<(), SimError> {
+        let model = &self.robot.model;
+        let dt = self.settings.dt;
+        let ws = &mut self.ws;
+        let fz = &mut ws.frozen;
+        fz.qd_start.copy_from(&ws.qd);
+        for i in 0..ws.q.len() {
+            let a = fz.accel[i];
+            fz.q[i] = ws.q[i] + ws.qd[i] * dt / 2.0 + a * dt * dt / 8.0;
+            fz.qd[i] = ws.qd[i] + a * dt / 2.0;
+        }
+        dynamics::kinematics::forward_kinematics_unchecked(model, &mut ws.data, &fz.q);
+        crate::dynamics::crba::crba_after_kinematics(model, &mut ws.data);
+        crate::dynamics::rnea::rnea_after_kinematics(model, &mut ws.data, &fz.qd, None, true);
+        fz.bias.copy_from(&ws.data.tau);
+        ws.data.chol.copy_from(&ws.data.mass_matrix);
+        if !cholesky::factor_in_place(&mut ws.data.chol) {
+            fz.valid = false;
+            return Err(SimError::MassMatrix { time: t });
+        }
+
+        fz.centre = sphere_centre(&self.robot, &ws.data).map(|(c, body)| {
+            dynamics::point_jacobian(model, &ws.data, Some(body), &c, &mut fz.jac);
+            c
+        });
+        fz.valid = true;
+        Ok(())
+    }
+
     fn keep_sub_start(&mut self) {
         let n = self.robot.model.nv();
         self.ws.sub_q.copy_from(&part(&self.y, n, Part::Q));
@@ -334,6 +450,11 @@ impl Simulator {
         let n = self.robot.model.nv();
         self.ws.q.copy_from(&part(&self.y, n, Part::Q));
         let ws = &mut self.ws;
+        if ws.frozen.valid {
+            let r = self.robot.contact.radius;
+            return frozen_contact(&ws.frozen, &self.env.plate, r, &ws.q, &ws.qd, 0.05)
+                .map_or(-1.0, |c| c.0);
+        }
         dynamics::kinematics::forward_kinematics_unchecked(&self.robot.model, &mut ws.data, &ws.q);
         let Some((centre, _)) = sphere_centre(&self.robot, &ws.data) else {
             return -1.0;
@@ -354,6 +475,24 @@ impl Simulator {
     /// `self.gap`) for the choice of the next step size. One forward kinematics, one parry query.
     fn measure_contact(&mut self) -> ContactEval {
         let ws = &mut self.ws;
+        if ws.frozen.valid {
+            let r = self.robot.contact.radius;
+            let Some((penetration, normal, v, _)) =
+                frozen_contact(&ws.frozen, &self.env.plate, r, &ws.q, &ws.qd, 0.05)
+            else {
+                self.gap = None;
+                return ContactEval {
+                    penetration: -1.0,
+                    normal_force: 0.0,
+                };
+            };
+            let closing = -normal.dot(&v);
+            self.gap = Some((-penetration, closing));
+            return ContactEval {
+                penetration,
+                normal_force: self.env.contact_law.normal_force(penetration, closing),
+            };
+        }
         dynamics::kinematics::forward_kinematics_unchecked(&self.robot.model, &mut ws.data, &ws.q);
         let Some(c) = end_effector_contact(
             &self.robot,
@@ -397,7 +536,8 @@ impl Simulator {
             if locate {
                 self.keep_sub_start();
             }
-            let err = self.dopri5(h, tol)?;
+            let pair = self.settings.contact_method.pair();
+            let err = self.embedded_step(pair, h, tol)?;
             if err <= 1.0 {
                 // accepted: self.y holds the new state
                 if locate && self.penetration_of_y() > 0.0 {
@@ -412,7 +552,11 @@ impl Simulator {
                     self.ws.prev_qd.copy_from(&self.ws.sub_qd);
                 }
                 done += h;
-                let grow = if err > 0.0 { 0.9 * err.powf(-0.2) } else { 5.0 };
+                let grow = if err > 0.0 {
+                    0.9 * err.powf(-pair.exponent)
+                } else {
+                    5.0
+                };
                 let next = h * grow.clamp(0.2, 5.0);
                 // keep the trial step when the last one was cut only by the end of the base step
                 self.h_contact = if h < self.h_contact {
@@ -422,7 +566,7 @@ impl Simulator {
                 };
             } else {
                 self.y.copy_from(&self.ws.y0);
-                self.h_contact = h * (0.9 * err.powf(-0.2)).clamp(0.2, 1.0);
+                self.h_contact = h * (0.9 * err.powf(-pair.exponent)).clamp(0.2, 1.0);
                 if self.h_contact < h_min {
                     return Err(SimError::Diverged {
                         time: t + done,
@@ -436,57 +580,19 @@ impl Simulator {
         Ok(())
     }
 
-    /// One Dormand–Prince 5(4) step of `h` from `self.y` (kept in `ws.y0`), with the contact; writes
-    /// the 5th-order result into `self.y` and returns the scaled error norm (≤ 1: acceptable).
-    fn dopri5(&mut self, h: f64, tol: f64) -> Result<f64, SimError> {
-        const A: [[f64; 6]; 6] = [
-            [1.0 / 5.0, 0.0, 0.0, 0.0, 0.0, 0.0],
-            [3.0 / 40.0, 9.0 / 40.0, 0.0, 0.0, 0.0, 0.0],
-            [44.0 / 45.0, -56.0 / 15.0, 32.0 / 9.0, 0.0, 0.0, 0.0],
-            [
-                19372.0 / 6561.0,
-                -25360.0 / 2187.0,
-                64448.0 / 6561.0,
-                -212.0 / 729.0,
-                0.0,
-                0.0,
-            ],
-            [
-                9017.0 / 3168.0,
-                -355.0 / 33.0,
-                46732.0 / 5247.0,
-                49.0 / 176.0,
-                -5103.0 / 18656.0,
-                0.0,
-            ],
-            [
-                35.0 / 384.0,
-                0.0,
-                500.0 / 1113.0,
-                125.0 / 192.0,
-                -2187.0 / 6784.0,
-                11.0 / 84.0,
-            ],
-        ];
-        // 5th-order weights minus the embedded 4th-order ones
-        const E: [f64; 7] = [
-            71.0 / 57600.0,
-            0.0,
-            -71.0 / 16695.0,
-            71.0 / 1920.0,
-            -17253.0 / 339200.0,
-            22.0 / 525.0,
-            -1.0 / 40.0,
-        ];
+    /// One step of `h` by the embedded pair `pair` from `self.y` (kept in `ws.y0`), with the contact;
+    /// writes the higher-order result into `self.y` and returns the scaled error norm (≤ 1:
+    /// acceptable).
+    fn embedded_step(&mut self, pair: &EmbeddedPair, h: f64, tol: f64) -> Result<f64, SimError> {
         let mut kd = std::mem::replace(&mut self.ws.kd, std::array::from_fn(|_| DVector::zeros(0)));
         let mut y0 = std::mem::take(&mut self.ws.y0);
         let mut yt = std::mem::take(&mut self.ws.ytmp);
         y0.copy_from(&self.y);
         let mut stages = || -> Result<(), SimError> {
             self.derivative(&y0, &mut kd[0], true)?;
-            for (s, row) in A.iter().enumerate() {
+            for (s, row) in pair.a.iter().enumerate() {
                 yt.copy_from(&y0);
-                for (j, a) in row.iter().enumerate().take(s + 1) {
+                for (j, a) in row.iter().enumerate() {
                     if *a != 0.0 {
                         yt.axpy(h * a, &kd[j], 1.0);
                     }
@@ -499,11 +605,11 @@ impl Simulator {
         let result = stages();
         let mut norm = f64::INFINITY;
         if result.is_ok() {
-            // the 5th-order solution is the last stage's argument (FSAL property): yt
+            // the solution is the last stage's argument (first same as last): yt
             let n = self.robot.model.nv();
             let err = &mut self.ws.err;
             err.fill(0.0);
-            for (j, e) in E.iter().enumerate() {
+            for (j, e) in pair.e.iter().enumerate() {
                 if *e != 0.0 {
                     err.axpy(h * e, &kd[j], 1.0);
                 }
@@ -572,37 +678,65 @@ impl Simulator {
         link_torque(&self.robot.actuators, &ws.q, &ws.qd, &ws.act, &mut ws.tau);
         if let Some(f) = &self.env.joint_friction {
             for i in 0..n {
-                ws.tau[i] -= f.torque(i, ws.qd[i]);
+                ws.tau[i] -= f.torque_with_offset(i, ws.qd[i], self.friction_offsets[i]);
             }
         }
-        // contact: τ_ext = Jᵀ (f_N n + f_t), eq (6)
-        dynamics::kinematics::forward_kinematics_unchecked(model, &mut ws.data, &ws.q);
-        if contact
-            && let Some(c) = end_effector_contact(
-                &self.robot,
-                &self.env.plate,
-                &ws.data,
-                &ws.qd,
-                0.0,
-                &mut ws.jac,
-            )
-            && c.penetration > 0.0
-        {
-            let vn = c.normal_velocity();
-            let f_n = self.env.contact_law.normal_force(c.penetration, -vn);
-            let f = c.normal * f_n + self.env.friction.force(f_n, &(c.velocity - c.normal * vn));
-            for j in 0..n {
-                ws.tau[j] += ws.jac[(0, j)] * f.x + ws.jac[(1, j)] * f.y + ws.jac[(2, j)] * f.z;
+        if self.settings.forward_dynamics == ForwardDynamics::FrozenMidpoint {
+            // the multirate scheme: contact at the linearised sphere centre, q̈ with the frozen
+            // factor of M(q_m) and the frozen bias
+            let fz = &ws.frozen;
+            debug_assert!(fz.valid, "freeze runs before the stages of a base step");
+            let r = self.robot.contact.radius;
+            if contact
+                && let Some((pen, normal, v, lever)) =
+                    frozen_contact(fz, &self.env.plate, r, &ws.q, &ws.qd, 0.0)
+                && pen > 0.0
+            {
+                let vn = normal.dot(&v);
+                let f_n = self.env.contact_law.normal_force(pen, -vn);
+                let f = normal * f_n + self.env.friction.force(f_n, &(v - normal * vn));
+                let m = lever.cross(&f);
+                let jac = &fz.jac;
+                for j in 0..n {
+                    ws.tau[j] += jac[(0, j)] * f.x
+                        + jac[(1, j)] * f.y
+                        + jac[(2, j)] * f.z
+                        + jac[(3, j)] * m.x
+                        + jac[(4, j)] * m.y
+                        + jac[(5, j)] * m.z;
+                }
             }
-        }
-        // q̈ = M⁻¹ (τ_J + τ_ext − h), kinematics already current
-        let time = self.step as f64 * self.settings.dt;
-        match self.settings.forward_dynamics {
-            ForwardDynamics::Aba => {
+            ws.data.qddot.copy_from(&ws.tau);
+            ws.data.qddot -= &fz.bias;
+            cholesky::solve_in_place(&ws.data.chol, &mut ws.data.qddot);
+        } else {
+            // contact: τ_ext = Jᵀ (f_N n + f_t), eq (6)
+            dynamics::kinematics::forward_kinematics_unchecked(model, &mut ws.data, &ws.q);
+            if contact
+                && let Some(c) = end_effector_contact(
+                    &self.robot,
+                    &self.env.plate,
+                    &ws.data,
+                    &ws.qd,
+                    0.0,
+                    &mut ws.jac,
+                )
+                && c.penetration > 0.0
+            {
+                let vn = c.normal_velocity();
+                let f_n = self.env.contact_law.normal_force(c.penetration, -vn);
+                let f =
+                    c.normal * f_n + self.env.friction.force(f_n, &(c.velocity - c.normal * vn));
+                for j in 0..n {
+                    ws.tau[j] += ws.jac[(0, j)] * f.x + ws.jac[(1, j)] * f.y + ws.jac[(2, j)] * f.z;
+                }
+            }
+            // q̈ = M⁻¹ (τ_J + τ_ext − h), kinematics already current
+            let time = self.step as f64 * self.settings.dt;
+            if self.settings.forward_dynamics == ForwardDynamics::Aba {
                 crate::dynamics::aba::aba_after_kinematics(model, &mut ws.data, &ws.qd, &ws.tau)
                     .map_err(|_| SimError::MassMatrix { time })?;
-            }
-            ForwardDynamics::CrbaCholesky => {
+            } else {
                 crate::dynamics::crba::crba_after_kinematics(model, &mut ws.data);
                 crate::dynamics::rnea::rnea_after_kinematics(
                     model,
@@ -741,3 +875,62 @@ impl Workspace {
             .copy_from(&part(y, n, Part::TauMeasured));
     }
 }
+
+/// An explicit embedded Runge–Kutta pair whose last stage is evaluated at the solution (first same as
+/// last): stage `s + 1` at `y0 + h Σ_j a[s][j] k_j`, the last row of `a` is the solution, and the
+/// error estimate is `h Σ_j e_j k_j`.
+pub(crate) struct EmbeddedPair {
+    /// Stage coefficients, one row per stage after the first.
+    a: &'static [&'static [f64]],
+    /// Weights of the error estimate (solution minus the embedded lower-order one).
+    e: &'static [f64],
+    /// Step-size exponent `1 / (p + 1)`, `p` the lower order.
+    exponent: f64,
+}
+
+/// Dormand & Prince (1980), RK5(4)7M: 7 stages, order 5 with an embedded order 4.
+pub(crate) const DORMAND_PRINCE_54: EmbeddedPair = EmbeddedPair {
+    a: &[
+        &[1.0 / 5.0],
+        &[3.0 / 40.0, 9.0 / 40.0],
+        &[44.0 / 45.0, -56.0 / 15.0, 32.0 / 9.0],
+        &[
+            19372.0 / 6561.0,
+            -25360.0 / 2187.0,
+            64448.0 / 6561.0,
+            -212.0 / 729.0,
+        ],
+        &[
+            9017.0 / 3168.0,
+            -355.0 / 33.0,
+            46732.0 / 5247.0,
+            49.0 / 176.0,
+            -5103.0 / 18656.0,
+        ],
+        &[
+            35.0 / 384.0,
+            0.0,
+            500.0 / 1113.0,
+            125.0 / 192.0,
+            -2187.0 / 6784.0,
+            11.0 / 84.0,
+        ],
+    ],
+    e: &[
+        71.0 / 57600.0,
+        0.0,
+        -71.0 / 16695.0,
+        71.0 / 1920.0,
+        -17253.0 / 339200.0,
+        22.0 / 525.0,
+        -1.0 / 40.0,
+    ],
+    exponent: 0.2,
+};
+
+/// Bogacki & Shampine (1989), RK3(2): 4 stages, order 3 with an embedded order 2.
+pub(crate) const BOGACKI_SHAMPINE_32: EmbeddedPair = EmbeddedPair {
+    a: &[&[0.5], &[0.0, 0.75], &[2.0 / 9.0, 1.0 / 3.0, 4.0 / 9.0]],
+    e: &[-5.0 / 72.0, 1.0 / 12.0, 1.0 / 9.0, -1.0 / 8.0],
+    exponent: 1.0 / 3.0,
+};
