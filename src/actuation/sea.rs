@@ -28,6 +28,15 @@ pub struct ActuatorState {
 }
 
 impl ActuatorState {
+    /// Copy `other` into `self` without allocating (both of the same length; the derived
+    /// `clone_from` reallocates every vector).
+    pub fn copy_from(&mut self, other: &ActuatorState) {
+        self.theta.copy_from(&other.theta);
+        self.theta_dot.copy_from(&other.theta_dot);
+        self.tau_measured.copy_from(&other.tau_measured);
+        self.tau_act.copy_from(&other.tau_act);
+    }
+
     /// The state in static equilibrium with the link at `q` carrying joint torque `tau` (e.g. gravity
     /// compensation): `θ = q + τ/k`, `θ̇ = q̇`, `τ_m = τ`, `τ_act = τ`.
     pub fn at_equilibrium(

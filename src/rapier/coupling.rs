@@ -63,6 +63,8 @@ impl RapierWorld {
         }
         dynamics::kinematics::forward_kinematics_unchecked(model, &mut self.ws.data, &self.q);
         let ph = &mut self.physics;
+        // Rapier's mutable body access may allocate (its modified-body list): marked as Rapier's
+        super::set_in_rapier_call(true);
         for h in &ph.links {
             let rb = &mut ph.bodies[*h];
             rb.reset_forces(false);
@@ -87,6 +89,7 @@ impl RapierWorld {
                 }
             }
         }
+        super::set_in_rapier_call(false);
         if !hc {
             return 0.0;
         }
@@ -100,11 +103,13 @@ impl RapierWorld {
         let f_n = self.env.contact_law.normal_force(c.penetration, -vn);
         let f = c.normal * f_n + self.env.friction.force(f_n, &(c.velocity - c.normal * vn));
         let ph = &mut self.physics;
+        super::set_in_rapier_call(true);
         ph.bodies[ph.links[c.body]].add_force_at_point(
             to_glam_vec(&f),
             to_glam_vec(&c.point),
             false,
         );
+        super::set_in_rapier_call(false);
         f_n
     }
 
@@ -113,8 +118,8 @@ impl RapierWorld {
     pub(super) fn advance_motors(&mut self, h: f64) {
         let p = &self.robot.actuators;
         let w = &mut self.coupling;
-        w.start.clone_from(&self.act);
-        w.stage.clone_from(&self.act);
+        w.start.copy_from(&self.act);
+        w.stage.copy_from(&self.act);
         for stage in 0..4 {
             let c = [0.0, 0.5, 0.5, 1.0][stage] * h;
             if stage > 0 {

@@ -37,6 +37,25 @@ mod monitor;
 mod world;
 
 pub use contact::ContactState;
+
+thread_local! {
+    static IN_RAPIER: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+
+/// Whether this thread is inside a call into Rapier made by [`RapierWorld::step`]: its
+/// `PhysicsPipeline::step`, or the mutable body access of the coupling forces (Rapier's
+/// `RigidBodySet::index_mut` records the body in a list of modified bodies, which the pipeline empties
+/// and which then regrows). For the allocation test (`tests/rapier_alloc.rs`), which tells Rapier's own
+/// per-step allocations from ours. Reading it neither allocates nor locks.
+#[doc(hidden)]
+pub fn in_rapier_call() -> bool {
+    IN_RAPIER.with(|f| f.get())
+}
+
+/// Mark the span of a call into Rapier (see [`in_rapier_call`]).
+fn set_in_rapier_call(on: bool) {
+    IN_RAPIER.with(|f| f.set(on));
+}
 pub use monitor::{DEBOUNCE_S, ImpactMonitor, ImpactReport, MAX_FAILURES, MonitorError, SAMPLE_S};
 pub use world::{
     ContactMode, DEFAULT_MAX_RECORD_SAMPLES, RapierError, RapierSettings, RapierWorld,

@@ -178,7 +178,11 @@ impl ImpactMonitor {
             // the first fit sample is the positions at the contact time itself, taken by `sample`
             // (regression: the ante-impact positions were paired with the contact time)
             t: Vec::with_capacity(FIT_SAMPLES),
-            samples: vec![Vec::with_capacity(FIT_SAMPLES); q.len()],
+            // one buffer per joint, each with its capacity (regression: `vec![v; n]` clones `v`, and a
+            // cloned Vec has no spare capacity, so every sample reallocated; tests/rapier_alloc.rs)
+            samples: (0..q.len())
+                .map(|_| Vec::with_capacity(FIT_SAMPLES))
+                .collect(),
         });
         true
     }

@@ -398,6 +398,7 @@ impl RapierWorld {
             self.coupling.qd_mid.copy_from(&self.qd);
             self.last_force = self.apply_forces(hc);
             let ph = &mut self.physics;
+            super::set_in_rapier_call(true);
             ph.pipeline.step(
                 gravity,
                 &ph.params,
@@ -413,6 +414,7 @@ impl RapierWorld {
                 &ph.hooks,
                 &(),
             );
+            super::set_in_rapier_call(false);
             self.physics
                 .read_state(&self.robot.model, &mut self.q, &mut self.qd);
             let c = &mut self.coupling;
