@@ -82,7 +82,7 @@ impl Plate {
             n[best.1] = if local[best.1] < 0.0 { -1.0 } else { 1.0 };
             (n, -best.0 - radius)
         };
-        if !(dist <= prediction) {
+        if dist.is_nan() || dist > prediction {
             return None;
         }
         let normal = rot * normal_local;

@@ -58,9 +58,21 @@ struct Frozen {
     qd_start: DVector<f64>,
 }
 
+/// A sphere–plate contact of the multirate scheme.
+#[derive(Clone, Copy, Debug)]
+struct FrozenContact {
+    /// Penetration δ \[m\] (negative: the gap).
+    penetration: f64,
+    /// Unit normal out of the plate (world).
+    normal: Vector3<f64>,
+    /// Velocity of the sphere's material point at the contact point (world) [m/s].
+    velocity: Vector3<f64>,
+    /// Contact point minus sphere centre (world) \[m\].
+    lever: Vector3<f64>,
+}
+
 /// The sphere–plate contact of the multirate scheme at link state `(q, q̇)`: the sphere centre moved
 /// from the frozen midpoint by `J_m,lin (q − q_m)`, the contact point's velocity `v_c + ω × (p − c)`.
-/// Returns `(penetration [m], normal, point velocity [m/s], lever p − c [m])`.
 fn frozen_contact(
     frozen: &Frozen,
     plate: &Plate,
@@ -68,7 +80,7 @@ fn frozen_contact(
     q: &DVector<f64>,
     qd: &DVector<f64>,
     margin: f64,
-) -> Option<(f64, Vector3<f64>, Vector3<f64>, Vector3<f64>)> {
+) -> Option<FrozenContact> {
     let mut centre = frozen.centre?;
     let (mut v, mut w) = (Vector3::zeros(), Vector3::zeros());
     let jac = &frozen.jac;
@@ -83,7 +95,12 @@ fn frozen_contact(
     }
     let c = plate.sphere_contact(&centre, radius, margin)?;
     let lever = c.point - centre;
-    Some((c.penetration, c.normal, v + w.cross(&lever), lever))
+    Some(FrozenContact {
+        penetration: c.penetration,
+        normal: c.normal,
+        velocity: v + w.cross(&lever),
+        lever,
+    })
 }
 
 /// The blocks of the state vector `y = (q, q̇, θ, θ̇, τ_m)`, n values each.
@@ -453,7 +470,7 @@ impl Simulator {
         if ws.frozen.valid {
             let r = self.robot.contact.radius;
             return frozen_contact(&ws.frozen, &self.env.plate, r, &ws.q, &ws.qd, 0.05)
-                .map_or(-1.0, |c| c.0);
+                .map_or(-1.0, |c| c.penetration);
         }
         dynamics::kinematics::forward_kinematics_unchecked(&self.robot.model, &mut ws.data, &ws.q);
         let Some((centre, _)) = sphere_centre(&self.robot, &ws.data) else {
@@ -477,8 +494,12 @@ impl Simulator {
         let ws = &mut self.ws;
         if ws.frozen.valid {
             let r = self.robot.contact.radius;
-            let Some((penetration, normal, v, _)) =
-                frozen_contact(&ws.frozen, &self.env.plate, r, &ws.q, &ws.qd, 0.05)
+            let Some(FrozenContact {
+                penetration,
+                normal,
+                velocity: v,
+                ..
+            }) = frozen_contact(&ws.frozen, &self.env.plate, r, &ws.q, &ws.qd, 0.05)
             else {
                 self.gap = None;
                 return ContactEval {
@@ -688,8 +709,12 @@ impl Simulator {
             debug_assert!(fz.valid, "freeze runs before the stages of a base step");
             let r = self.robot.contact.radius;
             if contact
-                && let Some((pen, normal, v, lever)) =
-                    frozen_contact(fz, &self.env.plate, r, &ws.q, &ws.qd, 0.0)
+                && let Some(FrozenContact {
+                    penetration: pen,
+                    normal,
+                    velocity: v,
+                    lever,
+                }) = frozen_contact(fz, &self.env.plate, r, &ws.q, &ws.qd, 0.0)
                 && pen > 0.0
             {
                 let vn = normal.dot(&v);
