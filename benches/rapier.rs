@@ -1,5 +1,7 @@
 //! Criterion benchmark of the Rapier world: one simulated second of `panda_type01` at 4 kHz physics
-//! (4 coupling sub-steps; 20 sub-steps near and in contact with Hunt–Crossley).
+//! (4 coupling sub-steps; with Hunt–Crossley, 20 sub-steps near contact and, in contact, as many as the
+//! contact's stiffness needs, at most 20: `hunt_crossley`; or always 20: `hunt_crossley_fixed`, the scheme
+//! until 2026-12-16).
 //! Run: `cargo bench --bench rapier`.
 
 use criterion::{Criterion, criterion_group, criterion_main};
@@ -10,9 +12,10 @@ fn bench(c: &mut Criterion) {
     let sc = assets::embedded_scenario("panda_type01").unwrap();
     let mut g = c.benchmark_group("rapier_panda_1s");
     g.sample_size(10);
-    for (name, mode) in [
-        ("rigid", ContactMode::Rapier),
-        ("hunt_crossley", ContactMode::HuntCrossley),
+    for (name, mode, adaptive) in [
+        ("rigid", ContactMode::Rapier, true),
+        ("hunt_crossley", ContactMode::HuntCrossley, true),
+        ("hunt_crossley_fixed", ContactMode::HuntCrossley, false),
     ] {
         g.bench_function(name, |b| {
             b.iter(|| {
@@ -20,6 +23,7 @@ fn bench(c: &mut Criterion) {
                     &sc,
                     RapierSettings {
                         contact: mode,
+                        adaptive_contact_substeps: adaptive,
                         ..Default::default()
                     },
                 )

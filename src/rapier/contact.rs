@@ -48,6 +48,66 @@ impl RapierWorld {
         )
     }
 
+    /// Pipeline steps for the next physics period `T` in Hunt–Crossley contact
+    /// ([`RapierSettings::adaptive_contact_substeps`](super::RapierSettings::adaptive_contact_substeps)).
+    /// The contact force is explicit in each step `h`, so `h` must stay well inside the explicit
+    /// stability limits of the contact's linearisation, `ω h < 2` and `γ h < 2`, with `ω = √(k/m)`,
+    /// `γ = c/m`. From eq (6) at the deepest penetration the period can reach,
+    /// `δ* = δ + max(δ̇, 0) T`: the stiffness `k = η k_c δ*^(η−1) (1 + (d_c/k_c) max(δ̇, 0))`, the damping
+    /// `c = d_c δ*^η`, and the link-side mass the contact sees along its normal,
+    /// `m = 1 / (nᵀ J M(q)⁻¹ Jᵀ n)` (CRBA, Cholesky; the motors are behind the springs on this time
+    /// scale). Steps: `⌈max(ω, γ) T / 0.25⌉` (8× inside the limits), at least `coupling_substeps` and at
+    /// most `contact_substeps`. At the impact the approach speed makes `δ*` deep and the count is the
+    /// most (20 on `panda_type01`); resting on the plate it falls to the coupling's (4–6).
+    pub(super) fn contact_substeps_for_period(&mut self) -> usize {
+        let (lo, hi) = (
+            self.settings.coupling_substeps,
+            self.settings
+                .contact_substeps
+                .max(self.settings.coupling_substeps),
+        );
+        let Some(c) = self.contact_geometry() else {
+            return hi;
+        };
+        let period = 1.0 / self.settings.physics_hz;
+        let rate = (-c.normal_velocity()).max(0.0);
+        let depth = c.penetration.max(0.0) + rate * period;
+        // m = 1 / (nᵀ J M⁻¹ Jᵀ n) at the current q (kinematics current from contact_geometry)
+        let model = &self.robot.model;
+        let data = &mut self.ws.data;
+        crate::dynamics::crba::crba_after_kinematics(model, data);
+        data.chol.copy_from(&data.mass_matrix);
+        if !crate::dynamics::cholesky::factor_in_place(&mut data.chol) {
+            return hi;
+        }
+        let jac = &self.ws.jac;
+        let n = model.nv();
+        // nᵀ J M⁻¹ Jᵀ n = |L⁻¹ Jᵀ n|² with M = L Lᵀ (data.qddot as scratch: no allocation)
+        let w = &mut data.qddot;
+        for j in 0..n {
+            w[j] = jac[(0, j)] * c.normal.x + jac[(1, j)] * c.normal.y + jac[(2, j)] * c.normal.z;
+        }
+        crate::dynamics::cholesky::forward_substitute(&data.chol, w.as_mut_slice());
+        let inv_mass = w.norm_squared();
+        if !(inv_mass.is_finite() && inv_mass > 0.0) || depth <= 0.0 {
+            return if depth <= 0.0 { lo } else { hi };
+        }
+        let law = &self.env.contact_law;
+        let eta = law.exponent;
+        let k = eta
+            * law.stiffness
+            * depth.powf(eta - 1.0)
+            * (1.0 + law.damping / law.stiffness * rate);
+        let c_damp = law.damping * depth.powf(eta);
+        let fastest = (k * inv_mass).sqrt().max(c_damp * inv_mass);
+        let steps = (fastest * period / 0.25).ceil();
+        if steps.is_finite() {
+            (steps as usize).clamp(lo, hi)
+        } else {
+            hi
+        }
+    }
+
     /// Normal impulse Rapier's solver applied between the sphere and the plate in the last pipeline step [N·s].
     pub(super) fn rapier_impulse(&self) -> f64 {
         self.physics

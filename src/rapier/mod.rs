@@ -19,7 +19,8 @@
 //! * Contact: Rapier's own solver (rigid, inelastic, Coulomb μ) or the exponentially-extended
 //!   Hunt–Crossley law (6) applied as a force with Rapier's contact for that pair dropped by a
 //!   [`PhysicsHooks`](rapier3d_f64::pipeline::PhysicsHooks) filter; the latter is stepped in sub-steps of
-//!   12.5 µs near and in contact, as the simulator does (`contact.rs`).
+//!   12.5 µs near contact and, in contact, in as many sub-steps as the contact's linearised stiffness and
+//!   damping need for explicit stability with an 8× margin, at most 20 per period (`contact.rs`).
 //! * Rates: the torque loop, the controller (the scenario's `control_hz`) and the recorder (`record_hz`)
 //!   fall on physics periods by the simulator's [`RateSchedule`](crate::sim::schedule::RateSchedule);
 //!   the divergence bound is the scenario's `max_speed`. [`RapierWorld::step`] returns the same

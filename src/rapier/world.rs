@@ -27,8 +27,8 @@ pub enum ContactMode {
 }
 
 /// Settings of the Rapier world. `Default`: 4 kHz physics (the torque-loop rate), 1 Rapier solver
-/// iteration, 4 coupling sub-steps, 20 sub-steps (12.5 µs) near and in contact with Hunt–Crossley,
-/// Rapier contact, restitution 0. The control and record rates and the divergence bound come from the
+/// iteration, 4 coupling sub-steps, with Hunt–Crossley 20 sub-steps (12.5 µs) near contact and in
+/// contact as many as the contact's stiffness needs (at most 20), Rapier contact, restitution 0. The control and record rates and the divergence bound come from the
 /// scenario's `[simulation]` ([`SimSettings`]).
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -40,8 +40,14 @@ pub struct RapierSettings {
     /// Pipeline steps per physics period, each with the joint torques re-evaluated (the explicit
     /// series-elastic coupling needs it: the joint-7 spring mode is ≈ 1.4 krad/s); default 4.
     pub coupling_substeps: usize,
-    /// Steps per physics period near and in contact with the Hunt–Crossley law; default 20.
+    /// Steps per physics period near and in contact with the Hunt–Crossley law; default 20. With
+    /// `adaptive_contact_substeps`, the most steps per period in contact.
     pub contact_substeps: usize,
+    /// In Hunt–Crossley contact, choose the steps of each period from the contact's stiffness and
+    /// damping (see `RapierWorld::contact_substeps_for`): as many as the impact needs, fewer while the
+    /// sphere rests on the plate; default true (false: always `contact_substeps`, the scheme until
+    /// 2026-12-16).
+    pub adaptive_contact_substeps: bool,
     /// Contact law; default Rapier's.
     pub contact: ContactMode,
     /// Restitution of the sphere and the plate in Rapier's contact [-], in [0, 1]; default 0
@@ -63,6 +69,7 @@ impl Default for RapierSettings {
             solver_iterations: 1,
             coupling_substeps: 4,
             contact_substeps: 20,
+            adaptive_contact_substeps: true,
             contact: ContactMode::Rapier,
             restitution: 0.0,
             max_record_samples: DEFAULT_MAX_RECORD_SAMPLES,
@@ -147,7 +154,7 @@ pub(super) struct Workspace {
 pub struct RapierWorld {
     pub(super) robot: Robot,
     pub(super) env: Environment,
-    settings: RapierSettings,
+    pub(super) settings: RapierSettings,
     rates: SimSettings,
     controller: Controller,
     pub(super) physics: Physics,
@@ -374,7 +381,9 @@ impl RapierWorld {
             self.record_sample();
         }
         let hc = self.settings.contact == ContactMode::HuntCrossley;
-        let subs = if hc && (self.in_contact || self.near) {
+        let subs = if hc && self.in_contact && self.settings.adaptive_contact_substeps {
+            self.contact_substeps_for_period()
+        } else if hc && (self.in_contact || self.near) {
             self.settings
                 .contact_substeps
                 .max(self.settings.coupling_substeps)
