@@ -10,7 +10,7 @@ use impact_map::assets;
 use impact_map::contact::Plate;
 use impact_map::control::Controller;
 use impact_map::dynamics::{self, Data};
-use impact_map::rapier::{ContactMode, RapierSettings, RapierWorld};
+use impact_map::rapier::{ContactMode, Coupling, RapierSettings, RapierWorld};
 use impact_map::sim::{SimSettings, Simulator, summarize};
 use nalgebra::{DVector, Vector3};
 
@@ -47,9 +47,10 @@ fn far_plate(sc: &impact_map::sim::Scenario) -> impact_map::sim::Environment {
 }
 
 /// Free motion (no contact, the push of panda_type01, then gravity compensation) for 0.2 s: Rapier's
-/// semi-implicit Euler (4 × 62.5 µs per 250 µs period) against the simulator's RK4 (50 µs). The
-/// coupling converges: halving Rapier's step divides the difference by ≈ 2.7 (6.8e-4 → 2.5e-4 rad),
-/// so the tolerance (2e-3 rad, 0.1°) bounds the integration error of the coarser scheme, not a model mismatch.
+/// semi-implicit Euler (4 × 62.5 µs per 250 µs period) against the simulator. The coupling converges:
+/// with the leapfrog coupling (the default) halving Rapier's step divides the difference by ≈ 3.8
+/// (1.63e-4 → 4.32e-5 rad: second order), with the classic one by ≈ 2.7 (3.03e-4 → 1.13e-4 rad), so the
+/// tolerance (2e-3 rad, 0.1°) bounds the integration error of the coarser scheme, not a model mismatch.
 #[test]
 fn free_motion_matches_the_simulator() {
     let sc = assets::embedded_scenario("panda_type01").unwrap();
@@ -64,9 +65,10 @@ fn free_motion_matches_the_simulator() {
     )
     .unwrap();
     sim.run(0.2).unwrap();
-    let diff = |subs: usize| {
+    let diff = |subs: usize, coupling: Coupling| {
         let s = RapierSettings {
             coupling_substeps: subs,
+            coupling,
             ..Default::default()
         };
         let mut w = RapierWorld::new(
@@ -82,13 +84,22 @@ fn free_motion_matches_the_simulator() {
         w.run(0.2).unwrap();
         (w.q() - sim.q()).abs().max()
     };
-    let (d4, d8) = (diff(4), diff(8));
     let travel = (sim.q() - &sc.q0).abs().max();
-    println!(
-        "free motion over 0.2 s (travel {travel:.4} rad): max |q_rapier - q_sim| = {d4:.3e} rad (4 sub-steps), {d8:.3e} (8)"
-    );
-    assert!(d4 < 2e-3, "{d4}");
-    assert!(d8 < 0.5 * d4, "convergence: {d8} vs {d4}");
+    // (coupling, bound on the 4-step difference, bound on the halving ratio): measured 1.63e-4 rad and
+    // 0.265 (leapfrog), 3.03e-4 rad and 0.372 (classic)
+    for (coupling, ratio_bound) in [(Coupling::Leapfrog, 0.35), (Coupling::Classic, 0.5)] {
+        let (d4, d8) = (diff(4, coupling), diff(8, coupling));
+        println!(
+            "{coupling:?}: free motion over 0.2 s (travel {travel:.4} rad): max |q_rapier - q_sim| = {d4:.3e} rad (4 sub-steps), {d8:.3e} (8), ratio {:.3}",
+            d8 / d4
+        );
+        assert!(d4 < 2e-3, "{coupling:?}: {d4}");
+        assert!(
+            d8 < ratio_bound * d4,
+            "{coupling:?}: convergence {d8} vs {d4}"
+        );
+    }
+    assert_eq!(RapierSettings::default().coupling, Coupling::Leapfrog);
 }
 
 /// An undamped passive SEA arm (no torque loop, no command, no contact) in Rapier: link, motor, spring
@@ -137,7 +148,7 @@ fn explicit_sea_coupling_conserves_energy() {
         "passive SEA arm in Rapier: max |dE| = {worst:.3e} J over 1 s, max kinetic {kin:.3} J"
     );
     assert!(kin > 1.0, "the arm falls");
-    // measured 2.4e-4 of the kinetic energy (README)
+    // measured 2.6e-4 of the kinetic energy (README)
     assert!(worst < 7.5e-4 * kin, "{worst}");
 }
 

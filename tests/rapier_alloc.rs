@@ -10,6 +10,7 @@
 //! buffer; `set_recording(false)`), the impact monitor's capture at a contact start (the three
 //! predictions and the buffers of the 100 ms fit, once per contact start) and a completed impact report
 //! (once per impact): the steps in which a contact starts or a report completes are not counted.
+#![cfg(feature = "rapier")]
 
 use impact_map::assets;
 use impact_map::rapier::{ContactMode, RapierSettings, RapierWorld};

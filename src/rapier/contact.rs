@@ -34,15 +34,25 @@ pub struct ContactState {
 }
 
 impl RapierWorld {
-    /// Sphere–plate contact from our kinematics at the current `q` (within 5 cm).
+    /// Sphere–plate contact from our kinematics at the current `q` (within 5 cm), with Rapier's link
+    /// velocity.
     pub(super) fn contact_geometry(&mut self) -> Option<EndEffectorContact> {
+        self.contact_geometry_with(false)
+    }
+
+    /// [`RapierWorld::contact_geometry`], with the coupling's velocity `coupling.qd_sync` if `sync`.
+    pub(super) fn contact_geometry_with(&mut self, sync: bool) -> Option<EndEffectorContact> {
         let model = &self.robot.model;
         dynamics::kinematics::forward_kinematics_unchecked(model, &mut self.ws.data, &self.q);
         end_effector_contact(
             &self.robot,
             &self.env.plate,
             &self.ws.data,
-            &self.qd,
+            if sync {
+                &self.coupling.qd_sync
+            } else {
+                &self.qd
+            },
             0.05,
             &mut self.ws.jac,
         )

@@ -28,6 +28,11 @@ pub(super) struct CouplingWorkspace {
     pub(super) qd_mid: DVector<f64>,
     /// Joint torques τ_J.
     pub(super) tau: DVector<f64>,
+    /// The link velocity read after the previous pipeline step [rad/s] (leapfrog coupling).
+    pub(super) qd_prev: DVector<f64>,
+    /// The link velocity at the start of the pipeline step the forces use [rad/s]: Rapier's velocity
+    /// (classic coupling), or its synchronous estimate (leapfrog coupling, see [`Coupling`](super::Coupling)).
+    pub(super) qd_sync: DVector<f64>,
 }
 
 impl CouplingWorkspace {
@@ -42,6 +47,8 @@ impl CouplingWorkspace {
             q_mid: DVector::zeros(n),
             qd_mid: DVector::zeros(n),
             tau: DVector::zeros(n),
+            qd_prev: DVector::zeros(n),
+            qd_sync: DVector::zeros(n),
         }
     }
 }
@@ -52,13 +59,14 @@ impl RapierWorld {
     /// link. Returns the normal force applied \[N\] (0 without Hunt–Crossley or contact).
     pub(super) fn apply_forces(&mut self, hc: bool) -> f64 {
         let model = &self.robot.model;
+        let qd = &self.coupling.qd_sync;
         let tau = &mut self.coupling.tau;
-        link_torque(&self.robot.actuators, &self.q, &self.qd, &self.act, tau);
+        link_torque(&self.robot.actuators, &self.q, qd, &self.act, tau);
         // joint friction on the link side, as in the simulator (regression: the Rapier world ignored
         // the scenario's joint friction)
         if let Some(f) = &self.env.joint_friction {
             for (i, t) in tau.iter_mut().enumerate() {
-                *t -= f.torque(i, self.qd[i]);
+                *t -= f.torque(i, qd[i]);
             }
         }
         dynamics::kinematics::forward_kinematics_unchecked(model, &mut self.ws.data, &self.q);
@@ -93,7 +101,7 @@ impl RapierWorld {
         if !hc {
             return 0.0;
         }
-        let Some(c) = self.contact_geometry() else {
+        let Some(c) = self.contact_geometry_with(true) else {
             return 0.0;
         };
         if c.penetration <= 0.0 {

@@ -26,6 +26,24 @@ pub enum ContactMode {
     HuntCrossley,
 }
 
+/// How the series-elastic coupling meets Rapier's integrator (semi-implicit Euler: `v' = v + h a(x)`,
+/// `x' = x + h v'`, so its velocity is the mean over the step just taken, half a step behind the
+/// positions: the leapfrog reading).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum Coupling {
+    /// The forces of a step (the joint damping `D(θ̇ − q̇)`, the joint friction, the Hunt–Crossley
+    /// damping) use the link velocity at the step's start, estimated from Rapier's two last velocities
+    /// `v_{n−1/2}`, `v_{n−3/2}` as `v_n = v_{n−1/2} + (v_{n−1/2} − v_{n−3/2}) / 2`; the motor side is
+    /// integrated against the step's mean link state `((q_n + q_{n+1})/2, v_{n+1/2})`. Both second order
+    /// (the default).
+    #[default]
+    Leapfrog,
+    /// Rapier's velocity read as the velocity at the step's start, and the motor side against
+    /// `((q_n + q_{n+1})/2, (v_{n−1/2} + v_{n+1/2})/2)`: first order (the scheme until 2026-12-16).
+    Classic,
+}
+
 /// Settings of the Rapier world. `Default`: 4 kHz physics (the torque-loop rate), 1 Rapier solver
 /// iteration, 4 coupling sub-steps, with Hunt–Crossley 20 sub-steps (12.5 µs) near contact and in
 /// contact as many as the contact's stiffness needs (at most 20), Rapier contact, restitution 0. The control and record rates and the divergence bound come from the
@@ -50,6 +68,8 @@ pub struct RapierSettings {
     pub adaptive_contact_substeps: bool,
     /// Contact law; default Rapier's.
     pub contact: ContactMode,
+    /// How the coupling reads Rapier's velocities; default [`Coupling::Leapfrog`].
+    pub coupling: Coupling,
     /// Restitution of the sphere and the plate in Rapier's contact [-], in [0, 1]; default 0
     /// (inelastic, eq 14).
     pub restitution: f64,
@@ -71,6 +91,7 @@ impl Default for RapierSettings {
             contact_substeps: 20,
             adaptive_contact_substeps: true,
             contact: ContactMode::Rapier,
+            coupling: Coupling::Leapfrog,
             restitution: 0.0,
             max_record_samples: DEFAULT_MAX_RECORD_SAMPLES,
         }
@@ -241,7 +262,11 @@ impl RapierWorld {
                 data: Data::new(model),
                 jac: DMatrix::zeros(6, n),
             },
-            coupling: CouplingWorkspace::new(&act),
+            coupling: {
+                let mut c = CouplingWorkspace::new(&act);
+                c.qd_prev.copy_from(qdot0);
+                c
+            },
             q: q0.clone(),
             qd: qdot0.clone(),
             recording: Recording::new(n),
@@ -355,6 +380,7 @@ impl RapierWorld {
         self.physics.set_configuration(&self.robot.model, q);
         self.physics
             .read_state(&self.robot.model, &mut self.q, &mut self.qd);
+        self.coupling.qd_prev.copy_from(&self.qd);
         Ok(())
     }
 
@@ -400,11 +426,18 @@ impl RapierWorld {
         let gravity = to_glam_vec(&self.robot.model.gravity());
         for k in 0..subs {
             // coupling: the link feels the spring of the motor state at the start of the step; the motor
-            // state is then integrated against the mid-step link state (q, q̇ averaged over the step).
-            // Start-of-step and end-of-step link states give first-order errors of opposite sign; the
-            // average is second order (the free-motion test halves the step to check it).
-            self.coupling.q_mid.copy_from(&self.q);
-            self.coupling.qd_mid.copy_from(&self.qd);
+            // state is then integrated against the mid-step link state (see `Coupling`)
+            let leapfrog = self.settings.coupling == Coupling::Leapfrog;
+            let c = &mut self.coupling;
+            c.qd_sync.copy_from(&self.qd);
+            if leapfrog {
+                // v_n = v_{n-1/2} + (v_{n-1/2} - v_{n-3/2}) / 2
+                c.qd_sync *= 1.5;
+                c.qd_sync.axpy(-0.5, &c.qd_prev, 1.0);
+            }
+            c.q_mid.copy_from(&self.q);
+            c.qd_mid.copy_from(&self.qd);
+            c.qd_prev.copy_from(&self.qd);
             self.last_force = self.apply_forces(hc);
             let ph = &mut self.physics;
             super::set_in_rapier_call(true);
@@ -429,8 +462,12 @@ impl RapierWorld {
             let c = &mut self.coupling;
             c.q_mid += &self.q;
             c.q_mid *= 0.5;
-            c.qd_mid += &self.qd;
-            c.qd_mid *= 0.5;
+            if leapfrog {
+                c.qd_mid.copy_from(&self.qd);
+            } else {
+                c.qd_mid += &self.qd;
+                c.qd_mid *= 0.5;
+            }
             self.advance_motors(h);
             let geom = self.contact_geometry();
             self.near = geom.is_some_and(|g| {

@@ -5,12 +5,19 @@
 //! end-effector sphere and the plate.
 //!
 //! ## Integration
-//! Classical RK4 on `y = (q, q̇, θ, θ̇, τ_m)` with a fixed base step `dt` (default 5e-5 s, 5 per
-//! torque-loop period) that is split into `contact_substeps` (default 4, i.e. 12.5 µs) while the
-//! sphere is in contact or about to touch. The impact transient lasts ≈ 0.5 ms, so it is resolved by
-//! ≈ 40 steps; the convergence test (`tests/simulator.rs`) halves both steps and checks that the gross
-//! post-impact velocity changes by < 1.2e-4 of the jump (measured 4.1e-5). Holds (torque loop, controller, recorder) fall on base-step
-//! boundaries, so runs are deterministic (bit-identical).
+//! On `y = (q, q̇, θ, θ̇, τ_m)`, in base steps of `dt` (default 2.5e-4 s: one per torque-loop period, so
+//! the loop's zero-order hold changes `τ_act` only on step boundaries). Free flight: one RK4 step per
+//! base step. In or about to be in contact: error-controlled embedded Runge–Kutta steps
+//! ([`ContactMethod`], default Bogacki–Shampine 3(2); `contact_tolerance` 1e-7), the step in which the
+//! contact starts halved until it is at most `dt / contact_substeps` (12.5 µs), so the contact start
+//! (and `q̇⁻`) is located to 12.5 µs. The link accelerations ([`ForwardDynamics`]): by default the
+//! multirate scheme, `M(q)`, the bias and the contact kinematics once per base step at its predicted
+//! midpoint and everything fast (springs, motors, sensor, friction, contact) at every stage; or ABA or
+//! CRBA + Cholesky at every stage ([`SimSettings::exact_stages`], [`SimSettings::classic`]: 50 µs RK4
+//! with 4 fixed sub-steps in contact). The convergence test (`tests/simulator.rs`) checks every scheme
+//! against fixed RK4 steps 4× finer with exact stages: the gross post-impact velocity within 0.5 % of the
+//! jump and the contact start within 0.1 ms (measured: ≤ 0.003 % for the default). Holds (torque loop,
+//! controller, recorder) fall on base-step boundaries, so runs are deterministic (bit-identical).
 //!
 //! Stepping reports why it stopped ([`Stop`]): the end time was reached, or a contact started or ended.
 //! The rate schedule, the divergence guard ([`schedule`]), the recording ([`Recording::push`]) and the
