@@ -5,7 +5,8 @@
 //! (50 µs everywhere, 4 RK4 sub-steps of 12.5 µs in contact, CRBA + Cholesky at every stage).
 //! Run: `cargo bench --bench simulator`.
 //!
-//! * `sim_step_panda/contact/SCHEME`: the base step in which the impact starts (Hunt–Crossley contact).
+//! * `sim_step_panda/contact/SCHEME`: the base step after the one in which the impact starts (Hunt–Crossley
+//!   contact).
 //! * `sim_step_panda/free/SCHEME`: one base step without contact (250 or 50 µs, 4 derivative evaluations).
 //! * `panda_impact_1s/SCHEME`: one simulated second of `panda_type01` (push, impact, 0.7 s resting on the plate).
 

@@ -47,7 +47,8 @@ fn far_plate(sc: &impact_map::sim::Scenario) -> impact_map::sim::Environment {
 }
 
 /// Free motion (no contact, the push of panda_type01, then gravity compensation) for 0.2 s: Rapier's
-/// semi-implicit Euler (4 × 62.5 µs per 250 µs period) against the simulator. The coupling converges:
+/// semi-implicit Euler (4 × 62.5 µs per 250 µs period) against the simulator with exact stages (its
+/// own error is 3e-8 rad: `tests/simulator.rs`). The coupling converges:
 /// with the leapfrog coupling (the default) halving Rapier's step divides the difference by ≈ 3.8
 /// (1.63e-4 → 4.32e-5 rad: second order), with the classic one by ≈ 2.7 (3.03e-4 → 1.13e-4 rad), so the
 /// tolerance (2e-3 rad, 0.1°) bounds the integration error of the coarser scheme, not a model mismatch.
@@ -61,7 +62,8 @@ fn free_motion_matches_the_simulator() {
         sc.build_controller().unwrap(),
         sc.q0.clone(),
         sc.qdot0.clone(),
-        SimSettings::default(),
+        // the reference: the simulator with the link dynamics exact at every stage (ABA), RK4 at 250 µs
+        SimSettings::exact_stages(),
     )
     .unwrap();
     sim.run(0.2).unwrap();

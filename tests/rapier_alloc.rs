@@ -66,7 +66,7 @@ fn rapier_world_step_allocates_nothing_once_built() {
         .unwrap();
         w.set_recording(false);
         let steps = (1.0 * w.settings().physics_hz) as usize;
-        let (mut counted, mut allocations, mut worst_step) = (0, 0, None);
+        let (mut counted, mut allocations, mut first_step) = (0, 0, None);
         let mut contacts = 0;
         RAPIER_ALLOCATIONS.store(0, Ordering::Relaxed);
         for k in 0..steps {
@@ -85,11 +85,11 @@ fn rapier_world_step_allocates_nothing_once_built() {
             counted += 1;
             if n > 0 {
                 allocations += n;
-                worst_step.get_or_insert((k, n));
+                first_step.get_or_insert((k, n));
             }
         }
         println!(
-            "{mode:?}: {counted} steps counted, {allocations} allocations of ours (first at {worst_step:?}), {} inside Rapier ({:.1} per step), {contacts} contact events, {} reports",
+            "{mode:?}: {counted} steps counted, {allocations} allocations of ours (first at {first_step:?}), {} inside Rapier ({:.1} per step), {contacts} contact events, {} reports",
             RAPIER_ALLOCATIONS.load(Ordering::Relaxed),
             RAPIER_ALLOCATIONS.load(Ordering::Relaxed) as f64 / steps as f64,
             w.reports().len()
@@ -98,7 +98,7 @@ fn rapier_world_step_allocates_nothing_once_built() {
         assert_eq!(w.reports().len(), 1, "{mode:?}: the impact's report");
         assert_eq!(
             allocations, 0,
-            "{mode:?}: our code allocated; first allocating step (index, count) {worst_step:?}"
+            "{mode:?}: our code allocated; first allocating step (index, count) {first_step:?}"
         );
     }
 }

@@ -183,6 +183,50 @@ fn torque_loop_scheme_converges_against_four_times_finer_steps() {
     }
 }
 
+/// The multirate scheme converges at least at second order in free flight (its link dynamics are
+/// frozen at each step's midpoint, O(dt³) per step): `panda_type01`'s push and coast for 0.28 s against
+/// a plate far away, at 250 µs and 125 µs, against the exact-stage scheme at 62.5 µs (RK4 with ABA at
+/// every stage). Measured: 3.4e-8 rad at 250 µs (exact stages: 2.8e-8), 2.8e-9 at 125 µs, a ratio of
+/// 0.082 (second order would give 0.25; the RK4 part of the error still shows).
+#[test]
+fn multirate_scheme_converges_at_second_order_at_least_in_free_flight() {
+    let sc = assets::embedded_scenario("panda_type01").unwrap();
+    let env = far_plate();
+    let q_after = |settings: SimSettings| {
+        let mut sim = Simulator::new(
+            sc.robot.clone(),
+            env.clone(),
+            sc.build_controller().unwrap(),
+            sc.q0.clone(),
+            sc.qdot0.clone(),
+            settings,
+        )
+        .unwrap();
+        sim.run(0.28).unwrap();
+        sim.q()
+    };
+    let exact = SimSettings::exact_stages();
+    let reference = q_after(SimSettings {
+        dt: exact.dt / 4.0,
+        ..exact
+    });
+    let base = SimSettings::default();
+    let e1 = (q_after(base) - &reference).abs().max();
+    let e2 = (q_after(SimSettings {
+        dt: base.dt / 2.0,
+        ..base
+    }) - &reference)
+        .abs()
+        .max();
+    let e_exact = (q_after(exact) - &reference).abs().max();
+    println!(
+        "free flight 0.28 s: multirate error {e1:.3e} rad (250 us), {e2:.3e} (125 us), ratio {:.3}; exact stages {e_exact:.3e}",
+        e2 / e1
+    );
+    assert!(e1 > 0.0 && e2 / e1 < 0.3, "ratio {}", e2 / e1);
+    assert!(e1 < 1e-7, "{e1}");
+}
+
 #[test]
 fn same_scenario_twice_gives_bit_identical_recordings() {
     let sc = planar(AfterImpact::Track);

@@ -1,5 +1,6 @@
 //! Continuous contact laws for the simulator: the exponentially-extended Hunt–Crossley normal force of
-//! eq (6), a regularised Coulomb tangential force, the sphere–plate geometry (parry3d-f64) and the
+//! eq (6), a regularised Coulomb tangential force, the sphere–plate geometry (a closed form, checked
+//! against parry3d-f64) and the
 //! end-effector sphere of a robot against the plate.
 
 mod end_effector;

@@ -49,7 +49,8 @@ impl Plate {
     /// frame and `b = clamp(c, −h, h)` its closest point on the box, outside the box the normal is
     /// `(c − b)/|c − b|` and the gap `|c − b| − r`; inside, the face of least depth gives the normal and
     /// the penetration `r + depth`. The deepest point of the sphere is `c − r n`. Agrees with parry3d's
-    /// `query::contact` to 1e-12 m (test `closed_form_agrees_with_parry`), at a fraction of its cost: the
+    /// `query::contact` (test `closed_form_agrees_with_parry`: bound 1e-12 m, measured 3.6e-16 m over
+    /// 18 290 contacts), at a fraction of its cost: the
     /// simulator queries it at every derivative evaluation in contact.
     pub fn sphere_contact(
         &self,

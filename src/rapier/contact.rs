@@ -68,7 +68,7 @@ impl RapierWorld {
     /// `m = 1 / (nᵀ J M(q)⁻¹ Jᵀ n)` (CRBA, Cholesky; the motors are behind the springs on this time
     /// scale). Steps: `⌈max(ω, γ) T / 0.25⌉` (8× inside the limits), at least `coupling_substeps` and at
     /// most `contact_substeps`. At the impact the approach speed makes `δ*` deep and the count is the
-    /// most (20 on `panda_type01`); resting on the plate it falls to the coupling's (4–6).
+    /// most (20 on `panda_type01`); resting on the plate it falls to the coupling's 4 (`panda_type01`).
     pub(super) fn contact_substeps_for_period(&mut self) -> usize {
         let (lo, hi) = (
             self.settings.coupling_substeps,

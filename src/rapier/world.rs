@@ -62,7 +62,7 @@ pub struct RapierSettings {
     /// `adaptive_contact_substeps`, the most steps per period in contact.
     pub contact_substeps: usize,
     /// In Hunt–Crossley contact, choose the steps of each period from the contact's stiffness and
-    /// damping (see `RapierWorld::contact_substeps_for`): as many as the impact needs, fewer while the
+    /// damping (see `RapierWorld::contact_substeps_for_period`): as many as the impact needs, fewer while the
     /// sphere rests on the plate; default true (false: always `contact_substeps`, the scheme until
     /// 2026-12-16).
     pub adaptive_contact_substeps: bool,

@@ -21,7 +21,9 @@ pub struct SimSettings {
     /// Base RK4 step \[s\]; must divide the torque-loop, control and record periods. Default 2.5e-4
     /// (the 4 kHz torque-loop period; classic: 5e-5).
     pub dt: f64,
-    /// RK4 sub-steps per base step while in (or about to be in) contact; default 20 (12.5 µs; classic: 4).
+    /// With `contact_tolerance`: the contact start is located to `dt / contact_substeps`; without it
+    /// (classic), the fixed RK4 sub-steps per base step while in or about to be in contact. Default 20
+    /// (12.5 µs; classic: 4).
     pub contact_substeps: usize,
     /// High-level control rate \[Hz\]; default 1000.
     pub control_hz: f64,
@@ -29,7 +31,7 @@ pub struct SimSettings {
     pub record_hz: f64,
     /// A link or motor speed above this [rad/s] is a divergence; default 100.
     pub max_speed: f64,
-    /// In contact: `Some(tol)` steps by Dormand–Prince 5(4) with error control (relative tolerance
+    /// In contact: `Some(tol)` steps by the embedded pair `contact_method` with error control (relative tolerance
     /// `tol`, absolute `tol` × (1e-3 rad, 1 rad/s, 1e-3 rad, 1 rad/s, 10 N·m) on `(q, q̇, θ, θ̇, τ_m)`),
     /// steps of at most the base step, the contact start located to `dt / contact_substeps`; `None`
     /// takes `contact_substeps` fixed RK4 sub-steps. Default
@@ -39,7 +41,8 @@ pub struct SimSettings {
     /// (a duration of 1e12 s or a step of 1e-12 s would otherwise run for days). Default 10 000 000
     /// (2 500 s simulated at the default step, about 70 s of compute in free flight).
     pub max_steps: u64,
-    /// The error-controlled integrator in contact (with `contact_tolerance`); default Dormand–Prince 5(4).
+    /// The error-controlled integrator in contact (with `contact_tolerance`); default Bogacki–Shampine
+    /// 3(2) (exact stages: Dormand–Prince 5(4)).
     pub contact_method: ContactMethod,
     /// How the link accelerations are computed; default the multirate scheme
     /// ([`ForwardDynamics::FrozenMidpoint`]; [`SimSettings::exact_stages`]: ABA at every stage; classic:
@@ -52,10 +55,11 @@ pub struct SimSettings {
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum ContactMethod {
-    /// Dormand & Prince (1980) 5(4): 7 derivative evaluations per step, order 5.
-    #[default]
+    /// Dormand & Prince (1980) 5(4): 7 derivative evaluations per step, order 5 (the exact-stage and
+    /// earlier schemes).
     DormandPrince54,
-    /// Bogacki & Shampine (1989) 3(2): 4 derivative evaluations per step, order 3.
+    /// Bogacki & Shampine (1989) 3(2): 4 derivative evaluations per step, order 3 (the default).
+    #[default]
     BogackiShampine32,
 }
 
@@ -79,8 +83,11 @@ pub enum ForwardDynamics {
     /// link acceleration of the previous base step): `M(q_m)` by CRBA and its Cholesky factor, the bias
     /// `h(q_m, q̇_m)` (Coriolis, centrifugal and gravity) by RNEA, and the sphere centre `c_m` with its
     /// 6 × n Jacobian `J_m`. Every stage of the step then evaluates the joint springs and motors (eqs
-    /// 1–4), the joint friction and the contact (eq 6) exactly at its own state, with the sphere centre
-    /// `c = c_m + J_m,lin (q − q_m)`, and solves with the frozen factor. Freezing the slow terms at the
+    /// 1–4) and the joint friction exactly at its own state, and the contact (eq 6) at the linearised
+    /// sphere centre `c = c_m + J_m,lin (q − q_m)` (velocity and force mapped by `J_m`), and solves
+    /// with the frozen factor. The recorded penetration and normal force and the contact events use
+    /// the same linearisation, about the midpoint of the step just taken. The embedded error estimate in
+    /// contact does not see the freezing error: the convergence test bounds it. Freezing the slow terms at the
     /// midpoint errs by O(dt³) per step, so the scheme is second order in `dt` for the link dynamics
     /// (`tests/simulator.rs` checks it against 4× finer steps of the exact scheme); the stiff parts
     /// (springs, sensor filter, contact) keep the order of the integrator. One CRBA + RNEA + Cholesky

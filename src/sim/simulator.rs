@@ -28,7 +28,7 @@ struct Workspace {
     k: [DVector<f64>; 4],
     y0: DVector<f64>,
     ytmp: DVector<f64>,
-    /// Dormand–Prince stages and the error estimate.
+    /// Embedded-pair stages (up to Dormand–Prince's 7) and the error estimate.
     kd: [DVector<f64>; 7],
     err: DVector<f64>,
     /// The slow terms of the multirate scheme ([`ForwardDynamics::FrozenMidpoint`]).
@@ -39,7 +39,8 @@ struct Workspace {
 /// predicted midpoint; the Cholesky factor of `M(q_m)` lives in `Data::chol`.
 #[derive(Clone, Debug)]
 struct Frozen {
-    /// Whether the terms belong to the current base step (false before the first step).
+    /// Whether the terms have been evaluated (false before the first step). During a base step they
+    /// belong to it; after it, to the step just taken (its midpoint), until the next step re-freezes.
     valid: bool,
     /// Predicted midpoint configuration `q_m` \[rad\], n.
     q: DVector<f64>,
@@ -489,7 +490,9 @@ impl Simulator {
 
     /// Contact state at `ws.q`, `ws.qd` (from `load_actuator_state`): penetration and normal force
     /// (eq 6) for the recording and the events, and the gap and closing speed within 5 cm (stored in
-    /// `self.gap`) for the choice of the next step size. One forward kinematics, one parry query.
+    /// `self.gap`) for the choice of the next step size. Multirate scheme: at the sphere centre
+    /// linearised about the midpoint of the step just taken (no kinematics); otherwise one forward
+    /// kinematics; then one plate query.
     fn measure_contact(&mut self) -> ContactEval {
         let ws = &mut self.ws;
         if ws.frozen.valid {
@@ -537,7 +540,7 @@ impl Simulator {
         }
     }
 
-    /// One base step in (or near) contact by Dormand–Prince 5(4) with error control: steps of at most
+    /// One base step in (or near) contact by the embedded pair of `contact_method` with error control: steps of at most
     /// the rest of the base step, each accepted when its scaled error is ≤ 1; the step that makes the
     /// first contact is halved until it is no longer than `dt / contact_substeps`, so the contact start
     /// is located as finely as the fixed scheme locates it.
