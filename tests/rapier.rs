@@ -49,8 +49,9 @@ fn far_plate(sc: &impact_map::sim::Scenario) -> impact_map::sim::Environment {
 /// Free motion (no contact, the push of panda_type01, then gravity compensation) for 0.2 s: Rapier's
 /// semi-implicit Euler (4 × 62.5 µs per 250 µs period) against the simulator with exact stages (its
 /// own error is 3e-8 rad: `tests/simulator.rs`). The coupling converges:
-/// with the leapfrog coupling (the default) halving Rapier's step divides the difference by ≈ 3.8
-/// (1.63e-4 → 4.32e-5 rad: second order), with the classic one by ≈ 2.7 (3.03e-4 → 1.13e-4 rad), so the
+/// with the leapfrog coupling (an option) halving Rapier's step divides the difference by ≈ 3.8
+/// (1.63e-4 → 4.32e-5 rad: second order), with the classic one (the default) by ≈ 2.7 (3.03e-4 →
+/// 1.13e-4 rad), so the
 /// tolerance (2e-3 rad, 0.1°) bounds the integration error of the coarser scheme, not a model mismatch.
 #[test]
 fn free_motion_matches_the_simulator() {
@@ -101,7 +102,7 @@ fn free_motion_matches_the_simulator() {
             "{coupling:?}: convergence {d8} vs {d4}"
         );
     }
-    assert_eq!(RapierSettings::default().coupling, Coupling::Leapfrog);
+    assert_eq!(RapierSettings::default().coupling, Coupling::Classic);
 }
 
 /// An undamped passive SEA arm (no torque loop, no command, no contact) in Rapier: link, motor, spring

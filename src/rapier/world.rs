@@ -35,12 +35,15 @@ pub enum Coupling {
     /// The forces of a step (the joint damping `D(θ̇ − q̇)`, the joint friction, the Hunt–Crossley
     /// damping) use the link velocity at the step's start, estimated from Rapier's two last velocities
     /// `v_{n−1/2}`, `v_{n−3/2}` as `v_n = v_{n−1/2} + (v_{n−1/2} − v_{n−3/2}) / 2`; the motor side is
-    /// integrated against the step's mean link state `((q_n + q_{n+1})/2, v_{n+1/2})`. Both second order
-    /// (the default).
-    #[default]
+    /// integrated against the step's mean link state `((q_n + q_{n+1})/2, v_{n+1/2})`. Second order in
+    /// free motion (`tests/rapier.rs`). Not the default: with Rapier's rigid contact and the doubled
+    /// torque-loop gain it reverses which predictor is closest (`M + B_ρ` 1.60, `M + B_θ` 2.55 °/s on
+    /// `panda_type01`; the plugin's headless test), probably because the estimate extrapolates across
+    /// the contact impulse for one step; not yet resolved.
     Leapfrog,
     /// Rapier's velocity read as the velocity at the step's start, and the motor side against
-    /// `((q_n + q_{n+1})/2, (v_{n−1/2} + v_{n+1/2})/2)`: first order (the scheme until 2026-12-16).
+    /// `((q_n + q_{n+1})/2, (v_{n−1/2} + v_{n+1/2})/2)`: first order (the default).
+    #[default]
     Classic,
 }
 
@@ -68,7 +71,7 @@ pub struct RapierSettings {
     pub adaptive_contact_substeps: bool,
     /// Contact law; default Rapier's.
     pub contact: ContactMode,
-    /// How the coupling reads Rapier's velocities; default [`Coupling::Leapfrog`].
+    /// How the coupling reads Rapier's velocities; default [`Coupling::Classic`].
     pub coupling: Coupling,
     /// Restitution of the sphere and the plate in Rapier's contact [-], in [0, 1]; default 0
     /// (inelastic, eq 14).
@@ -91,7 +94,7 @@ impl Default for RapierSettings {
             contact_substeps: 20,
             adaptive_contact_substeps: true,
             contact: ContactMode::Rapier,
-            coupling: Coupling::Leapfrog,
+            coupling: Coupling::Classic,
             restitution: 0.0,
             max_record_samples: DEFAULT_MAX_RECORD_SAMPLES,
         }
