@@ -190,18 +190,12 @@ fn torque_loop_scheme_converges_against_four_times_finer_steps() {
 /// 0.082 (second order would give 0.25; the RK4 part of the error still shows).
 #[test]
 fn multirate_scheme_converges_at_second_order_at_least_in_free_flight() {
-    let sc = assets::embedded_scenario("panda_type01").unwrap();
-    let env = far_plate();
+    let mut sc = assets::embedded_scenario("panda_type01").unwrap();
+    sc.environment = far_plate();
     let q_after = |settings: SimSettings| {
-        let mut sim = Simulator::new(
-            sc.robot.clone(),
-            env.clone(),
-            sc.build_controller().unwrap(),
-            sc.q0.clone(),
-            sc.qdot0.clone(),
-            settings,
-        )
-        .unwrap();
+        let mut run = sc.clone();
+        run.settings = settings;
+        let mut sim = run.simulator().unwrap();
         sim.run(0.28).unwrap();
         sim.q()
     };

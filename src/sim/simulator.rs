@@ -72,6 +72,20 @@ struct FrozenContact {
     lever: Vector3<f64>,
 }
 
+/// The contact force on the sphere at penetration `pen` \[m\] with unit normal `normal` and contact-point
+/// velocity `v` [m/s], world frame \[N\]: the normal force of eq (6) plus the regularised Coulomb
+/// friction against the tangential velocity.
+fn contact_force(
+    env: &super::Environment,
+    pen: f64,
+    normal: &Vector3<f64>,
+    v: &Vector3<f64>,
+) -> Vector3<f64> {
+    let vn = normal.dot(v);
+    let f_n = env.contact_law.normal_force(pen, -vn);
+    normal * f_n + env.friction.force(f_n, &(v - normal * vn))
+}
+
 /// The sphere–plate contact of the multirate scheme at link state `(q, q̇)`: the sphere centre moved
 /// from the frozen midpoint by `J_m,lin (q − q_m)`, the contact point's velocity `v_c + ω × (p − c)`.
 fn frozen_contact(
@@ -720,9 +734,7 @@ impl Simulator {
                 }) = frozen_contact(fz, &self.env.plate, r, &ws.q, &ws.qd, 0.0)
                 && pen > 0.0
             {
-                let vn = normal.dot(&v);
-                let f_n = self.env.contact_law.normal_force(pen, -vn);
-                let f = normal * f_n + self.env.friction.force(f_n, &(v - normal * vn));
+                let f = contact_force(&self.env, pen, &normal, &v);
                 let m = lever.cross(&f);
                 let jac = &fz.jac;
                 for j in 0..n {
@@ -751,10 +763,7 @@ impl Simulator {
                 )
                 && c.penetration > 0.0
             {
-                let vn = c.normal_velocity();
-                let f_n = self.env.contact_law.normal_force(c.penetration, -vn);
-                let f =
-                    c.normal * f_n + self.env.friction.force(f_n, &(c.velocity - c.normal * vn));
+                let f = contact_force(&self.env, c.penetration, &c.normal, &c.velocity);
                 for j in 0..n {
                     ws.tau[j] += ws.jac[(0, j)] * f.x + ws.jac[(1, j)] * f.y + ws.jac[(2, j)] * f.z;
                 }
