@@ -281,10 +281,10 @@ fn monitor_reports_once_per_impact() {
     let q = DVector::from_vec(vec![0.0, 0.2, 0.0, -2.0, 0.0, 2.2, 0.785]);
     let qd = DVector::from_vec(vec![0.0, 0.5, 0.0, 0.3, 0.0, -0.3, 0.0]);
     let (p, n) = (Vector3::new(0.5, 0.0, 0.2), Vector3::z());
-    assert!(m.contact_started(&robot, 0.100, &q, &qd, p, n, 0.3));
+    assert!(m.contact_started(&robot, 0.100, &q, &qd, p, n, 0.3, 0.0));
     m.contact_ended(0.101);
     assert!(
-        !m.contact_started(&robot, 0.102, &q, &qd, p, n, 0.3),
+        !m.contact_started(&robot, 0.102, &q, &qd, p, n, 0.3, 0.0),
         "while sampling"
     );
     let mut reports = 0;
@@ -296,12 +296,12 @@ fn monitor_reports_once_per_impact() {
     assert_eq!(reports, 1);
     m.contact_ended(0.2010);
     assert!(
-        !m.contact_started(&robot, 0.2050, &q, &qd, p, n, 0.3),
+        !m.contact_started(&robot, 0.2050, &q, &qd, p, n, 0.3, 0.0),
         "4 ms after the end: chatter"
     );
     m.contact_ended(0.2060);
     assert!(
-        m.contact_started(&robot, 0.2500, &q, &qd, p, n, 0.3),
+        m.contact_started(&robot, 0.2500, &q, &qd, p, n, 0.3, 0.0),
         "44 ms after: a new impact"
     );
 }

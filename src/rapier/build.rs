@@ -20,6 +20,7 @@ use rapier3d_f64::prelude::{
 };
 
 /// Drops Rapier's solver contact between the sphere and the plate (Hunt–Crossley mode).
+#[derive(Clone, Copy)]
 pub(super) struct DropPlateContact {
     pub(super) sphere: ColliderHandle,
     pub(super) plate: ColliderHandle,

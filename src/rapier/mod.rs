@@ -34,6 +34,7 @@
 mod build;
 mod contact;
 mod coupling;
+mod edit;
 mod monitor;
 mod world;
 

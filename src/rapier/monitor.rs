@@ -130,7 +130,8 @@ impl ImpactMonitor {
     }
 
     /// A contact started at time `t` \[s\] with the ante-impact state `(q, q̇⁻)`, the contact point and the
-    /// plate normal (world). Returns whether it is a new impact.
+    /// plate normal (world), the pair's Coulomb μ and restitution `e` for the prediction. Returns whether
+    /// it is a new impact.
     #[allow(clippy::too_many_arguments)]
     pub fn contact_started(
         &mut self,
@@ -141,6 +142,7 @@ impl ImpactMonitor {
         point: Vector3<f64>,
         normal: Vector3<f64>,
         mu: f64,
+        restitution: f64,
     ) -> bool {
         let chatter = self.last_contact_end.is_some_and(|te| t - te < DEBOUNCE_S);
         self.in_contact = true;
@@ -150,6 +152,7 @@ impl ImpactMonitor {
         let contact = Contact::end_effector(robot, Unit::new_normalize(normal));
         let settings = PredictorSettings {
             mu,
+            restitution,
             ..Default::default()
         };
         let p = match predict_variants(

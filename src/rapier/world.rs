@@ -166,6 +166,9 @@ pub enum RapierError {
     /// A joint Rapier's multibody does not accept.
     #[error("rapier world: joint '{0}' cannot be added to the multibody")]
     Joint(String),
+    /// A contact-law parameter out of range (`RapierWorld::set_contact_law`).
+    #[error("rapier world: contact law: {0}")]
+    ContactLaw(#[from] crate::contact::ContactLawError),
 }
 
 /// Buffers of our kinematics inside the world.
@@ -508,6 +511,7 @@ impl RapierWorld {
                     p,
                     n,
                     self.env.friction.mu,
+                    self.settings.restitution,
                 );
                 Some(Stop::ContactStarted(t_after))
             }
