@@ -11,7 +11,6 @@ use bevy::prelude::*;
 pub struct ImpactMapClock {
     speed: f64,
     max_steps_per_run: u32,
-    carry: f64,
     elapsed: f64,
 }
 
@@ -20,7 +19,6 @@ impl Default for ImpactMapClock {
         Self {
             speed: 1.0,
             max_steps_per_run: 400,
-            carry: 0.0,
             elapsed: 0.0,
         }
     }
@@ -66,25 +64,31 @@ impl ImpactMapClock {
     pub fn elapsed(&self) -> f64 {
         self.elapsed
     }
-    /// Physics periods of `period` \[s\] due for `delta` \[s\] of schedule time; the remainder carries.
-    pub(crate) fn take_steps(&mut self, delta: f64, period: f64) -> u32 {
-        if !(period.is_finite() && period > 0.0) {
-            return 0;
-        }
+    /// Feed `delta` \[s\] of schedule time: returns the physics time due, `speed × delta` \[s\].
+    pub(crate) fn tick(&mut self, delta: f64) -> f64 {
         let dt = self.speed * delta.max(0.0);
         self.elapsed += dt;
-        self.carry += dt;
-        let due = (self.carry / period + 1e-9).floor();
-        let n = due.min(f64::from(self.max_steps_per_run));
-        // the remainder (under one period) carries; a capped run drops its backlog (slow motion)
-        // instead of accumulating it
-        self.carry = if due > n {
-            0.0
-        } else {
-            (self.carry - n * period).max(0.0)
-        };
-        n as u32
+        dt
     }
+}
+
+/// Physics periods of `period` \[s\] due for `dt` \[s\] of physics time owed to one world, given its
+/// remainder `carry` (under one period), at most `max`; the new remainder is left in `carry`.
+pub(crate) fn periods_due(carry: &mut f64, dt: f64, period: f64, max: u32) -> u32 {
+    if !(period.is_finite() && period > 0.0) {
+        return 0;
+    }
+    *carry += dt;
+    let due = (*carry / period + 1e-9).floor();
+    let n = due.min(f64::from(max));
+    // the remainder (under one period) carries; a capped run drops its backlog (slow motion)
+    // instead of accumulating it
+    *carry = if due > n {
+        0.0
+    } else {
+        (*carry - n * period).max(0.0)
+    };
+    n as u32
 }
 
 #[cfg(test)]
@@ -97,16 +101,23 @@ mod tests {
     fn steps_carry_the_remainder_and_the_cap_drops_the_backlog() {
         let period = 2.5e-4;
         let mut c = ImpactMapClock::default();
+        let mut carry = 0.0;
+        let mut take = |c: &mut ImpactMapClock, delta: f64, period: f64| {
+            let dt = c.tick(delta);
+            periods_due(&mut carry, dt, period, c.max_steps_per_run())
+        };
         // 1/64 s = 62.5 periods: 62, then 63 with the carried half period
-        assert_eq!(c.take_steps(1.0 / 64.0, period), 62);
-        assert_eq!(c.take_steps(1.0 / 64.0, period), 63);
+        assert_eq!(take(&mut c, 1.0 / 64.0, period), 62);
+        assert_eq!(take(&mut c, 1.0 / 64.0, period), 63);
         // a 1 s frame is capped at 400 periods, and the backlog is not kept
-        assert_eq!(c.take_steps(1.0, period), 400);
-        assert_eq!(c.take_steps(0.0, period), 0);
+        assert_eq!(take(&mut c, 1.0, period), 400);
+        assert_eq!(take(&mut c, 0.0, period), 0);
         let mut half = ImpactMapClock::new(0.5, 400).unwrap();
-        assert_eq!(half.take_steps(0.01, period), 20);
+        let mut carry_half = 0.0;
+        let dt = half.tick(0.01);
+        assert_eq!(periods_due(&mut carry_half, dt, period, 400), 20);
         assert!((half.elapsed() - 0.005).abs() < 1e-15);
-        assert_eq!(c.take_steps(0.01, f64::NAN), 0);
-        assert_eq!(c.take_steps(0.01, 0.0), 0);
+        assert_eq!(take(&mut c, 0.01, f64::NAN), 0);
+        assert_eq!(take(&mut c, 0.01, 0.0), 0);
     }
 }

@@ -1,31 +1,48 @@
 //! # bevy_impact_map
 //!
-//! A thin Bevy adapter over [`impact_map::rapier::RapierWorld`]: the f64 Rapier world of a scenario
-//! (a torque-controlled flexible-joint robot hitting a plate) held as a resource and stepped in Bevy's
-//! fixed schedule, one entity per robot link whose `Transform` follows the simulation, the plate as an
-//! entity, and every [`ImpactReport`] delivered as a Bevy message and kept in [`ImpactHistory`].
+//! A thin Bevy adapter over [`impact_map::rapier::RapierWorld`]: torque-controlled flexible-joint robots
+//! hitting plates, each robot an entity with its own f64 Rapier world, stepped in a schedule of your
+//! choice on the plugin's own physics clock; every [`ImpactReport`] is delivered as a Bevy message that
+//! names its robot, and kept on the robot in [`ImpactHistory`].
+//!
+//! * **Assets.** Robot files (robot TOML + its URDF) and scenario files load through Bevy's
+//!   `AssetServer` as [`RobotAsset`] and [`ScenarioAsset`] ([`RobotLoader`], [`ScenarioLoader`]; both
+//!   read `.toml`, the handle's type picks the loader). With the cargo feature `file_watcher`, editing a
+//!   loaded file on disk rebuilds the robots that use it. A file that does not load is a Bevy load
+//!   failure with our message, set on the robot's [`ImpactMapStatus::error`]; never a panic.
+//! * **Entities.** Spawn [`ImpactRobot`] (`commands.spawn(ImpactRobot { robot:
+//!   asset_server.load("panda.toml"), ..default() })`): once its assets are loaded the plugin builds its
+//!   world ([`ImpactWorld`]) and spawns one [`RobotLink`] child per link frame and, unless
+//!   [`ImpactRobot::plate`] names one, an [`ImpactPlate`] child from the scenario. The plate's
+//!   `Transform` (its pose in the robot's frame) and its [`ImpactPlate`] fields (size, μ, contact law,
+//!   restitution) can be changed at run time: the next contact, and its prediction, use the new values
+//!   ([`ImpactMapStatus::notice`] says so). The robot entity's `Transform` places the whole experiment
+//!   in the scene (links and plate are its children); the physics happens in the robot's frame.
+//! * **One line.** [`ImpactMapPlugin::embedded`]`("panda_type01")` spawns that scenario's robot at
+//!   startup; [`ImpactMapPlugin::headless`] spawns none (spawn [`ImpactRobot`]s yourself).
 //!
 //! Systems run in a schedule of your choice (default `FixedUpdate`, [`ImpactMapPlugin::in_schedule`])
-//! in the public, chained sets [`ImpactMapSystems`]: `Prepare` (read [`ImpactMapControl`]: pause,
-//! single step; and [`RestartWorld`] messages), `Step` (advance the world on the plugin's own physics
-//! clock, [`ImpactMapClock`]; a world that diverges pauses and sets [`ImpactMapStatus::error`]) and
+//! in the public, chained sets [`ImpactMapSystems`]: `Prepare` (build worlds whose assets arrived or
+//! changed; [`ImpactMapControl`]: pause, single step; [`RestartWorld`] messages and the
+//! [`ImpactMapLoop`]; plate edits), `Step` (advance every world on the plugin's physics clock,
+//! [`ImpactMapClock`]; a world that diverges stops and sets its [`ImpactMapStatus::error`]) and
 //! `Writeback` (link transforms, messages, history, trace). The plugin leaves the app's `Time<Fixed>`
-//! alone: each run of its schedule advances the clock by `speed ×` that schedule's delta time and runs
-//! the physics periods (1/physics_hz) that fit, with the remainder carried to the next run.
+//! alone: each run of its schedule advances the clock by `speed ×` that schedule's delta time, and each
+//! world runs the physics periods (1/physics_hz) that fit, carrying the remainder to the next run.
 //!
-//! Without features the crate is headless (Bevy's `std` + `multi_threaded` only: no window, no GPU).
-//! The cargo feature `render` adds [`render`]: URDF-primitive meshes for the links and the plate,
-//! contact gizmos, the HUD comparing each velocity jump with the refined predictor, an orbit camera,
-//! the teaching-scene keys and a screenshot helper (examples `panda_plate` and `planar_rrr`).
-//! [`RestartWorld`] rebuilds the world with another scenario or settings at run time.
+//! Without features the crate is headless (Bevy's `std`, `multi_threaded` and `bevy_asset` only: no
+//! window, no GPU). The cargo feature `render` adds [`render`]: URDF-primitive meshes for the links and
+//! the plate, contact gizmos, the HUD comparing each velocity jump with the refined predictor, an orbit
+//! camera, the teaching-scene keys and a screenshot helper (examples `panda_plate` and `planar_rrr`).
 //!
 //! ```no_run
 //! use bevy::prelude::*;
 //! use bevy_impact_map::{ImpactMapPlugin, ImpactReportMessage};
 //!
 //! fn print_reports(mut reports: MessageReader<ImpactReportMessage>) {
-//!     for r in reports.read() {
-//!         println!("impact at {:.4} s: M + B_theta error {:?} deg/s", r.0.time, r.0.abs_error_deg_s.theta);
+//!     for m in reports.read() {
+//!         let r = &m.report;
+//!         println!("{:?} hit at {:.4} s: M + B_theta error {:?} deg/s", m.robot, r.time, r.abs_error_deg_s.theta);
 //!     }
 //! }
 //!
@@ -38,13 +55,18 @@
 //! ```
 #![warn(missing_docs)]
 
+mod assets;
 mod clock;
+mod plate;
 #[cfg(feature = "render")]
 pub mod render;
 mod systems;
 
+pub use assets::{AssetLoadError, RobotAsset, RobotLoader, ScenarioAsset, ScenarioLoader};
 pub use clock::ImpactMapClock;
+pub use plate::{ImpactPlate, PlateContact};
 
+use bevy::asset::uuid_handle;
 use bevy::ecs::schedule::{InternedScheduleLabel, ScheduleLabel};
 use bevy::prelude::*;
 use impact_map::dynamics::Data;
@@ -53,11 +75,13 @@ use impact_map::sim::{Scenario, ScenarioError};
 
 pub use impact_map::rapier::ImpactReport;
 
-/// The plugin: holds the Rapier world of a scenario (built, and checked, when the plugin is made) and
-/// steps it in its schedule (default `FixedUpdate`) on its own physics clock.
+/// The plugin: registers the assets and loaders, and steps every [`ImpactRobot`]'s world in its
+/// schedule (default `FixedUpdate`) on its own physics clock. Made by [`ImpactMapPlugin::new`],
+/// [`embedded`](ImpactMapPlugin::embedded) or [`from_file`](ImpactMapPlugin::from_file) it also spawns
+/// that scenario's robot at startup; [`headless`](ImpactMapPlugin::headless) spawns none. Adds Bevy's
+/// `AssetPlugin` if the app has none yet (add `DefaultPlugins` or `MinimalPlugins` first).
 pub struct ImpactMapPlugin {
-    scenario: Scenario,
-    world: std::sync::Mutex<Option<RapierWorld>>,
+    startup: Option<(Scenario, RapierSettings)>,
     clock: ImpactMapClock,
     schedule: InternedScheduleLabel,
     looping: ImpactMapLoop,
@@ -66,7 +90,7 @@ pub struct ImpactMapPlugin {
 impl std::fmt::Debug for ImpactMapPlugin {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("ImpactMapPlugin")
-            .field("scenario", &self.scenario.name)
+            .field("scenario", &self.startup.as_ref().map(|(s, _)| &s.name))
             .field("clock", &self.clock)
             .field("schedule", &self.schedule)
             .field("looping", &self.looping)
@@ -102,24 +126,28 @@ pub enum PluginError {
 }
 
 impl ImpactMapPlugin {
-    /// The plugin for `scenario` with the given Rapier settings; errors (bad settings) are returned here,
-    /// so adding the plugin cannot fail.
+    /// The plugin spawning `scenario`'s robot with the given Rapier settings at startup. The world is
+    /// built once here to check it: errors (bad settings) are returned here, so adding the plugin
+    /// cannot fail.
     pub fn new(scenario: Scenario, settings: RapierSettings) -> Result<Self, PluginError> {
-        let mut world = RapierWorld::from_scenario(&scenario, settings).map_err(|source| {
-            PluginError::World {
-                scenario: scenario.name.clone(),
-                source,
-            }
+        RapierWorld::from_scenario(&scenario, settings).map_err(|source| PluginError::World {
+            scenario: scenario.name.clone(),
+            source,
         })?;
-        // an interactive world runs for hours: keep no recording (the trace keeps a window)
-        world.set_recording(false);
         Ok(Self {
-            scenario,
-            world: std::sync::Mutex::new(Some(world)),
+            startup: Some((scenario, settings)),
+            ..Self::headless()
+        })
+    }
+
+    /// The plugin with no robot of its own: spawn [`ImpactRobot`] entities.
+    pub fn headless() -> Self {
+        Self {
+            startup: None,
             clock: ImpactMapClock::default(),
             schedule: FixedUpdate.intern(),
             looping: ImpactMapLoop::default(),
-        })
+        }
     }
 
     /// The plugin for an embedded scenario (e.g. `panda_type01`) with default settings.
@@ -166,88 +194,169 @@ impl ImpactMapPlugin {
     }
 }
 
+/// The handle [`ImpactRobot::robot`] defaults to: "the scenario's own robot" (the robot file its
+/// `robot` entry names).
+pub const SCENARIO_ROBOT: Handle<RobotAsset> = uuid_handle!("6f1e0a64-3c55-4d0b-9a43-1d7c2f0b6a11");
+
+/// The handle [`ImpactRobot::scenario`] defaults to: the embedded `panda_type01` experiment (Table II
+/// type 1), inserted by the plugin.
+pub const DEFAULT_SCENARIO: Handle<ScenarioAsset> =
+    uuid_handle!("0c9d8b7e-52a1-4f3e-8d6c-7b2e9f4a3c21");
+
+/// A robot in the scene: the robot file to use and the experiment it runs. The plugin builds its world
+/// once both assets are loaded (and rebuilds it when either changes on disk, feature `file_watcher`),
+/// then inserts [`ImpactWorld`] and spawns the link (and plate) children.
+///
+/// `Default`: [`SCENARIO_ROBOT`] on the [`DEFAULT_SCENARIO`] with default [`RapierSettings`] and a plate
+/// from the scenario.
+#[derive(Component, Clone, Debug)]
+#[require(Transform, ImpactMapStatus, ImpactHistory, ImpactMapTrace)]
+pub struct ImpactRobot {
+    /// The robot file (robot TOML + URDF); [`SCENARIO_ROBOT`]: the scenario's own.
+    pub robot: Handle<RobotAsset>,
+    /// The experiment: initial state, controller, plate, contact law, friction, rates (a scenario
+    /// file); its robot is replaced by [`robot`](Self::robot) unless that is [`SCENARIO_ROBOT`].
+    pub scenario: Handle<ScenarioAsset>,
+    /// Settings of the robot's Rapier world.
+    pub settings: RapierSettings,
+    /// An [`ImpactPlate`] entity to hit (its `Transform` is read as the plate's pose in this robot's
+    /// frame; several robots may share one). `None`: a plate child is spawned from the scenario.
+    pub plate: Option<Entity>,
+}
+
+impl Default for ImpactRobot {
+    fn default() -> Self {
+        Self {
+            robot: SCENARIO_ROBOT,
+            scenario: DEFAULT_SCENARIO,
+            settings: RapierSettings::default(),
+            plate: None,
+        }
+    }
+}
+
+impl ImpactRobot {
+    /// The scenario's own robot running the scenario, with default settings.
+    pub fn from_scenario(scenario: Handle<ScenarioAsset>) -> Self {
+        Self {
+            scenario,
+            ..Default::default()
+        }
+    }
+}
+
 /// The experiment loop, read in `Prepare`: `restart_after` seconds of simulated time after the first
-/// impact of a run, the world is rebuilt as by a [`RestartWorld`] with the current scenario and
-/// settings (history and trace cleared, [`ImpactMapStatus::restarts`] counts it). Default: `None`,
-/// never; [`ImpactMapPlugin::looping_after`] sets it, and it can be changed at run time.
+/// impact of a run, each world is rebuilt as by a [`RestartWorld`] with its current scenario and
+/// settings (history and trace cleared, [`ImpactMapStatus::restarts`] counts it; the plate keeps its
+/// edits). Default: `None`, never; [`ImpactMapPlugin::looping_after`] sets it, and it can be changed at
+/// run time.
 #[derive(Resource, Clone, Copy, Debug, Default, PartialEq)]
 pub struct ImpactMapLoop {
     /// Simulated seconds after the first impact of a run before the restart \[s\]; `None`: never.
     pub restart_after: Option<f64>,
 }
 
-/// Run control read in `Prepare`.
+/// Run control of every world, read in `Prepare`.
 #[derive(Resource, Clone, Copy, Debug, Default, PartialEq)]
 pub struct ImpactMapControl {
-    /// Do not advance the world.
+    /// Do not advance the worlds.
     pub paused: bool,
-    /// Advance one fixed step while paused, then clear.
+    /// Advance one run of the schedule while paused, then clear.
     pub single_step: bool,
 }
 
-/// The Rapier world and its scenario (read-only outside the plugin: change them with [`RestartWorld`]).
-#[derive(Resource)]
-pub struct ImpactMapWorld {
+/// A robot's Rapier world and its scenario (on the [`ImpactRobot`] entity, inserted once built;
+/// read-only outside the plugin: change it with [`RestartWorld`] and the plate's components).
+#[derive(Component)]
+pub struct ImpactWorld {
     world: RapierWorld,
     scenario: Scenario,
     /// Reports of the last `Step`, delivered in `Writeback`.
     pending: Vec<ImpactReport>,
-    /// Whether `Step` may advance in this fixed step.
-    run_this_step: bool,
-    /// `Step` paused the app because the world diverged; a successful restart resumes it.
-    paused_by_divergence: bool,
+    /// The world diverged: it stays still until a restart.
+    diverged: bool,
+    /// Physics time owed to this world (under one period) \[s\].
+    carry: f64,
+    /// Link entities, model frame order.
+    links: Vec<Entity>,
+    /// The plate entity this world hits.
+    plate: Entity,
+    /// The plate values last applied to the world (f32, as the components hold them).
+    applied: Option<plate::PlateSnapshot>,
+    /// The assets it was built from.
+    built_from: (AssetId<RobotAsset>, AssetId<ScenarioAsset>),
     data: Data,
 }
 
-impl ImpactMapWorld {
+impl ImpactWorld {
     /// The world.
     pub fn world(&self) -> &RapierWorld {
         &self.world
     }
-    /// The scenario it was built from.
+    /// The scenario it was built from (with the robot it runs, and the plate as last edited).
     pub fn scenario(&self) -> &Scenario {
         &self.scenario
     }
-    /// The settings it was built with.
+    /// The settings it runs with.
     pub fn settings(&self) -> &RapierSettings {
         self.world.settings()
     }
+    /// The plate entity it hits.
+    pub fn plate(&self) -> Entity {
+        self.plate
+    }
+    /// Its link entities, in the model's frame order.
+    pub fn links(&self) -> &[Entity] {
+        &self.links
+    }
 }
 
-/// An impact report, as a Bevy message.
+/// An impact report of one robot, as a Bevy message.
 #[derive(Message, Clone, Debug)]
-pub struct ImpactReportMessage(pub ImpactReport);
+pub struct ImpactReportMessage {
+    /// The [`ImpactRobot`] entity.
+    pub robot: Entity,
+    /// The report.
+    pub report: ImpactReport,
+}
 
-/// Every report since the world was (re)built.
-#[derive(Resource, Clone, Debug, Default)]
+/// Every report of a robot since its world was (re)built (on the [`ImpactRobot`] entity).
+#[derive(Component, Clone, Debug, Default)]
 pub struct ImpactHistory(pub Vec<ImpactReport>);
 
-/// Rebuild the world (read in `Prepare`): another scenario and/or other settings, or the same again
-/// (`None` keeps the current one). The link and plate entities are respawned and the history and the
-/// trace cleared; if the old world had diverged (and paused the app), the new one runs. A scenario or
+/// Rebuild worlds (read in `Prepare`): another scenario and/or other settings, or the same again
+/// (`None` keeps the current one). The link entities are respawned and the history and the trace
+/// cleared; the plate keeps its entity and its edits; a world that had diverged runs again. A scenario or
 /// settings that do not build leave the running world as it is and set [`ImpactMapStatus::error`].
 #[derive(Message, Clone, Debug, Default)]
 pub struct RestartWorld {
+    /// The robot to restart; `None`: every robot.
+    pub robot: Option<Entity>,
     /// The new scenario, or `None` for the current one.
     pub scenario: Option<Scenario>,
     /// The new settings, or `None` for the current ones.
     pub settings: Option<RapierSettings>,
 }
 
-/// What the plugin has done: physics steps run, restarts (by [`RestartWorld`] or the
-/// [`ImpactMapLoop`]), the last error.
-#[derive(Resource, Clone, Debug, Default, PartialEq)]
+/// What the plugin has done with a robot (on the [`ImpactRobot`] entity): physics steps run,
+/// restarts, the last error and the last notice.
+#[derive(Component, Clone, Debug, Default, PartialEq)]
 pub struct ImpactMapStatus {
-    /// Physics periods advanced since the app started (over all restarts).
+    /// Physics periods advanced (over all restarts).
     pub physics_steps: u64,
-    /// Worlds rebuilt, by [`RestartWorld`] or by the [`ImpactMapLoop`].
+    /// Worlds rebuilt, by [`RestartWorld`], the [`ImpactMapLoop`] or a changed asset.
     pub restarts: u32,
-    /// The last error (a world that diverged, a restart that failed), or `None`.
+    /// The last error (an asset that failed to load, a world that does not build or diverged, a restart
+    /// or plate edit refused), or `None`.
     pub error: Option<String>,
+    /// The last change applied to the running world (a plate edit), e.g. `"t = 0.120 s: mu 0.30 -> 0.00;
+    /// used from the next contact"`.
+    pub notice: Option<String>,
 }
 
-/// Joint velocities sampled at every fixed step, for plots: a window of the last `capacity` samples.
-#[derive(Resource, Clone, Debug, PartialEq)]
+/// Joint velocities sampled at every run of the schedule, for plots: a window of the last `capacity`
+/// samples (on the [`ImpactRobot`] entity).
+#[derive(Component, Clone, Debug, PartialEq)]
 pub struct ImpactMapTrace {
     /// Sample times \[s\].
     pub t: std::collections::VecDeque<f64>,
@@ -293,28 +402,24 @@ impl ImpactMapTrace {
     }
 }
 
-/// A robot link (one per URDF link frame); its `Transform` follows the simulation.
+/// A robot link (one per URDF link frame, a child of its [`ImpactRobot`]); its `Transform` (in the
+/// robot's frame) follows the simulation.
 #[derive(Component, Clone, Debug)]
 pub struct RobotLink {
+    /// The [`ImpactRobot`] entity.
+    pub robot: Entity,
     /// Frame index in the model.
     pub frame: usize,
     /// Frame (link) name.
     pub name: String,
 }
 
-/// The plate; its `Transform` is the plate's pose, `half_extents` its half side lengths \[m\].
-#[derive(Component, Clone, Copy, Debug)]
-pub struct PlateEntity {
-    /// Half side lengths \[m\].
-    pub half_extents: Vec3,
-}
-
 /// The plugin's system sets, chained in the plugin's schedule (default `FixedUpdate`).
 #[derive(SystemSet, Debug, Clone, PartialEq, Eq, Hash)]
 pub enum ImpactMapSystems {
-    /// Read inputs and settings.
+    /// Build worlds, read inputs, restarts and plate edits.
     Prepare,
-    /// Advance the Rapier world.
+    /// Advance the Rapier worlds.
     Step,
     /// Link transforms, report messages and history.
     Writeback,
@@ -322,48 +427,62 @@ pub enum ImpactMapSystems {
 
 impl Plugin for ImpactMapPlugin {
     fn build(&self, app: &mut App) {
-        // the plugin is unique, so build runs once and the world is there
-        let world = self
-            .world
-            .lock()
-            .ok()
-            .and_then(|mut w| w.take())
-            .expect("ImpactMapPlugin is built once");
-        let scenario = self.scenario.clone();
-        let data = Data::new(&scenario.robot.model);
+        if !app.is_plugin_added::<AssetPlugin>() {
+            app.add_plugins(AssetPlugin::default());
+        }
         let schedule = self.schedule;
-        app.insert_resource(ImpactMapWorld {
-            world,
-            scenario,
-            pending: Vec::new(),
-            run_this_step: true,
-            paused_by_divergence: false,
-            data,
-        })
-        .insert_resource(self.clock)
-        .insert_resource(self.looping)
-        .init_resource::<ImpactMapControl>()
-        .init_resource::<ImpactHistory>()
-        .init_resource::<ImpactMapStatus>()
-        .init_resource::<ImpactMapTrace>()
-        .add_message::<ImpactReportMessage>()
-        .add_message::<RestartWorld>()
-        .configure_sets(
-            schedule,
-            (
-                ImpactMapSystems::Prepare,
-                ImpactMapSystems::Step,
-                ImpactMapSystems::Writeback,
+        app.init_asset::<RobotAsset>()
+            .init_asset::<ScenarioAsset>()
+            .register_asset_loader(RobotLoader)
+            .register_asset_loader(ScenarioLoader)
+            .insert_resource(self.clock)
+            .insert_resource(self.looping)
+            .init_resource::<ImpactMapControl>()
+            .init_resource::<systems::StepGate>()
+            .add_message::<ImpactReportMessage>()
+            .add_message::<RestartWorld>()
+            .configure_sets(
+                schedule,
+                (
+                    ImpactMapSystems::Prepare,
+                    ImpactMapSystems::Step,
+                    ImpactMapSystems::Writeback,
+                )
+                    .chain(),
             )
-                .chain(),
-        )
-        .add_systems(Startup, systems::spawn_entities)
-        .add_systems(schedule, systems::prepare.in_set(ImpactMapSystems::Prepare))
-        .add_systems(schedule, systems::step.in_set(ImpactMapSystems::Step))
-        .add_systems(
-            schedule,
-            systems::writeback.in_set(ImpactMapSystems::Writeback),
-        );
+            .add_systems(Startup, systems::insert_default_assets)
+            // worlds are built as soon as their assets are there, before the first run of the schedule
+            // (and again in `Prepare`, for a schedule that runs before `PreUpdate`)
+            .add_systems(PreUpdate, systems::build_worlds)
+            .add_systems(
+                schedule,
+                (
+                    systems::build_worlds,
+                    systems::prepare,
+                    plate::sync_plates,
+                )
+                    .chain()
+                    .in_set(ImpactMapSystems::Prepare),
+            )
+            .add_systems(schedule, systems::step.in_set(ImpactMapSystems::Step))
+            .add_systems(
+                schedule,
+                systems::writeback.in_set(ImpactMapSystems::Writeback),
+            );
+        if let Some((scenario, settings)) = &self.startup {
+            let (scenario, settings) = (scenario.clone(), *settings);
+            app.add_systems(
+                Startup,
+                move |mut commands: Commands,
+                      mut scenarios: ResMut<Assets<ScenarioAsset>>| {
+                    commands.spawn(ImpactRobot {
+                        scenario: scenarios.add(ScenarioAsset(scenario.clone())),
+                        settings,
+                        ..Default::default()
+                    });
+                },
+            );
+        }
     }
 }
 

@@ -1,144 +1,340 @@
-//! The plugin's systems: spawning the link and plate entities, `Prepare` (control, restarts), `Step`
-//! (the world on the plugin's clock) and `Writeback` (transforms, messages, history, trace).
+//! The plugin's systems: building each robot's world once its assets are there (and again when they
+//! change), `Prepare` (control, restarts, the loop), `Step` (every world on the plugin's clock) and
+//! `Writeback` (link transforms, messages, history, trace).
 
+use crate::plate::PlateSnapshot;
 use crate::{
-    ImpactHistory, ImpactMapClock, ImpactMapControl, ImpactMapLoop, ImpactMapStatus,
-    ImpactMapTrace, ImpactMapWorld, ImpactReportMessage, PlateEntity, RestartWorld, RobotLink,
-    to_transform,
+    DEFAULT_SCENARIO, ImpactHistory, ImpactMapClock, ImpactMapControl, ImpactMapLoop,
+    ImpactMapStatus, ImpactMapTrace, ImpactPlate, ImpactReportMessage, ImpactRobot, ImpactWorld,
+    RestartWorld, RobotAsset, RobotLink, SCENARIO_ROBOT, ScenarioAsset, clock, to_transform,
 };
+use bevy::asset::{LoadState, UntypedAssetId};
 use bevy::prelude::*;
 use impact_map::dynamics::{self, Data};
-use impact_map::rapier::RapierWorld;
+use impact_map::rapier::{RapierSettings, RapierWorld};
+use impact_map::sim::Scenario;
 
-pub(crate) fn spawn_entities(mut commands: Commands, mut w: ResMut<ImpactMapWorld>) {
-    spawn_world_entities(&mut commands, &mut w);
+/// Whether the worlds advance in this run of the schedule (pause and single step).
+#[derive(Resource, Default)]
+pub(crate) struct StepGate(pub(crate) bool);
+
+/// A robot whose world could not be built from these assets: not retried until they change.
+#[derive(Component)]
+pub(crate) struct BuildFailed((AssetId<RobotAsset>, AssetId<ScenarioAsset>));
+
+pub(crate) fn insert_default_assets(mut scenarios: ResMut<Assets<ScenarioAsset>>) {
+    // the embedded scenarios are parsed by the core's tests: this cannot fail
+    if let Ok(sc) = impact_map::assets::embedded_scenario("panda_type01") {
+        let _ = scenarios.insert(&DEFAULT_SCENARIO, ScenarioAsset(sc));
+    }
 }
 
-fn spawn_world_entities(commands: &mut Commands, w: &mut ImpactMapWorld) {
-    let model = &w.scenario.robot.model;
-    let q = w.world.q().clone();
-    if dynamics::forward_kinematics(model, &mut w.data, &q).is_err() {
-        return;
-    }
-    for (i, f) in model.frames().iter().enumerate() {
-        commands.spawn((
-            RobotLink {
-                frame: i,
-                name: f.name.clone(),
-            },
-            to_transform(&dynamics::frame_pose(model, &w.data, i)),
-        ));
-    }
-    let plate = &w.scenario.environment.plate;
-    let h = plate.half_extents;
-    commands.spawn((
-        PlateEntity {
-            half_extents: Vec3::new(h.x as f32, h.y as f32, h.z as f32),
-        },
-        to_transform(&plate.pose),
-    ));
+fn make_world(scenario: &Scenario, settings: RapierSettings) -> Result<RapierWorld, String> {
+    let mut world = RapierWorld::from_scenario(scenario, settings)
+        .map_err(|e| format!("{}: {e}", scenario.name))?;
+    // an interactive world runs for hours: keep no recording (the trace keeps a window)
+    world.set_recording(false);
+    Ok(world)
 }
 
-#[allow(clippy::too_many_arguments, clippy::type_complexity)]
+/// One link entity per model frame, children of `robot`, posed by the world's configuration.
+fn spawn_links(
+    commands: &mut Commands,
+    robot: Entity,
+    scenario: &Scenario,
+    world: &RapierWorld,
+    data: &mut Data,
+) -> Vec<Entity> {
+    let model = &scenario.robot.model;
+    let q = world.q().clone();
+    let posed = dynamics::forward_kinematics(model, data, &q).is_ok();
+    model
+        .frames()
+        .iter()
+        .enumerate()
+        .map(|(i, f)| {
+            let t = if posed {
+                to_transform(&dynamics::frame_pose(model, data, i))
+            } else {
+                Transform::IDENTITY
+            };
+            commands
+                .spawn((
+                    RobotLink {
+                        robot,
+                        frame: i,
+                        name: f.name.clone(),
+                    },
+                    t,
+                    ChildOf(robot),
+                ))
+                .id()
+        })
+        .collect()
+}
+
+/// Replace `w`'s world (a restart or a changed asset): new links, history and trace cleared, the plate
+/// kept (its edits are pushed again by `sync_plates`).
+fn install(
+    commands: &mut Commands,
+    robot: Entity,
+    w: &mut ImpactWorld,
+    world: RapierWorld,
+    scenario: Scenario,
+    history: &mut ImpactHistory,
+    trace: &mut ImpactMapTrace,
+    status: &mut ImpactMapStatus,
+) {
+    for &e in &w.links {
+        commands.entity(e).despawn();
+    }
+    w.data = Data::new(&scenario.robot.model);
+    w.links = spawn_links(commands, robot, &scenario, &world, &mut w.data);
+    w.applied = Some(PlateSnapshot::of_world(&world));
+    w.world = world;
+    w.scenario = scenario;
+    w.pending.clear();
+    w.diverged = false;
+    w.carry = 0.0;
+    history.0.clear();
+    trace.clear();
+    status.restarts += 1;
+    status.error = None;
+}
+
+fn load_failure(server: &AssetServer, id: impl Into<UntypedAssetId>) -> Option<String> {
+    match server.get_load_state(id) {
+        Some(LoadState::Failed(e)) => Some(e.to_string()),
+        _ => None,
+    }
+}
+
+/// Build the world of every [`ImpactRobot`] whose assets have arrived, or changed (hot reload, or the
+/// component's handles replaced).
+#[allow(clippy::type_complexity)]
+pub(crate) fn build_worlds(
+    mut commands: Commands,
+    mut robots: Query<(
+        Entity,
+        &ImpactRobot,
+        Option<&mut ImpactWorld>,
+        Option<&BuildFailed>,
+        &mut ImpactMapStatus,
+        &mut ImpactHistory,
+        &mut ImpactMapTrace,
+    )>,
+    robot_assets: Res<Assets<RobotAsset>>,
+    scenario_assets: Res<Assets<ScenarioAsset>>,
+    server: Res<AssetServer>,
+    mut robot_events: MessageReader<AssetEvent<RobotAsset>>,
+    mut scenario_events: MessageReader<AssetEvent<ScenarioAsset>>,
+) {
+    let mut modified_robots = Vec::new();
+    for e in robot_events.read() {
+        if let AssetEvent::Modified { id } = e {
+            modified_robots.push(*id);
+        }
+    }
+    let mut modified_scenarios = Vec::new();
+    for e in scenario_events.read() {
+        if let AssetEvent::Modified { id } = e {
+            modified_scenarios.push(*id);
+        }
+    }
+    for (entity, spec, world, failed, mut status, mut history, mut trace) in &mut robots {
+        let ids = (spec.robot.id(), spec.scenario.id());
+        let changed = modified_robots.contains(&ids.0) || modified_scenarios.contains(&ids.1);
+        let stale = world.as_ref().is_some_and(|w| w.built_from != ids);
+        if !(world.is_none() || changed || stale) || (failed.is_some_and(|f| f.0 == ids) && !changed)
+        {
+            continue;
+        }
+        let Some(sc) = scenario_assets.get(ids.1) else {
+            if let Some(e) = load_failure(&server, ids.1) {
+                status.error = Some(e);
+                commands.entity(entity).insert(BuildFailed(ids));
+            }
+            continue;
+        };
+        let mut scenario = sc.0.clone();
+        if spec.robot != SCENARIO_ROBOT {
+            match robot_assets.get(ids.0) {
+                Some(r) => scenario.robot = r.0.clone(),
+                None => {
+                    if let Some(e) = load_failure(&server, ids.0) {
+                        status.error = Some(e);
+                        commands.entity(entity).insert(BuildFailed(ids));
+                    }
+                    continue;
+                }
+            }
+        }
+        let built = match make_world(&scenario, spec.settings) {
+            Ok(w) => w,
+            Err(e) => {
+                status.error = Some(e);
+                commands.entity(entity).insert(BuildFailed(ids));
+                continue;
+            }
+        };
+        commands.entity(entity).remove::<BuildFailed>();
+        match world {
+            Some(mut w) => {
+                w.built_from = ids;
+                install(
+                    &mut commands,
+                    entity,
+                    &mut w,
+                    built,
+                    scenario,
+                    &mut history,
+                    &mut trace,
+                    &mut status,
+                );
+            }
+            None => {
+                let plate = spec.plate.unwrap_or_else(|| {
+                    let (p, t) = ImpactPlate::of_world(&built);
+                    commands.spawn((p, t, ChildOf(entity))).id()
+                });
+                let mut data = Data::new(&scenario.robot.model);
+                let links = spawn_links(&mut commands, entity, &scenario, &built, &mut data);
+                history.0.clear();
+                trace.clear();
+                status.error = None;
+                commands.entity(entity).insert(ImpactWorld {
+                    applied: Some(PlateSnapshot::of_world(&built)),
+                    world: built,
+                    scenario,
+                    pending: Vec::new(),
+                    diverged: false,
+                    carry: 0.0,
+                    links,
+                    plate,
+                    built_from: ids,
+                    data,
+                });
+            }
+        }
+    }
+}
+
+#[allow(clippy::type_complexity)]
 pub(crate) fn prepare(
     mut commands: Commands,
     mut control: ResMut<ImpactMapControl>,
-    mut w: ResMut<ImpactMapWorld>,
+    mut gate: ResMut<StepGate>,
     mut restarts: MessageReader<RestartWorld>,
-    mut status: ResMut<ImpactMapStatus>,
-    mut history: ResMut<ImpactHistory>,
-    mut trace: ResMut<ImpactMapTrace>,
     looping: Res<ImpactMapLoop>,
-    entities: Query<Entity, Or<(With<RobotLink>, With<PlateEntity>)>>,
+    mut robots: Query<(
+        Entity,
+        &mut ImpactWorld,
+        &mut ImpactMapStatus,
+        &mut ImpactHistory,
+        &mut ImpactMapTrace,
+    )>,
 ) {
-    // an explicit restart, or the loop's: a while after the first impact of this run
-    let looped = looping.restart_after.and_then(|after| {
-        history
-            .0
-            .first()
-            .filter(|first| w.world.time() >= first.time + after)
-            .map(|_| RestartWorld::default())
-    });
-    if let Some(r) = restarts.read().last().cloned().or(looped) {
-        let scenario = r.scenario.clone().unwrap_or_else(|| w.scenario.clone());
+    let requests: Vec<RestartWorld> = restarts.read().cloned().collect();
+    for (entity, mut w, mut status, mut history, mut trace) in &mut robots {
+        // an explicit restart (the last one for this robot), or the loop's: a while after the first
+        // impact of this run
+        let explicit = requests
+            .iter()
+            .rev()
+            .find(|r| r.robot.is_none_or(|e| e == entity))
+            .cloned();
+        let looped = looping.restart_after.and_then(|after| {
+            history
+                .0
+                .first()
+                .filter(|first| w.world.time() >= first.time + after)
+                .map(|_| RestartWorld::default())
+        });
+        let Some(r) = explicit.or(looped) else {
+            continue;
+        };
+        let scenario = r.scenario.unwrap_or_else(|| w.scenario.clone());
         let settings = r.settings.unwrap_or(*w.world.settings());
-        match RapierWorld::from_scenario(&scenario, settings) {
-            Ok(mut world) => {
-                world.set_recording(false);
-                for e in &entities {
-                    commands.entity(e).despawn();
-                }
-                let w = &mut *w;
-                w.data = Data::new(&scenario.robot.model);
-                w.world = world;
-                w.scenario = scenario;
-                w.pending.clear();
-                history.0.clear();
-                trace.clear();
-                status.restarts += 1;
-                status.error = None;
-                if w.paused_by_divergence {
-                    control.paused = false;
-                    w.paused_by_divergence = false;
-                }
-                spawn_world_entities(&mut commands, w);
-            }
-            Err(e) => status.error = Some(format!("restart with {}: {e}", scenario.name)),
+        match make_world(&scenario, settings) {
+            Ok(world) => install(
+                &mut commands,
+                entity,
+                &mut w,
+                world,
+                scenario,
+                &mut history,
+                &mut trace,
+                &mut status,
+            ),
+            Err(e) => status.error = Some(format!("restart with {e}")),
         }
     }
-    w.run_this_step = !control.paused || control.single_step;
+    gate.0 = !control.paused || control.single_step;
     control.single_step = false;
 }
 
 pub(crate) fn step(
-    mut w: ResMut<ImpactMapWorld>,
+    gate: Res<StepGate>,
     mut clock: ResMut<ImpactMapClock>,
     time: Res<Time>,
-    mut status: ResMut<ImpactMapStatus>,
-    mut control: ResMut<ImpactMapControl>,
+    mut robots: Query<(&mut ImpactWorld, &mut ImpactMapStatus)>,
 ) {
-    if !w.run_this_step {
+    if !gate.0 {
         return;
     }
-    let steps = clock.take_steps(time.delta_secs_f64(), 1.0 / w.world.settings().physics_hz);
-    for _ in 0..steps {
-        match w.world.step() {
-            Ok(_) => status.physics_steps += 1,
-            Err(e) => {
-                // a diverged world stops: the error is kept and the app is paused (a restart clears it)
-                status.error = Some(e.to_string());
-                control.paused = true;
-                w.paused_by_divergence = true;
-                w.run_this_step = false;
-                break;
+    let dt = clock.tick(time.delta_secs_f64());
+    let max = clock.max_steps_per_run();
+    // the worlds are independent: step them in parallel
+    robots.par_iter_mut().for_each(|(mut w, mut status)| {
+        if w.diverged {
+            return;
+        }
+        let w = &mut *w;
+        let steps = clock::periods_due(&mut w.carry, dt, 1.0 / w.world.settings().physics_hz, max);
+        for _ in 0..steps {
+            match w.world.step() {
+                Ok(_) => status.physics_steps += 1,
+                Err(e) => {
+                    // a diverged world stops, with its error kept (a restart clears it)
+                    status.error = Some(e.to_string());
+                    w.diverged = true;
+                    break;
+                }
             }
         }
-    }
-    let reports = w.world.take_reports();
-    w.pending.extend(reports);
+        let reports = w.world.take_reports();
+        w.pending.extend(reports);
+    });
 }
 
 pub(crate) fn writeback(
-    mut w: ResMut<ImpactMapWorld>,
-    mut links: Query<(&RobotLink, &mut Transform)>,
+    gate: Res<StepGate>,
+    mut robots: Query<(
+        Entity,
+        &mut ImpactWorld,
+        &mut ImpactHistory,
+        &mut ImpactMapTrace,
+    )>,
+    mut links: Query<&mut Transform, With<RobotLink>>,
     mut out: MessageWriter<ImpactReportMessage>,
-    mut history: ResMut<ImpactHistory>,
-    mut trace: ResMut<ImpactMapTrace>,
 ) {
-    let w = &mut *w;
-    for r in w.pending.drain(..) {
-        history.0.push(r.clone());
-        out.write(ImpactReportMessage(r));
-    }
-    if w.run_this_step {
-        trace.push(w.world.time(), w.world.qdot().as_slice());
-    }
-    let model = &w.scenario.robot.model;
-    let q = w.world.q().clone();
-    if dynamics::forward_kinematics(model, &mut w.data, &q).is_err() {
-        return;
-    }
-    for (link, mut t) in &mut links {
-        *t = to_transform(&dynamics::frame_pose(model, &w.data, link.frame));
+    for (robot, mut w, mut history, mut trace) in &mut robots {
+        let w = &mut *w;
+        for r in w.pending.drain(..) {
+            history.0.push(r.clone());
+            out.write(ImpactReportMessage { robot, report: r });
+        }
+        if gate.0 && !w.diverged {
+            trace.push(w.world.time(), w.world.qdot().as_slice());
+        }
+        let model = &w.scenario.robot.model;
+        if dynamics::forward_kinematics(model, &mut w.data, w.world.q()).is_err() {
+            continue;
+        }
+        for (frame, &e) in w.links.iter().enumerate() {
+            if let Ok(mut t) = links.get_mut(e) {
+                *t = to_transform(&dynamics::frame_pose(model, &w.data, frame));
+            }
+        }
     }
 }

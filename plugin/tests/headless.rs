@@ -3,7 +3,8 @@
 
 use bevy::prelude::*;
 use bevy_impact_map::{
-    ImpactHistory, ImpactMapPlugin, ImpactMapSystems, ImpactReportMessage, RobotLink,
+    ImpactHistory, ImpactMapPlugin, ImpactMapStatus, ImpactMapSystems, ImpactMapTrace,
+    ImpactReportMessage, ImpactRobot, ImpactWorld, RobotLink,
 };
 
 /// The app's fixed rate in these tests (the plugin leaves `Time<Fixed>` alone): 4 ms per fixed step,
@@ -15,7 +16,34 @@ use impact_map::rapier::{RapierSettings, RapierWorld};
 struct Received(Vec<impact_map::rapier::ImpactReport>);
 
 fn collect(mut reader: MessageReader<ImpactReportMessage>, mut got: ResMut<Received>) {
-    got.0.extend(reader.read().map(|m| m.0.clone()));
+    got.0.extend(reader.read().map(|m| m.report.clone()));
+}
+
+/// The one robot of an app.
+fn robot(app: &mut App) -> Entity {
+    let mut q = app.world_mut().query_filtered::<Entity, With<ImpactRobot>>();
+    q.single(app.world()).expect("one robot")
+}
+
+/// The one robot's world.
+fn world(app: &mut App) -> &ImpactWorld {
+    let e = robot(app);
+    app.world().get::<ImpactWorld>(e).expect("the world is built")
+}
+
+fn history(app: &mut App) -> &ImpactHistory {
+    let e = robot(app);
+    app.world().get::<ImpactHistory>(e).unwrap()
+}
+
+fn status(app: &mut App) -> ImpactMapStatus {
+    let e = robot(app);
+    app.world().get::<ImpactMapStatus>(e).unwrap().clone()
+}
+
+fn trace(app: &mut App) -> &ImpactMapTrace {
+    let e = robot(app);
+    app.world().get::<ImpactMapTrace>(e).unwrap()
 }
 
 #[test]
@@ -33,25 +61,20 @@ fn one_report_for_panda_type01_equal_to_the_rapier_integration() {
     for _ in 0..fixed_steps {
         app.update();
     }
-    let got = &app.world().resource::<Received>().0;
+    let got = app.world().resource::<Received>().0.clone();
     assert_eq!(got.len(), 1, "exactly one impact report");
-    assert_eq!(app.world().resource::<ImpactHistory>().0.len(), 1);
+    assert_eq!(history(&mut app).0.len(), 1);
     // the same scenario in the Rapier integration alone
-    let mut world = RapierWorld::from_scenario(&sc, RapierSettings::default()).unwrap();
-    world.run(sc.duration).unwrap();
-    let alone = world.take_reports();
+    let mut alone_world = RapierWorld::from_scenario(&sc, RapierSettings::default()).unwrap();
+    alone_world.run(sc.duration).unwrap();
+    let alone = alone_world.take_reports();
     assert_eq!(alone.len(), 1);
     assert_eq!(
         got[0], alone[0],
         "the plugin reports what the Rapier integration reports"
     );
     // every link entity's Transform is the forward kinematics of the world's joint positions
-    let qw = app
-        .world()
-        .resource::<bevy_impact_map::ImpactMapWorld>()
-        .world()
-        .q()
-        .clone();
+    let qw = world(&mut app).world().q().clone();
     assert!((&qw - &sc.q0).norm() > 0.05, "the robot moved");
     let model = &sc.robot.model;
     let mut data = impact_map::dynamics::Data::new(model);
@@ -84,29 +107,14 @@ fn pause_and_single_step() {
         .resource_mut::<bevy_impact_map::ImpactMapControl>()
         .paused = true;
     app.update();
-    let t0 = app
-        .world()
-        .resource::<bevy_impact_map::ImpactMapWorld>()
-        .world()
-        .time();
+    let t0 = world(&mut app).world().time();
     app.update();
-    assert_eq!(
-        app.world()
-            .resource::<bevy_impact_map::ImpactMapWorld>()
-            .world()
-            .time(),
-        t0,
-        "paused"
-    );
+    assert_eq!(world(&mut app).world().time(), t0, "paused");
     app.world_mut()
         .resource_mut::<bevy_impact_map::ImpactMapControl>()
         .single_step = true;
     app.update();
-    let t1 = app
-        .world()
-        .resource::<bevy_impact_map::ImpactMapWorld>()
-        .world()
-        .time();
+    let t1 = world(&mut app).world().time();
     assert!(
         (t1 - t0 - 16.0 / 4000.0).abs() < 1e-12,
         "one fixed step = 16 physics periods ({t0} -> {t1})"
@@ -155,61 +163,60 @@ fn link_count(app: &mut App) -> usize {
 /// world alone and sets the status error.
 #[test]
 fn restart_world_switches_scenarios_and_respawns_entities() {
-    use bevy_impact_map::{ImpactMapStatus, ImpactMapTrace, ImpactMapWorld, RestartWorld};
+    use bevy_impact_map::RestartWorld;
     let mut app = app_for("panda_type01");
     for _ in 0..250 {
         app.update();
     }
     let frames = link_count(&mut app);
     assert!(
-        !app.world().resource::<ImpactHistory>().0.is_empty(),
+        !history(&mut app).0.is_empty(),
         "an impact in the first second"
     );
-    let trace = app.world().resource::<ImpactMapTrace>();
-    assert_eq!(trace.t.len(), 250, "one trace sample per fixed step");
-    assert!((trace.t[249] - 1.0).abs() < 1e-9);
+    let tr = trace(&mut app);
+    assert_eq!(tr.t.len(), 250, "one trace sample per fixed step");
+    assert!((tr.t[249] - 1.0).abs() < 1e-9);
     let sc = impact_map::assets::embedded_scenario("panda_type04").unwrap();
     app.world_mut().write_message(RestartWorld {
         scenario: Some(sc),
-        settings: None,
+        ..Default::default()
     });
     app.update();
     {
-        let w = app.world().resource::<ImpactMapWorld>();
+        let w = world(&mut app);
         assert_eq!(w.scenario().name, "panda_type04");
         assert!(
             (w.world().time() - 16.0 / 4000.0).abs() < 1e-12,
             "restarted, then one fixed step"
         );
     }
-    assert!(app.world().resource::<ImpactHistory>().0.is_empty());
-    assert_eq!(app.world().resource::<ImpactMapTrace>().t.len(), 1);
+    assert!(history(&mut app).0.is_empty());
+    assert_eq!(trace(&mut app).t.len(), 1);
     assert_eq!(
         link_count(&mut app),
         frames,
         "entities respawned, not duplicated"
     );
-    assert_eq!(app.world().resource::<ImpactMapStatus>().restarts, 1);
+    assert_eq!(status(&mut app).restarts, 1);
     // a controller rate that does not divide the physics rate: refused, the world keeps running
     let bad = RapierSettings {
         physics_hz: 3000.0,
         ..Default::default()
     };
     app.world_mut().write_message(RestartWorld {
-        scenario: None,
         settings: Some(bad),
+        ..Default::default()
     });
     app.update();
-    let status = app.world().resource::<ImpactMapStatus>().clone();
+    let st = status(&mut app);
     assert!(
-        status
-            .error
+        st.error
             .as_deref()
             .is_some_and(|e| e.contains("not a whole number of base steps")),
-        "{status:?}"
+        "{st:?}"
     );
-    assert_eq!(status.restarts, 1);
-    let w = app.world().resource::<ImpactMapWorld>();
+    assert_eq!(st.restarts, 1);
+    let w = world(&mut app);
     assert_eq!(w.scenario().name, "panda_type04");
     assert!(
         (w.world().time() - 2.0 * 16.0 / 4000.0).abs() < 1e-12,
@@ -220,18 +227,17 @@ fn restart_world_switches_scenarios_and_respawns_entities() {
 /// The trace keeps a window of `capacity` samples, oldest first.
 #[test]
 fn trace_keeps_the_last_capacity_samples() {
-    use bevy_impact_map::ImpactMapTrace;
     let mut app = app_for("panda_type01");
-    app.world_mut().resource_mut::<ImpactMapTrace>().capacity = 10;
+    let e = robot(&mut app);
+    app.world_mut().get_mut::<ImpactMapTrace>(e).unwrap().capacity = 10;
     for _ in 0..25 {
         app.update();
     }
-    let tr = app.world().resource::<ImpactMapTrace>();
+    let tr = trace(&mut app).clone();
     assert_eq!((tr.t.len(), tr.qdot.len()), (10, 10));
     assert!((tr.t[9] - 25.0 * 16.0 / 4000.0).abs() < 1e-12);
     assert!(tr.t.iter().zip(tr.t.iter().skip(1)).all(|(a, b)| b > a));
-    let w = app.world().resource::<bevy_impact_map::ImpactMapWorld>();
-    assert_eq!(tr.qdot[9].as_slice(), w.world().qdot().as_slice());
+    assert_eq!(tr.qdot[9].as_slice(), world(&mut app).world().qdot().as_slice());
 }
 
 /// Every torque-loop gain the teaching scenes' `K` key offers runs the type-1 impact in Rapier without
@@ -263,11 +269,12 @@ fn every_teaching_torque_gain_runs_and_b_theta_follows_the_loop() {
     }
 }
 
-/// A world that diverges pauses the app and reports the error; a restart into a good scenario clears
-/// the error and runs again (regression: the divergence pause used to survive the restart).
+/// A world that diverges stops with its error (the app and other robots run on); a restart into a good
+/// scenario clears the error and runs again (regression: the divergence stop used to survive the
+/// restart).
 #[test]
-fn divergence_pauses_and_a_restart_resumes() {
-    use bevy_impact_map::{ImpactMapControl, ImpactMapStatus, ImpactMapWorld, RestartWorld};
+fn divergence_stops_the_world_and_a_restart_resumes() {
+    use bevy_impact_map::{ImpactMapControl, RestartWorld};
     let mut bad = impact_map::assets::embedded_scenario("panda_type01").unwrap();
     bad.qdot0[1] = 500.0; // rad/s: beyond the world's 100 rad/s divergence bound
     let mut app = App::new();
@@ -277,28 +284,23 @@ fn divergence_pauses_and_a_restart_resumes() {
         .insert_resource(Time::<Fixed>::from_hz(FIXED_HZ));
     app.update();
     app.update();
-    let status = app.world().resource::<ImpactMapStatus>().clone();
+    let st = status(&mut app);
     assert!(
-        status.error.as_deref().is_some_and(|e| e.contains("qdot")),
-        "{status:?}"
+        st.error.as_deref().is_some_and(|e| e.contains("qdot")),
+        "{st:?}"
     );
-    assert!(app.world().resource::<ImpactMapControl>().paused);
-    let t = app.world().resource::<ImpactMapWorld>().world().time();
+    assert!(!app.world().resource::<ImpactMapControl>().paused);
+    let t = world(&mut app).world().time();
     app.update();
-    assert_eq!(
-        app.world().resource::<ImpactMapWorld>().world().time(),
-        t,
-        "paused"
-    );
+    assert_eq!(world(&mut app).world().time(), t, "stopped");
     let good = impact_map::assets::embedded_scenario("panda_type01").unwrap();
     app.world_mut().write_message(RestartWorld {
         scenario: Some(good),
-        settings: None,
+        ..Default::default()
     });
     app.update();
-    assert!(app.world().resource::<ImpactMapStatus>().error.is_none());
-    assert!(!app.world().resource::<ImpactMapControl>().paused);
-    let w = app.world().resource::<ImpactMapWorld>();
+    assert!(status(&mut app).error.is_none());
+    let w = world(&mut app);
     assert!(
         (w.world().time() - 16.0 / 4000.0).abs() < 1e-12,
         "running again"
@@ -323,7 +325,7 @@ fn the_plugin_leaves_time_fixed_alone_and_runs_in_a_chosen_schedule() {
     app.update();
     app.update();
     assert_eq!(app.world().resource::<Time<Fixed>>().timestep(), before);
-    let w = app.world().resource::<bevy_impact_map::ImpactMapWorld>();
+    let w = world(&mut app);
     // the first update has zero delta; two updates of 10 ms = 80 periods of 250 µs
     assert!(
         (w.world().time() - 0.02).abs() < 1e-12,
@@ -340,7 +342,7 @@ fn the_plugin_leaves_time_fixed_alone_and_runs_in_a_chosen_schedule() {
 /// teaching impact, not a later stray contact. Without it (the default) nothing restarts.
 #[test]
 fn the_loop_restarts_after_the_first_impact_and_repeats_it() {
-    use bevy_impact_map::{ImpactMapLoop, ImpactMapStatus, ImpactMapWorld};
+    use bevy_impact_map::ImpactMapLoop;
     let mut app = App::new();
     app.add_plugins(MinimalPlugins)
         .add_plugins(
@@ -359,18 +361,18 @@ fn the_loop_restarts_after_the_first_impact_and_repeats_it() {
     // three runs: impact at ≈ 0.2 s, restart 0.5 s later, each ≈ 0.7 s = 175 fixed steps
     for _ in 0..600 {
         app.update();
-        let status = app.world().resource::<ImpactMapStatus>();
-        if status.restarts > restarts_seen {
-            restarts_seen = status.restarts;
-            let t = app.world().resource::<ImpactMapWorld>().world().time();
+        let st = status(&mut app);
+        if st.restarts > restarts_seen {
+            restarts_seen = st.restarts;
+            let t = world(&mut app).world().time();
             assert!(t < 0.01, "the world restarted at t = {t}");
-            assert!(app.world().resource::<ImpactHistory>().0.is_empty());
+            assert!(history(&mut app).0.is_empty());
             assert_eq!(link_count(&mut app), links, "entities respawned once");
         }
-        if let Some(r) = app.world().resource::<ImpactHistory>().0.first()
+        if let Some(r) = history(&mut app).0.first().cloned()
             && first_runs.len() == restarts_seen as usize
         {
-            first_runs.push(r.clone());
+            first_runs.push(r);
         }
     }
     assert!(restarts_seen >= 2, "{restarts_seen} restarts in 2.4 s");
@@ -386,15 +388,226 @@ fn the_loop_restarts_after_the_first_impact_and_repeats_it() {
     app.world_mut()
         .resource_mut::<ImpactMapLoop>()
         .restart_after = None;
-    let before = app.world().resource::<ImpactMapStatus>().restarts;
+    let before = status(&mut app).restarts;
     for _ in 0..300 {
         app.update();
     }
-    assert_eq!(app.world().resource::<ImpactMapStatus>().restarts, before);
+    assert_eq!(status(&mut app).restarts, before);
     // and by default there is none
     let mut plain = app_for("panda_type01");
     for _ in 0..300 {
         plain.update();
     }
-    assert_eq!(plain.world().resource::<ImpactMapStatus>().restarts, 0);
+    assert_eq!(status(&mut plain).restarts, 0);
+}
+
+/// The workspace's `assets/` folder, as the asset root.
+fn asset_root() -> String {
+    format!("{}/../assets", env!("CARGO_MANIFEST_DIR"))
+}
+
+/// A headless app with the plugin and no robot of its own, assets from `root`.
+fn asset_app(root: String) -> App {
+    let mut app = App::new();
+    app.add_plugins(MinimalPlugins)
+        .add_plugins(AssetPlugin {
+            file_path: root,
+            ..Default::default()
+        })
+        .add_plugins(ImpactMapPlugin::headless())
+        .insert_resource(bevy::time::TimeUpdateStrategy::FixedTimesteps(1))
+        .insert_resource(Time::<Fixed>::from_hz(FIXED_HZ));
+    app
+}
+
+/// Update until `done` holds (asset loads run on Bevy's IO task pool), at most `max` updates.
+fn update_until(app: &mut App, max: usize, mut done: impl FnMut(&mut App) -> bool) -> bool {
+    for _ in 0..max {
+        app.update();
+        if done(app) {
+            return true;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(2));
+    }
+    false
+}
+
+fn built(app: &mut App) -> bool {
+    let mut q = app.world_mut().query::<&ImpactWorld>();
+    q.iter(app.world()).count() > 0
+}
+
+/// The first report of a robot after `steps` fixed steps of its world.
+fn run_first_report(app: &mut App, e: Entity, steps: usize) -> impact_map::rapier::ImpactReport {
+    for _ in 0..steps {
+        app.update();
+    }
+    app.world().get::<ImpactHistory>(e).unwrap().0[0].clone()
+}
+
+/// A robot spawned from asset handles (the robot file and the scenario file read from disk by the
+/// loaders, through Bevy's `AssetServer`) reports exactly what the one-line scenario path reports.
+#[test]
+fn a_robot_from_asset_handles_reports_what_the_scenario_path_reports() {
+    let mut app = asset_app(asset_root());
+    let server = app.world().resource::<AssetServer>().clone();
+    let e = app
+        .world_mut()
+        .spawn(ImpactRobot {
+            robot: server.load("panda.toml"),
+            scenario: server.load("scenarios/panda_type01.toml"),
+            ..Default::default()
+        })
+        .id();
+    assert!(update_until(&mut app, 2000, built), "the assets load");
+    let links = link_count(&mut app);
+    let from_assets = run_first_report(&mut app, e, 150);
+    let mut one_line = app_for("panda_type01");
+    let e1 = robot(&mut one_line);
+    let from_scenario = run_first_report(&mut one_line, e1, 150);
+    assert_eq!(from_assets, from_scenario);
+    assert_eq!(links, link_count(&mut one_line));
+    // the robot file's asset is the robot the world runs
+    let handle: Handle<bevy_impact_map::RobotAsset> = server.load("panda.toml");
+    let robots = app.world().resource::<Assets<bevy_impact_map::RobotAsset>>();
+    let w = app.world().get::<ImpactWorld>(e).unwrap();
+    assert_eq!(robots.get(&handle).unwrap().0.name, w.scenario().robot.name);
+}
+
+/// Two robots in one app, each hitting its own plate, give two independent report streams: every
+/// message names its robot, and each robot's reports are those of its scenario run alone.
+#[test]
+fn two_robots_give_two_independent_report_streams() {
+    #[derive(Resource, Default)]
+    struct ByRobot(Vec<(Entity, impact_map::rapier::ImpactReport)>);
+    let mut app = asset_app(asset_root());
+    app.init_resource::<ByRobot>().add_systems(
+        FixedUpdate,
+        (|mut r: MessageReader<ImpactReportMessage>, mut got: ResMut<ByRobot>| {
+            got.0.extend(r.read().map(|m| (m.robot, m.report.clone())));
+        })
+        .after(ImpactMapSystems::Writeback),
+    );
+    let names = ["panda_type01", "panda_type04"];
+    let mut entities = Vec::new();
+    for name in names {
+        let sc = impact_map::assets::embedded_scenario(name).unwrap();
+        let h = app
+            .world_mut()
+            .resource_mut::<Assets<bevy_impact_map::ScenarioAsset>>()
+            .add(bevy_impact_map::ScenarioAsset(sc));
+        entities.push(app.world_mut().spawn(ImpactRobot::from_scenario(h)).id());
+    }
+    app.update();
+    for _ in 0..150 {
+        app.update();
+    }
+    let got = &app.world().resource::<ByRobot>().0;
+    for (name, e) in names.iter().zip(&entities) {
+        let mine: Vec<_> = got
+            .iter()
+            .filter(|(r, _)| r == e)
+            .map(|(_, r)| r.clone())
+            .collect();
+        assert!(!mine.is_empty(), "{name}: a report");
+        // the same 0.6 s (150 fixed steps of 16 periods) of the scenario alone
+        let sc = impact_map::assets::embedded_scenario(name).unwrap();
+        let mut alone = RapierWorld::from_scenario(&sc, RapierSettings::default()).unwrap();
+        alone.run(0.6).unwrap();
+        assert_eq!(mine, alone.take_reports(), "{name}");
+        assert_eq!(app.world().get::<ImpactHistory>(*e).unwrap().0, mine);
+    }
+    // each robot has its own plate and its own links
+    let w0 = app.world().get::<ImpactWorld>(entities[0]).unwrap();
+    let w1 = app.world().get::<ImpactWorld>(entities[1]).unwrap();
+    assert_ne!(w0.plate(), w1.plate());
+    assert_eq!(w0.links().len(), w1.links().len());
+    assert!(w0.links().iter().all(|l| !w1.links().contains(l)));
+}
+
+/// Changing the plate's μ component while the scene runs changes the next report's prediction (the
+/// refined map with the new μ), and the status says so.
+#[test]
+fn changing_the_plate_mu_changes_the_next_prediction() {
+    use bevy_impact_map::ImpactPlate;
+    let mut app = app_for("panda_type01");
+    let e = robot(&mut app);
+    let plate = world(&mut app).plate();
+    assert_eq!(app.world().get::<ImpactPlate>(plate).unwrap().mu, 0.3);
+    app.world_mut().get_mut::<ImpactPlate>(plate).unwrap().mu = 0.0;
+    let r = run_first_report(&mut app, e, 150);
+    assert_eq!(r.mu, 0.0);
+    let notice = status(&mut app).notice.unwrap_or_default();
+    assert!(notice.contains("mu 0.30 -> 0.00"), "{notice}");
+    let mut plain = app_for("panda_type01");
+    let e0 = robot(&mut plain);
+    let r0 = run_first_report(&mut plain, e0, 150);
+    assert_eq!(r0.mu, 0.3);
+    assert_eq!(r.qdot_minus, r0.qdot_minus, "the same approach");
+    assert_ne!(r.predicted_qdot_plus.theta, r0.predicted_qdot_plus.theta);
+    // the plate's pose is a component too: lowered 3 mm, it is hit later
+    let mut low = app_for("panda_type01");
+    let el = robot(&mut low);
+    let pl = world(&mut low).plate();
+    low.world_mut().get_mut::<Transform>(pl).unwrap().translation.z -= 0.003;
+    let rl = run_first_report(&mut low, el, 200);
+    assert!(rl.time > r0.time + 0.005, "{} vs {}", rl.time, r0.time);
+    // a bad value is refused by name, and the world runs on
+    low.world_mut().get_mut::<ImpactPlate>(pl).unwrap().mu = -1.0;
+    low.update();
+    let st = status(&mut low);
+    assert!(
+        st.error.as_deref().is_some_and(|e| e.contains("plate.mu")),
+        "{st:?}"
+    );
+}
+
+/// A robot file that does not parse is a Bevy load failure with our message (file and field), set
+/// on the robot's status; no panic, no world.
+#[test]
+fn a_bad_robot_file_is_a_load_failure_not_a_panic() {
+    let dir = std::env::temp_dir().join(format!("impact_map_bad_robot_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let good = std::fs::read_to_string(format!("{}/panda.toml", asset_root())).unwrap();
+    std::fs::copy(format!("{}/panda.urdf", asset_root()), dir.join("panda.urdf")).unwrap();
+    let bad = good.replace("end_effector_radius = ", "end_effector_radius = -");
+    assert_ne!(bad, good, "the robot file has an end_effector_radius line");
+    std::fs::write(dir.join("bad.toml"), bad).unwrap();
+    std::fs::write(dir.join("garbage.toml"), "urdf = [1, 2").unwrap();
+    let mut app = asset_app(dir.to_string_lossy().into_owned());
+    let server = app.world().resource::<AssetServer>().clone();
+    let mut spawned = Vec::new();
+    for (file, expected) in [("bad.toml", "end_effector_radius"), ("garbage.toml", "garbage.toml")] {
+        let handle = server.load(file);
+        let e = app
+            .world_mut()
+            .spawn(ImpactRobot {
+                robot: handle.clone(),
+                ..Default::default()
+            })
+            .id();
+        spawned.push((e, handle, expected));
+    }
+    let failed = |app: &mut App| {
+        spawned.iter().all(|(e, _, _)| {
+            app.world()
+                .get::<ImpactMapStatus>(*e)
+                .is_some_and(|s| s.error.is_some())
+        })
+    };
+    assert!(update_until(&mut app, 2000, failed), "both loads fail");
+    for (e, handle, expected) in &spawned {
+        let st = app.world().get::<ImpactMapStatus>(*e).unwrap();
+        let msg = st.error.clone().unwrap();
+        assert!(msg.contains(expected), "{msg}");
+        assert!(
+            matches!(
+                server.get_load_state(handle.id()),
+                Some(bevy::asset::LoadState::Failed(_))
+            ),
+            "a Bevy load failure"
+        );
+        assert!(app.world().get::<ImpactWorld>(*e).is_none());
+    }
+    let _ = std::fs::remove_dir_all(&dir);
 }

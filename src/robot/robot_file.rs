@@ -108,6 +108,22 @@ impl Robot {
         })
     }
 
+    /// The `urdf` entry of robot-file text (the path of its URDF, relative to the file), for callers
+    /// that fetch the URDF themselves before [`Robot::from_toml_str`] (e.g. an asynchronous asset
+    /// loader). `file` labels errors.
+    pub fn urdf_entry(text: &str, file: &Path) -> Result<String, RobotFileError> {
+        #[derive(serde::Deserialize)]
+        struct Entry {
+            urdf: String,
+        }
+        toml::from_str::<Entry>(text)
+            .map(|e| e.urdf)
+            .map_err(|e| RobotFileError::Toml {
+                file: file.to_path_buf(),
+                message: e.to_string().trim_end().replace('\n', " | "),
+            })
+    }
+
     /// Build a robot from robot-file text. `file` labels errors; `resolve_urdf` maps the file's `urdf`
     /// entry to the URDF text and the path to report for it.
     pub fn from_toml_str(

@@ -231,6 +231,22 @@ impl Scenario {
         Self::from_toml_str(&text, path, |rel| Robot::from_file(&dir.join(rel)))
     }
 
+    /// The `robot` entry of scenario text (the robot file's path, relative to the scenario), for callers
+    /// that fetch the robot themselves before [`Scenario::from_toml_str`] (e.g. an asynchronous asset
+    /// loader). `file` labels errors.
+    pub fn robot_entry(text: &str, file: &Path) -> Result<String, ScenarioError> {
+        #[derive(serde::Deserialize)]
+        struct Entry {
+            robot: String,
+        }
+        toml::from_str::<Entry>(text)
+            .map(|e| e.robot)
+            .map_err(|e| ScenarioError::Toml {
+                file: file.to_path_buf(),
+                message: e.to_string().trim_end().replace('\n', " | "),
+            })
+    }
+
     /// Build from TOML text; `load_robot` resolves the `robot` entry.
     pub fn from_toml_str(
         text: &str,

@@ -1,0 +1,157 @@
+//! The plate as an entity: its `Transform` (pose in the robot's frame) and [`ImpactPlate`] (size, μ,
+//! contact law, restitution) are pushed into every world that hits it whenever they change
+//! (`RapierWorld::set_plate`, `set_friction`, `set_contact_law`, `set_restitution`, which the next
+//! contact and its prediction use); the robot's [`ImpactMapStatus::notice`] says what changed.
+
+use crate::{ImpactMapStatus, ImpactWorld};
+use bevy::prelude::*;
+use impact_map::contact::{HuntCrossley, Plate};
+use impact_map::rapier::{ContactMode, RapierWorld};
+
+/// The contact law between the end-effector sphere and a plate.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum PlateContact {
+    /// Rapier's rigid contact solver (inelastic unless [`ImpactPlate::restitution`] > 0).
+    Rigid,
+    /// The exponentially-extended Hunt–Crossley law, eq (6), with these parameters.
+    HuntCrossley(HuntCrossley),
+}
+
+/// A plate the robots hit. Its `Transform` is its pose (centre and orientation, in the frame of the
+/// robot that hits it \[m\]); scale is ignored. Change any field, or the `Transform`, at run time: the
+/// next contact uses the new values.
+#[derive(Component, Clone, Copy, Debug, PartialEq)]
+#[require(Transform)]
+pub struct ImpactPlate {
+    /// Half side lengths along the plate's axes \[m\], each finite and > 0.
+    pub half_extents: Vec3,
+    /// Coulomb friction coefficient μ of the sphere–plate pair [-], finite and ≥ 0 (the paper's
+    /// experiments identify 0.3).
+    pub mu: f64,
+    /// Contact law.
+    pub contact: PlateContact,
+    /// Restitution `e` ∈ [0, 1] [-] of the rigid contact and of the prediction (eq 14; 0: the paper's
+    /// inelastic impact).
+    pub restitution: f64,
+}
+
+impl ImpactPlate {
+    /// The plate a world currently hits, and its `Transform`.
+    pub fn of_world(world: &RapierWorld) -> (Self, Transform) {
+        let env = world.environment();
+        let h = env.plate.half_extents;
+        let plate = Self {
+            half_extents: Vec3::new(h.x as f32, h.y as f32, h.z as f32),
+            mu: env.friction.mu,
+            contact: match world.settings().contact {
+                ContactMode::HuntCrossley => PlateContact::HuntCrossley(env.contact_law),
+                _ => PlateContact::Rigid,
+            },
+            restitution: world.settings().restitution,
+        };
+        (plate, crate::to_transform(&env.plate.pose))
+    }
+}
+
+/// The plate values last pushed into a world, as the components hold them.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct PlateSnapshot {
+    pub(crate) plate: ImpactPlate,
+    pub(crate) transform: Transform,
+}
+
+impl PlateSnapshot {
+    pub(crate) fn of_world(world: &RapierWorld) -> Self {
+        let (plate, transform) = ImpactPlate::of_world(world);
+        Self { plate, transform }
+    }
+}
+
+fn to_plate(p: &ImpactPlate, t: &Transform) -> Plate {
+    let c = t.translation.as_dvec3();
+    let r = t.rotation.as_dquat();
+    let q = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(r.w, r.x, r.y, r.z));
+    let h = p.half_extents.as_dvec3();
+    Plate {
+        pose: nalgebra::IsometryMatrix3::from_parts(
+            nalgebra::Translation3::new(c.x, c.y, c.z),
+            q.to_rotation_matrix(),
+        ),
+        half_extents: nalgebra::Vector3::new(h.x, h.y, h.z),
+    }
+}
+
+/// Push what changed on each world's plate entity into the world (`Prepare`).
+pub(crate) fn sync_plates(
+    mut worlds: Query<(&mut ImpactWorld, &mut ImpactMapStatus)>,
+    plates: Query<(&ImpactPlate, &Transform)>,
+) {
+    for (mut w, mut status) in &mut worlds {
+        let Ok((p, t)) = plates.get(w.plate) else {
+            continue; // the plate entity is gone: the world keeps its last plate
+        };
+        let now = PlateSnapshot {
+            plate: *p,
+            transform: *t,
+        };
+        let Some(before) = w.applied else {
+            continue;
+        };
+        if before == now {
+            continue;
+        }
+        w.applied = Some(now);
+        let world = &mut w.world;
+        let mut changes = Vec::new();
+        let mut errors = Vec::new();
+        if before.transform != now.transform || before.plate.half_extents != p.half_extents {
+            match world.set_plate(&to_plate(p, t)) {
+                Ok(()) => changes.push(format!(
+                    "plate centre ({:.3}, {:.3}, {:.3}) m",
+                    t.translation.x, t.translation.y, t.translation.z
+                )),
+                Err(e) => errors.push(e.to_string()),
+            }
+        }
+        if before.plate.mu != p.mu {
+            match world.set_friction(p.mu) {
+                Ok(()) => changes.push(format!("mu {:.2} -> {:.2}", before.plate.mu, p.mu)),
+                Err(e) => errors.push(e.to_string()),
+            }
+        }
+        if before.plate.contact != p.contact {
+            let (mode, law, name) = match p.contact {
+                PlateContact::Rigid => (
+                    ContactMode::Rapier,
+                    world.environment().contact_law,
+                    "rigid".to_string(),
+                ),
+                PlateContact::HuntCrossley(law) => (
+                    ContactMode::HuntCrossley,
+                    law,
+                    format!("Hunt-Crossley k_c {:.2e}", law.stiffness),
+                ),
+            };
+            match world.set_contact_law(mode, &law) {
+                Ok(()) => changes.push(format!("contact {name}")),
+                Err(e) => errors.push(e.to_string()),
+            }
+        }
+        if before.plate.restitution != p.restitution {
+            match world.set_restitution(p.restitution) {
+                Ok(()) => changes.push(format!("e {:.2}", p.restitution)),
+                Err(e) => errors.push(e.to_string()),
+            }
+        }
+        let t_now = world.time();
+        if !changes.is_empty() {
+            status.notice = Some(format!(
+                "t = {t_now:.3} s: {}; used from the next contact",
+                changes.join(", ")
+            ));
+        }
+        if !errors.is_empty() {
+            status.error = Some(format!("plate edit refused: {}", errors.join("; ")));
+        }
+    }
+}
