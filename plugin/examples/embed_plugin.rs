@@ -13,8 +13,8 @@ fn main() -> AppExit {
             spawn_camera_and_lights(&mut commands, OrbitCamera::default())
         })
         .add_systems(Update, |mut reports: MessageReader<ImpactReportMessage>| {
-            for r in reports.read() {
-                let e = &r.0.abs_error_deg_s.theta;
+            for m in reports.read() {
+                let e = &m.report.abs_error_deg_s.theta;
                 println!("impact; M + B_theta error {e:.2?} deg/s");
             }
         })

@@ -6,7 +6,7 @@
 //! (the headless configuration: no window, no GPU; a few minutes to build in release instead of 18)
 
 use bevy::prelude::*;
-use bevy_impact_map::{ImpactHistory, ImpactMapPlugin, ImpactMapStatus};
+use bevy_impact_map::{ImpactHistory, ImpactMapPlugin, ImpactMapStatus, ImpactRobot};
 
 fn main() -> AppExit {
     let mut app = App::new();
@@ -14,7 +14,12 @@ fn main() -> AppExit {
         .add_plugins(ImpactMapPlugin::embedded("panda_type01").expect("embedded scenario"))
         // every app.update() runs exactly one fixed step of the app's Time<Fixed>
         .insert_resource(bevy::time::TimeUpdateStrategy::FixedTimesteps(1));
-    app.update(); // the first update has zero delta
+    app.update(); // the first update has zero delta (the robot is spawned and its world built)
+    let robot = app
+        .world_mut()
+        .query_filtered::<Entity, With<ImpactRobot>>()
+        .single(app.world())
+        .expect("one robot");
     let fixed_hz = 1.0
         / app
             .world()
@@ -23,7 +28,8 @@ fn main() -> AppExit {
             .as_secs_f64();
     let duration = app
         .world()
-        .resource::<bevy_impact_map::ImpactMapWorld>()
+        .get::<bevy_impact_map::ImpactWorld>(robot)
+        .expect("built")
         .scenario()
         .duration;
     let frames = (duration * fixed_hz).round() as usize;
@@ -32,14 +38,22 @@ fn main() -> AppExit {
         app.update();
     }
     let secs = start.elapsed().as_secs_f64();
-    let steps = app.world().resource::<ImpactMapStatus>().physics_steps;
+    let steps = app
+        .world()
+        .get::<ImpactMapStatus>(robot)
+        .expect("status")
+        .physics_steps;
     eprintln!(
         "physics alone: {frames} frames in {secs:.3} s = {:.0} frames/s, {:.0} physics steps/s ({:.2}x real time)",
         frames as f64 / secs,
         steps as f64 / secs,
         duration / secs
     );
-    match app.world().resource::<ImpactHistory>().0.first() {
+    match app
+        .world()
+        .get::<ImpactHistory>(robot)
+        .and_then(|h| h.0.first())
+    {
         Some(report) => {
             println!(
                 "{}",

@@ -19,7 +19,7 @@
 //!   ([`ImpactMapStatus::notice`] says so). The robot entity's `Transform` places the whole experiment
 //!   in the scene (links and plate are its children); the physics happens in the robot's frame.
 //! * **One line.** [`ImpactMapPlugin::embedded`]`("panda_type01")` spawns that scenario's robot at
-//!   startup; [`ImpactMapPlugin::headless`] spawns none (spawn [`ImpactRobot`]s yourself).
+//!   startup; [`ImpactMapPlugin::empty`] spawns none (spawn [`ImpactRobot`]s yourself).
 //!
 //! Systems run in a schedule of your choice (default `FixedUpdate`, [`ImpactMapPlugin::in_schedule`])
 //! in the public, chained sets [`ImpactMapSystems`]: `Prepare` (build worlds whose assets arrived or
@@ -78,7 +78,7 @@ pub use impact_map::rapier::ImpactReport;
 /// The plugin: registers the assets and loaders, and steps every [`ImpactRobot`]'s world in its
 /// schedule (default `FixedUpdate`) on its own physics clock. Made by [`ImpactMapPlugin::new`],
 /// [`embedded`](ImpactMapPlugin::embedded) or [`from_file`](ImpactMapPlugin::from_file) it also spawns
-/// that scenario's robot at startup; [`headless`](ImpactMapPlugin::headless) spawns none. Adds Bevy's
+/// that scenario's robot at startup; [`empty`](ImpactMapPlugin::empty) spawns none. Adds Bevy's
 /// `AssetPlugin` if the app has none yet (add `DefaultPlugins` or `MinimalPlugins` first).
 pub struct ImpactMapPlugin {
     startup: Option<(Scenario, RapierSettings)>,
@@ -136,12 +136,12 @@ impl ImpactMapPlugin {
         })?;
         Ok(Self {
             startup: Some((scenario, settings)),
-            ..Self::headless()
+            ..Self::empty()
         })
     }
 
     /// The plugin with no robot of its own: spawn [`ImpactRobot`] entities.
-    pub fn headless() -> Self {
+    pub fn empty() -> Self {
         Self {
             startup: None,
             clock: ImpactMapClock::default(),
@@ -326,7 +326,9 @@ pub struct ImpactHistory(pub Vec<ImpactReport>);
 
 /// Rebuild worlds (read in `Prepare`): another scenario and/or other settings, or the same again
 /// (`None` keeps the current one). The link entities are respawned and the history and the trace
-/// cleared; the plate keeps its entity and its edits; a world that had diverged runs again. A scenario or
+/// cleared; the plate keeps its entity and its edits, unless the new scenario has another plate or
+/// friction (another experiment): then the plate entity takes the new scenario's. A world that had
+/// diverged runs again. A scenario or
 /// settings that do not build leave the running world as it is and set [`ImpactMapStatus::error`].
 #[derive(Message, Clone, Debug, Default)]
 pub struct RestartWorld {

@@ -233,6 +233,7 @@ pub(crate) fn prepare(
         &mut ImpactHistory,
         &mut ImpactMapTrace,
     )>,
+    mut plates: Query<(&mut ImpactPlate, &mut Transform)>,
 ) {
     let requests: Vec<RestartWorld> = restarts.read().cloned().collect();
     for (entity, mut w, mut status, mut history, mut trace) in &mut robots {
@@ -255,17 +256,26 @@ pub(crate) fn prepare(
         };
         let scenario = r.scenario.unwrap_or_else(|| w.scenario.clone());
         let settings = r.settings.unwrap_or(*w.world.settings());
+        // a scenario with another plate or friction (another experiment) resets the plate entity to
+        // it; otherwise (the loop, a new K_T) the plate keeps its edits
+        let new_plate = scenario.environment.plate != w.scenario.environment.plate
+            || scenario.environment.friction != w.scenario.environment.friction;
         match make_world(&scenario, settings) {
-            Ok(world) => install(
-                &mut commands,
-                entity,
-                &mut w,
-                world,
-                scenario,
-                &mut history,
-                &mut trace,
-                &mut status,
-            ),
+            Ok(world) => {
+                if new_plate && let Ok((mut p, mut t)) = plates.get_mut(w.plate) {
+                    (*p, *t) = ImpactPlate::of_world(&world);
+                }
+                install(
+                    &mut commands,
+                    entity,
+                    &mut w,
+                    world,
+                    scenario,
+                    &mut history,
+                    &mut trace,
+                    &mut status,
+                );
+            }
             Err(e) => status.error = Some(format!("restart with {e}")),
         }
     }

@@ -414,7 +414,7 @@ fn asset_app(root: String) -> App {
             file_path: root,
             ..Default::default()
         })
-        .add_plugins(ImpactMapPlugin::headless())
+        .add_plugins(ImpactMapPlugin::empty())
         .insert_resource(bevy::time::TimeUpdateStrategy::FixedTimesteps(1))
         .insert_resource(Time::<Fixed>::from_hz(FIXED_HZ));
     app

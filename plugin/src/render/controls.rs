@@ -1,8 +1,9 @@
-//! Keyboard controls of the teaching scenes: restart, experiment type, inertia variant, friction,
-//! torque-loop gain, pause and single step.
+//! Keyboard controls of the teaching scenes: restart, experiment type, inertia variant, plate friction,
+//! height and tilt, torque-loop gain, pause and single step.
 
 use super::hud::HudSettings;
-use crate::{ImpactMapControl, ImpactMapWorld, RestartWorld};
+use super::{RobotView, focused};
+use crate::{ImpactMapControl, ImpactPlate, RestartWorld};
 use bevy::prelude::*;
 use impact_map::sim::Scenario;
 
@@ -10,10 +11,23 @@ use impact_map::sim::Scenario;
 /// from eq 5): nominal, half, off (`b_θ = b_ρ`), double.
 pub const KT_FACTORS: [f64; 4] = [1.0, 0.5, 0.0, 2.0];
 
+/// The μ values the `M` key cycles the plate through.
+pub const MU_STEPS: [f64; 5] = [0.0, 0.15, 0.3, 0.45, 0.6];
+
+/// Plate height step of `PageUp`/`PageDown` \[m\].
+pub const PLATE_HEIGHT_STEP_M: f32 = 0.002;
+
+/// Plate tilt step of `[`/`]` (about the plate's y axis) \[rad\]: 2°.
+pub const PLATE_TILT_STEP_RAD: f32 = 2.0 * std::f32::consts::PI / 180.0;
+
 /// Keys: `R` restart, `1`–`9`, `0` the embedded scenarios in [`TeachingState::types`] (1–10), `I` cycle
-/// the inertia variant shown, `F` friction on/off, `K` next factor of [`KT_FACTORS`], `Space` pause,
-/// `.` single fixed step (pauses). Also caps the virtual time per frame at [`MAX_FRAME_TIME_S`], so on a
-/// slow machine (software rendering) the scene runs in slow motion instead of dropping frames.
+/// the inertia variant shown, `F` plate friction off / as in the scenario, `M` next μ of [`MU_STEPS`],
+/// `PageUp`/`PageDown` raise/lower the plate, `[`/`]` tilt it, `K` next factor of [`KT_FACTORS`],
+/// `Space` pause, `.` single fixed step (pauses). Plate and μ changes edit the focused robot's
+/// [`ImpactPlate`](crate::ImpactPlate): the next contact and the HUD's live prediction use them at
+/// once, and the experiment loop keeps them. Also caps the virtual time per frame at
+/// [`MAX_FRAME_TIME_S`], so on a slow machine (software rendering) the scene runs in slow motion
+/// instead of dropping frames.
 pub struct TeachingControlsPlugin {
     /// Embedded scenario names for the digit keys (`1` → first, …, `0` → tenth); may be empty.
     pub types: Vec<String>,
@@ -24,10 +38,8 @@ pub struct TeachingControlsPlugin {
 pub struct TeachingState {
     /// Embedded scenario names for the digit keys.
     pub types: Vec<String>,
-    /// The scenario as loaded, before the friction and `K_T` changes.
+    /// The scenario as loaded, before the `K_T` change.
     pub base: Option<Scenario>,
-    /// Plate friction as in the scenario (`true`) or μ = 0.
-    pub friction_on: bool,
     /// Index into [`KT_FACTORS`].
     pub kt_index: usize,
 }
@@ -45,12 +57,9 @@ pub enum TeachingError {
 }
 
 impl TeachingState {
-    /// The base scenario with the current friction and `K_T` choices applied.
+    /// The base scenario with the current `K_T` choice applied.
     pub fn scenario(&self) -> Result<Scenario, TeachingError> {
         let mut sc = self.base.clone().ok_or(TeachingError::NoScenario)?;
-        if !self.friction_on {
-            sc.environment.friction.mu = 0.0;
-        }
         sc.robot.actuators = sc
             .robot
             .actuators
@@ -60,12 +69,7 @@ impl TeachingState {
     /// One line for the HUD.
     pub fn note(&self) -> String {
         format!(
-            "friction {}   K_T x{} of the robot file (B_theta = B_rho/(1+K_T))",
-            if self.friction_on {
-                "as in the scenario"
-            } else {
-                "off (mu = 0)"
-            },
+            "K_T x{} of the robot file (B_theta = B_rho/(1+K_T))",
             KT_FACTORS[self.kt_index % KT_FACTORS.len()]
         )
     }
@@ -82,20 +86,24 @@ impl Plugin for TeachingControlsPlugin {
         .insert_resource(TeachingState {
             types: self.types.clone(),
             base: None,
-            friction_on: true,
             kt_index: 0,
         })
-        .add_systems(Startup, remember_base)
-        .add_systems(Update, keys);
+        .add_systems(Update, (remember_base, keys).chain());
     }
 }
 
 fn remember_base(
-    world: Res<ImpactMapWorld>,
+    robots: Query<RobotView>,
     mut state: ResMut<TeachingState>,
     hud: Option<ResMut<HudSettings>>,
 ) {
-    state.base = Some(world.scenario().clone());
+    if state.base.is_some() {
+        return;
+    }
+    let Some(robot) = focused(&robots) else {
+        return;
+    };
+    state.base = Some(robot.world.scenario().clone());
     if let Some(mut h) = hud {
         h.note = state.note();
     }
@@ -114,12 +122,15 @@ const DIGITS: [KeyCode; 10] = [
     KeyCode::Digit0,
 ];
 
+#[allow(clippy::too_many_arguments)]
 fn keys(
     keys: Res<ButtonInput<KeyCode>>,
     mut state: ResMut<TeachingState>,
     mut control: ResMut<ImpactMapControl>,
     mut hud: Option<ResMut<HudSettings>>,
     mut restart: MessageWriter<RestartWorld>,
+    robots: Query<RobotView>,
+    mut plates: Query<(&mut ImpactPlate, &mut Transform)>,
 ) {
     let mut rebuild = keys.just_pressed(KeyCode::KeyR);
     for (i, k) in DIGITS.iter().enumerate() {
@@ -135,9 +146,33 @@ fn keys(
             }
         }
     }
-    if keys.just_pressed(KeyCode::KeyF) {
-        state.friction_on = !state.friction_on;
-        rebuild = true;
+    // plate edits go to the focused robot's plate entity
+    if let Some(robot) = focused(&robots)
+        && let Ok((mut plate, mut pose)) = plates.get_mut(robot.world.plate())
+    {
+        let scenario_mu = robot.world.scenario().environment.friction.mu;
+        if keys.just_pressed(KeyCode::KeyF) {
+            plate.mu = if plate.mu == 0.0 { scenario_mu } else { 0.0 };
+        }
+        if keys.just_pressed(KeyCode::KeyM) {
+            let next = MU_STEPS
+                .iter()
+                .position(|m| *m > plate.mu + 1e-9)
+                .unwrap_or(0);
+            plate.mu = MU_STEPS[next];
+        }
+        if keys.just_pressed(KeyCode::PageUp) {
+            pose.translation.z += PLATE_HEIGHT_STEP_M;
+        }
+        if keys.just_pressed(KeyCode::PageDown) {
+            pose.translation.z -= PLATE_HEIGHT_STEP_M;
+        }
+        if keys.just_pressed(KeyCode::BracketRight) {
+            pose.rotation *= Quat::from_rotation_y(PLATE_TILT_STEP_RAD);
+        }
+        if keys.just_pressed(KeyCode::BracketLeft) {
+            pose.rotation *= Quat::from_rotation_y(-PLATE_TILT_STEP_RAD);
+        }
     }
     if keys.just_pressed(KeyCode::KeyK) {
         state.kt_index = (state.kt_index + 1) % KT_FACTORS.len();
@@ -164,7 +199,7 @@ fn keys(
             Ok(sc) => {
                 restart.write(RestartWorld {
                     scenario: Some(sc),
-                    settings: None,
+                    ..Default::default()
                 });
             }
             Err(e) => warn!("restart: {e}"),

@@ -12,17 +12,39 @@ mod visuals;
 
 pub use camera::{OrbitCamera, OrbitCameraPlugin};
 pub use controls::{
-    KT_FACTORS, MAX_FRAME_TIME_S, TeachingControlsPlugin, TeachingError, TeachingState,
+    KT_FACTORS, MAX_FRAME_TIME_S, MU_STEPS, PLATE_HEIGHT_STEP_M, PLATE_TILT_STEP_RAD,
+    TeachingControlsPlugin, TeachingError, TeachingState,
 };
 pub use hud::{FrameStats, HudSettings, ImpactMapHudPlugin, VariantShown};
 pub use live_plot::{LiveImpact, LivePlotError, draw_live_velocities};
 pub use visuals::{ImpactMapVisualsPlugin, VisualSettings};
 
-use crate::{ImpactHistory, ImpactMapStatus, ImpactMapWorld};
+use crate::{ImpactHistory, ImpactMapStatus, ImpactMapTrace, ImpactWorld};
+use bevy::ecs::query::QueryData;
 use bevy::app::PluginGroupBuilder;
 use bevy::prelude::*;
 use bevy::render::view::screenshot::{Screenshot, ScreenshotCaptured};
 use std::path::PathBuf;
+
+/// The robots as the HUD, keys and screenshot helper read them.
+#[derive(QueryData)]
+pub struct RobotView {
+    /// The robot entity.
+    pub entity: Entity,
+    /// Its world.
+    pub world: &'static ImpactWorld,
+    /// Its reports.
+    pub history: &'static ImpactHistory,
+    /// Its status.
+    pub status: &'static ImpactMapStatus,
+    /// Its velocity trace.
+    pub trace: &'static ImpactMapTrace,
+}
+
+/// The robot the HUD, the keys and the screenshot helper follow: the first built robot (lowest entity).
+pub fn focused<'a>(robots: &'a Query<RobotView>) -> Option<RobotViewItem<'a, 'a>> {
+    robots.iter().min_by_key(|r| r.entity)
+}
 
 /// Visuals + HUD + orbit camera (add `ImpactMapPlugin` and Bevy's `DefaultPlugins` yourself).
 pub struct ImpactMapRenderPlugins;
@@ -145,13 +167,15 @@ fn screenshot_when_ready(
     cfg: Res<ScreenshotPlugin>,
     mut state: ResMut<ShotState>,
     stats: Option<Res<FrameStats>>,
-    history: Res<ImpactHistory>,
-    world: Res<ImpactMapWorld>,
-    status: Res<ImpactMapStatus>,
+    robots: Query<RobotView>,
     mut control: ResMut<crate::ImpactMapControl>,
     time: Res<Time<Real>>,
     mut exit: MessageWriter<AppExit>,
 ) {
+    let Some(robot) = focused(&robots) else {
+        return;
+    };
+    let (history, world, status) = (robot.history, robot.world, robot.status);
     let frames = stats.as_ref().map_or(0, |s| s.frames);
     let now = (frames, time.elapsed_secs_f64(), status.physics_steps);
     if frames >= 30 && state.warm.is_none() {
@@ -268,11 +292,14 @@ fn measure(
     cfg: Res<MeasurePlugin>,
     mut state: ResMut<MeasureState>,
     stats: Option<Res<FrameStats>>,
-    status: Res<ImpactMapStatus>,
-    world: Res<ImpactMapWorld>,
+    robots: Query<RobotView>,
     time: Res<Time<Real>>,
     mut exit: MessageWriter<AppExit>,
 ) {
+    let Some(robot) = focused(&robots) else {
+        return;
+    };
+    let (world, status) = (robot.world, robot.status);
     let frames = stats.map_or(0, |s| s.frames);
     let now = (frames, time.elapsed_secs_f64(), status.physics_steps);
     match state.start {

@@ -1,10 +1,10 @@
 //! Link and plate meshes from the model's URDF primitives, and contact gizmos.
 
-use crate::{ImpactHistory, ImpactMapWorld, PlateEntity, RobotLink};
+use crate::{ImpactHistory, ImpactPlate, ImpactRobot, ImpactWorld, RobotLink};
 use bevy::prelude::*;
 use impact_map::model::Geometry;
 
-/// Meshes for every [`RobotLink`] (its URDF `<visual>` primitives) and the [`PlateEntity`], and gizmos for
+/// Meshes for every [`RobotLink`] (its URDF `<visual>` primitives) and [`ImpactPlate`], and gizmos for
 /// the sphere–plate contact: the contact point, the plate normal and the normal impulse of the contact.
 pub struct ImpactMapVisualsPlugin;
 
@@ -42,7 +42,16 @@ impl Default for VisualSettings {
 impl Plugin for ImpactMapVisualsPlugin {
     fn build(&self, app: &mut App) {
         app.init_resource::<VisualSettings>()
-            .add_systems(Update, (add_link_meshes, add_plate_mesh, contact_gizmos));
+            .add_systems(
+            Update,
+            (
+                add_visibility,
+                add_link_meshes,
+                add_plate_mesh,
+                resize_plate_mesh,
+                contact_gizmos,
+            ),
+        );
     }
 }
 
@@ -51,16 +60,36 @@ fn y_to_z() -> Quat {
     Quat::from_rotation_x(std::f32::consts::FRAC_PI_2)
 }
 
+/// Robots, links and plates are shown (the plugin's core spawns them without render components).
+#[allow(clippy::type_complexity)]
+fn add_visibility(
+    mut commands: Commands,
+    new: Query<
+        Entity,
+        (
+            Without<Visibility>,
+            Or<(Added<ImpactRobot>, Added<RobotLink>, Added<ImpactPlate>)>,
+        ),
+    >,
+) {
+    for e in &new {
+        commands.entity(e).insert(Visibility::default());
+    }
+}
+
 fn add_link_meshes(
     mut commands: Commands,
     links: Query<(Entity, &RobotLink), Added<RobotLink>>,
-    world: Res<ImpactMapWorld>,
+    worlds: Query<&ImpactWorld>,
     settings: Res<VisualSettings>,
     mut meshes: ResMut<Assets<Mesh>>,
     mut materials: ResMut<Assets<StandardMaterial>>,
 ) {
-    let model = &world.scenario().robot.model;
     for (entity, link) in &links {
+        let Ok(world) = worlds.get(link.robot) else {
+            continue;
+        };
+        let model = &world.scenario().robot.model;
         for shape in model.visuals().iter().filter(|s| s.frame == link.frame) {
             let (mesh, extra): (Mesh, Quat) = match &shape.geometry {
                 Geometry::Box { size } => (
@@ -103,12 +132,12 @@ fn add_link_meshes(
 
 fn add_plate_mesh(
     mut commands: Commands,
-    plates: Query<(Entity, &PlateEntity, &Transform), Added<PlateEntity>>,
+    plates: Query<(Entity, &ImpactPlate, &Transform, Option<&ChildOf>), Added<ImpactPlate>>,
     settings: Res<VisualSettings>,
     mut meshes: ResMut<Assets<Mesh>>,
     mut materials: ResMut<Assets<StandardMaterial>>,
 ) {
-    for (entity, plate, pose) in &plates {
+    for (entity, plate, pose, parent) in &plates {
         commands.entity(entity).insert((
             Mesh3d(meshes.add(Cuboid::from_size(plate.half_extents * 2.0))),
             MeshMaterial3d(materials.add(StandardMaterial {
@@ -119,28 +148,46 @@ fn add_plate_mesh(
             })),
         ));
         if settings.floor {
-            // children of the plate, so a restart (which respawns the plate) takes them along
+            // in the robot's frame (siblings of the plate), so moving or tilting the plate leaves them
             let floor = spawn_floor(&mut commands, plate, pose, &mut meshes, &mut materials);
-            commands.entity(entity).add_children(&floor);
+            if let Some(p) = parent {
+                commands.entity(p.parent()).add_children(&floor);
+            }
         }
     }
 }
 
-/// A floor at `z = min(0, plate bottom)` and, if the plate floats above it, a pedestal under it; world
-/// aligned, as children of the plate (local transforms undo the plate's pose).
+/// A plate whose size changed gets a new mesh.
+fn resize_plate_mesh(
+    mut plates: Query<(&ImpactPlate, &mut Mesh3d), Changed<ImpactPlate>>,
+    mut meshes: ResMut<Assets<Mesh>>,
+    mut sizes: Local<std::collections::HashMap<AssetId<Mesh>, Vec3>>,
+) {
+    for (plate, mut mesh) in &mut plates {
+        let size = plate.half_extents * 2.0;
+        if sizes.get(&mesh.0.id()) == Some(&size) {
+            continue;
+        }
+        if !(size.is_finite() && size.min_element() > 0.0) {
+            continue;
+        }
+        mesh.0 = meshes.add(Cuboid::from_size(size));
+        sizes.insert(mesh.0.id(), size);
+    }
+}
+
+/// A floor at `z = min(0, plate bottom)` and, if the plate floats above it, a pedestal under it, in
+/// the robot's frame.
 fn spawn_floor(
     commands: &mut Commands,
-    plate: &PlateEntity,
+    plate: &ImpactPlate,
     pose: &Transform,
     meshes: &mut Assets<Mesh>,
     materials: &mut Assets<StandardMaterial>,
 ) -> Vec<Entity> {
     let bottom = pose.translation.z - plate.half_extents.z;
     let z_floor = bottom.min(0.0);
-    let inv = pose.rotation.inverse();
-    let local = |world: Vec3| {
-        Transform::from_translation(inv * (world - pose.translation)).with_rotation(inv)
-    };
+    let local = Transform::from_translation;
     let (x, y) = (pose.translation.x, pose.translation.y);
     let mut out = vec![
         commands
@@ -188,18 +235,30 @@ fn v3(v: &nalgebra::Vector3<f64>) -> Vec3 {
 /// the refined map predicts with `M + B_θ` (white ring at its arrow length).
 fn contact_gizmos(
     mut gizmos: Gizmos,
-    world: Res<ImpactMapWorld>,
-    history: Res<ImpactHistory>,
+    robots: Query<(&ImpactWorld, &ImpactHistory, &GlobalTransform)>,
     settings: Res<VisualSettings>,
 ) {
     if !settings.contact_gizmos {
         return;
     }
+    for (world, history, frame) in &robots {
+        contact_gizmo(&mut gizmos, world, history, frame, &settings);
+    }
+}
+
+fn contact_gizmo(
+    gizmos: &mut Gizmos,
+    world: &ImpactWorld,
+    history: &ImpactHistory,
+    frame: &GlobalTransform,
+    settings: &VisualSettings,
+) {
     let Some(c) = world.world().contact() else {
         return;
     };
-    let p = v3(&c.point);
-    let n = v3(&c.normal);
+    // the contact is in the robot's frame
+    let p = frame.transform_point(v3(&c.point));
+    let n = frame.rotation() * v3(&c.normal);
     let point_color = if c.active {
         Color::srgb(1.0, 0.85, 0.2)
     } else {

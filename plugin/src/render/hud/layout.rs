@@ -5,9 +5,18 @@ use super::*;
 pub(super) fn spawn_hud(
     mut commands: Commands,
     mut images: ResMut<Assets<Image>>,
-    world: Res<ImpactMapWorld>,
+    robots: Query<RobotView>,
+    mut spawned: Local<bool>,
 ) {
-    let n = world.scenario().robot.model.nv();
+    // once, as soon as a robot's world is built (its joint count sizes the panels)
+    if *spawned {
+        return;
+    }
+    let Some(robot) = focused(&robots) else {
+        return;
+    };
+    *spawned = true;
+    let n = robot.world.scenario().robot.model.nv();
     let white = Color::srgb(0.92, 0.93, 0.95);
     let dim = Color::srgb(0.65, 0.67, 0.72);
     // status, top left
@@ -210,6 +219,7 @@ pub(super) fn spawn_hud(
         image,
         rgb: vec![0; (PLOT_SIZE.0 * PLOT_SIZE.1 * 3) as usize],
         last_draw: f64::NEG_INFINITY,
+        drawn: (None, 0),
         t: Vec::new(),
         qdot: Vec::new(),
     });

@@ -3,7 +3,8 @@
 //! plot of the joint velocities with the fitted gross velocity after each impact; status and key legend.
 
 use super::live_plot::{LiveImpact, draw_live_velocities};
-use crate::{ImpactHistory, ImpactMapControl, ImpactMapStatus, ImpactMapTrace, ImpactMapWorld};
+use super::{RobotView, focused};
+use crate::ImpactMapControl;
 use bevy::asset::RenderAssetUsages;
 use bevy::prelude::*;
 use bevy::render::render_resource::{Extent3d, TextureDimension, TextureFormat};
@@ -86,7 +87,8 @@ impl Default for HudSettings {
             ("R", "restart"),
             ("1-0", "experiment type 1-10"),
             ("I", "cycle the inertia variant shown"),
-            ("F", "friction on/off"),
+            ("F / M", "plate friction off-on / next mu"),
+            ("PgUp/PgDn [ ]", "plate height / tilt"),
             ("K", "change K_T (torque-loop gain)"),
             ("Space", "pause"),
             (".", "single step (paused)"),
@@ -125,10 +127,10 @@ impl Plugin for ImpactMapHudPlugin {
     fn build(&self, app: &mut App) {
         app.init_resource::<HudSettings>()
             .init_resource::<FrameStats>()
-            .add_systems(Startup, layout::spawn_hud)
             .add_systems(
                 Update,
                 (
+                    layout::spawn_hud,
                     update::frame_stats,
                     update::update_status,
                     update::update_bars,
@@ -235,6 +237,8 @@ struct LivePlot {
     image: Handle<Image>,
     rgb: Vec<u8>,
     last_draw: f64,
+    /// Last trace time and report count drawn.
+    drawn: (Option<f64>, usize),
     t: Vec<f64>,
     qdot: Vec<Vec<f64>>,
 }

@@ -1,12 +1,17 @@
 //! The HUD's update systems: status text, per-joint markers and errors (eq 17), the live plot.
 
 use super::*;
+use impact_map::predictor::{Contact, PredictorData, PredictorSettings, predict};
 
 pub(super) fn frame_stats(
     mut stats: ResMut<FrameStats>,
     time: Res<Time<Real>>,
-    status: Res<ImpactMapStatus>,
+    robots: Query<RobotView>,
 ) {
+    let Some(robot) = focused(&robots) else {
+        return;
+    };
+    let status = robot.status;
     let now = time.elapsed_secs_f64();
     stats.frames += 1;
     stats.window_frames += 1;
@@ -20,36 +25,110 @@ pub(super) fn frame_stats(
     }
 }
 
+/// One value per joint, or one for all when they are equal.
+fn per_joint(v: &[f64], digits: usize) -> String {
+    if v.iter().all(|k| (k - v[0]).abs() < 1e-12 * v[0].abs().max(1.0)) {
+        format!("{:.digits$} (every joint)", v[0])
+    } else {
+        let v: Vec<String> = v.iter().map(|k| format!("{k:.digits$}")).collect();
+        format!("[{}]", v.join(", "))
+    }
+}
+
+/// The parameters the impact depends on, as the world now has them: the torque-loop gain `K_T` (eq 4b),
+/// the motor inertias `b_ρ` and `b_θ = b_ρ / (1 + K_T)` (eq 5), the plate's μ, contact law and `e`.
+fn parameter_panel(w: &impact_map::rapier::RapierWorld) -> String {
+    let a = &w.robot().actuators;
+    let env = w.environment();
+    let law = match w.settings().contact {
+        impact_map::rapier::ContactMode::HuntCrossley => format!(
+            "Hunt-Crossley (k_c {:.2e}, d_c {:.2e}, eta {:.2})",
+            env.contact_law.stiffness, env.contact_law.damping, env.contact_law.exponent
+        ),
+        _ => "rigid (Rapier)".to_string(),
+    };
+    format!(
+        "K_T = {}\nb_rho = {} kg m^2   b_theta = {} kg m^2\nplate: mu = {:.2}, {law}, e = {:.2}, top at z = {:.3} m\n",
+        per_joint(a.torque_gain().as_slice(), 2),
+        per_joint(a.b_rho().as_slice(), 3),
+        per_joint(a.b_theta().as_slice(), 3),
+        env.friction.mu,
+        w.settings().restitution,
+        env.plate.pose.translation.vector.z + env.plate.half_extents.z,
+    )
+}
+
+/// Before the impact: the jump the refined map (eqs 9–16, `M + B_θ`, the plate's μ and e) predicts if the
+/// sphere touched the plate now, from the live state; it follows every plate or μ change at once.
+fn live_prediction(
+    w: &impact_map::rapier::RapierWorld,
+    data: &mut Option<PredictorData>,
+) -> String {
+    let robot = w.robot();
+    if data.is_none() {
+        *data = PredictorData::new(robot).ok();
+    }
+    let Some(data) = data.as_mut() else {
+        return String::new();
+    };
+    let env = w.environment();
+    let normal = nalgebra::Unit::new_normalize(env.plate.pose.rotation * nalgebra::Vector3::z());
+    let contact = Contact::end_effector(robot, normal);
+    let settings = PredictorSettings {
+        mu: env.friction.mu,
+        restitution: w.settings().restitution,
+        ..Default::default()
+    };
+    match predict(&robot.model, data, w.q(), w.qdot(), &contact, &settings) {
+        Ok(p) => {
+            let jump: Vec<String> = p
+                .qdot_plus
+                .iter()
+                .zip(w.qdot().iter())
+                .map(|(a, b)| format!("{:.1}", (a - b).to_degrees()))
+                .collect();
+            format!(
+                "if it hit now: M+B_theta jump [{}] deg/s, Lambda_N {:.3} N s\n",
+                jump.join(", "),
+                p.impulse_normal
+            )
+        }
+        Err(e) => format!("live prediction: {e}\n"),
+    }
+}
+
 #[allow(clippy::too_many_arguments)]
 pub(super) fn update_status(
-    world: Res<ImpactMapWorld>,
+    robots: Query<RobotView>,
     control: Res<ImpactMapControl>,
-    status: Res<ImpactMapStatus>,
-    history: Res<ImpactHistory>,
     settings: Res<HudSettings>,
     stats: Res<FrameStats>,
     looping: Res<crate::ImpactMapLoop>,
     mut texts: Query<(&HudText, &mut Text)>,
+    mut predictor: Local<Option<PredictorData>>,
 ) {
+    let Some(robot) = focused(&robots) else {
+        return;
+    };
+    let (world, status, history) = (robot.world, robot.status, robot.history);
     let w = world.world();
     let sc = &world.scenario();
     let mut s = format!(
-        "{}: {}\nt = {:.3} s   {}   contacts: {}   mu = {:.2}\n",
+        "{}: {}\nt = {:.3} s   {}   contacts: {}\n",
         sc.name,
         sc.description,
         w.time(),
         if control.paused { "PAUSED" } else { "running" },
         w.contact_starts(),
-        sc.environment.friction.mu,
     );
-    let kt = sc.robot.actuators.torque_gain();
-    let kt_text = if kt.iter().all(|k| (k - kt[0]).abs() < 1e-12) {
-        format!("{:.2} (every joint)", kt[0])
-    } else {
-        let v: Vec<String> = kt.iter().map(|k| format!("{k:.2}")).collect();
-        format!("[{}]", v.join(", "))
-    };
-    s += &format!("K_T = {kt_text}   showing: {}\n", settings.shown.label());
+    s += &parameter_panel(w);
+    s += &format!("showing: {}\n", settings.shown.label());
+    if let Some(n) = &status.notice {
+        s += &format!("changed: {n}\n");
+    }
+    if history.0.is_empty() {
+        s += &live_prediction(w, &mut predictor);
+    }
     if !settings.note.is_empty() {
         s += &settings.note;
         s.push('\n');
@@ -102,12 +181,15 @@ pub(super) fn update_status(
 }
 
 pub(super) fn update_bars(
-    world: Res<ImpactMapWorld>,
-    history: Res<ImpactHistory>,
+    robots: Query<RobotView>,
     settings: Res<HudSettings>,
     mut markers: Query<(&Marker, &mut Node, &mut Visibility)>,
     mut texts: Query<(&HudText, &mut Text)>,
 ) {
+    let Some(robot) = focused(&robots) else {
+        return;
+    };
+    let (world, history) = (robot.world, robot.history);
     let report = history.0.first();
     let live: Vec<f64> = world
         .world()
@@ -202,19 +284,24 @@ pub(super) fn update_bars(
 }
 
 pub(super) fn update_plot(
-    mut plot: ResMut<LivePlot>,
-    trace: Res<ImpactMapTrace>,
-    history: Res<ImpactHistory>,
+    plot: Option<ResMut<LivePlot>>,
+    robots: Query<RobotView>,
     settings: Res<HudSettings>,
     time: Res<Time<Real>>,
     mut images: ResMut<Assets<Image>>,
 ) {
+    let (Some(mut plot), Some(robot)) = (plot, focused(&robots)) else {
+        return;
+    };
+    let (trace, history) = (robot.trace, robot.history);
     // redraw at most 10 times per second of real time, and only when there is something new
     let now = time.elapsed_secs_f64();
-    if now - plot.last_draw < 0.1 || !(trace.is_changed() || history.is_changed()) {
+    let stamp = (trace.t.back().copied(), history.0.len());
+    if now - plot.last_draw < 0.1 || stamp == plot.drawn {
         return;
     }
     plot.last_draw = now;
+    plot.drawn = stamp;
     let plot = &mut *plot;
     plot.t.clear();
     plot.t.extend(trace.t.iter());
