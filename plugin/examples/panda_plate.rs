@@ -7,11 +7,14 @@
 //!
 //! The experiment restarts 3 s (simulated) after each first impact, so the scene keeps showing impacts.
 //!
-//! Keys: R restart · 1–0 experiment type 1–10 (Table II) · I inertia variant shown · F friction on/off ·
-//! K torque-loop gain K_T · Space pause · . single step · drag/wheel/arrows camera.
+//! Keys: R restart · 1–0 experiment type 1–10 (Table II) · I inertia variant shown · F plate friction
+//! off/on · M next μ · PageUp/PageDown plate height · [ ] plate tilt · K torque-loop gain K_T · Space
+//! pause · . single step · drag/wheel/arrows camera. Plate and μ changes apply to the next contact, and
+//! the HUD's live prediction follows them at once.
 //!
 //! Run: `cargo run --release --example panda_plate [-- --type 1..10] [--screenshot OUT.png]`
-//! (`--screenshot` captures the window after the first impact and exits; see scripts/screenshot.sh).
+//! (`--screenshot` captures the window after the first impact and exits; see scripts/screenshot.sh;
+//! `--state-log PATH` writes the state for scripts/window_keys.sh, which drives the keys).
 
 use bevy::prelude::*;
 use bevy_impact_map::ImpactMapPlugin;
@@ -25,7 +28,7 @@ fn main() -> AppExit {
         Ok(a) => a,
         Err(e) => {
             eprintln!(
-                "panda_plate: {e}\nusage: panda_plate [--type 1..10] [--screenshot OUT.png] [--measure SECONDS]"
+                "panda_plate: {e}\nusage: panda_plate [--type 1..10] [--screenshot OUT.png] [--measure SECONDS] [--state-log PATH]"
             );
             return AppExit::error();
         }

@@ -23,7 +23,7 @@ fn main() -> AppExit {
         Ok(a) => a,
         Err(e) => {
             eprintln!(
-                "planar_rrr: {e}\nusage: planar_rrr [--screenshot OUT.png] [--measure SECONDS]"
+                "planar_rrr: {e}\nusage: planar_rrr [--screenshot OUT.png] [--measure SECONDS] [--state-log PATH]"
             );
             return AppExit::error();
         }

@@ -142,7 +142,12 @@ impl Physics {
             links[cbody],
             &mut bodies,
         );
-        for s in model.collisions() {
+        // the URDF collision geometry, and with the stage the visuals of every moving link
+        let stage_visuals = model
+            .visuals()
+            .iter()
+            .filter(|s| settings.stage_collisions && model.frames()[s.frame].body.is_some());
+        for s in model.collisions().iter().chain(stage_visuals) {
             let f = &model.frames()[s.frame];
             let pose = f.placement * s.origin;
             let builder = match &s.geometry {
@@ -194,6 +199,26 @@ impl Physics {
             plate_builder = plate_builder.active_hooks(ActiveHooks::FILTER_CONTACT_PAIRS);
         }
         let plate = colliders.insert_with_parent(plate_builder, plate_body, &mut bodies);
+        if settings.stage_collisions {
+            let stage = super::Stage::for_plate(&env.plate);
+            let ground = bodies.insert(RigidBodyBuilder::fixed());
+            colliders.insert_with_parent(
+                ColliderBuilder::halfspace(rapier3d_f64::na::Unit::new_unchecked(Vector::Z))
+                    .translation(Vector::new(0.0, 0.0, stage.floor_z))
+                    .friction(env.friction.mu),
+                ground,
+                &mut bodies,
+            );
+            if let Some((c, h)) = stage.pedestal {
+                colliders.insert_with_parent(
+                    ColliderBuilder::cuboid(h.x, h.y, h.z)
+                        .translation(to_glam_vec(&c))
+                        .friction(env.friction.mu),
+                    ground,
+                    &mut bodies,
+                );
+            }
+        }
 
         // initial state, no Rapier joint damping, no self contacts
         let link_ids: Vec<(usize, usize)>;

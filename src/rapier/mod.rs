@@ -35,10 +35,12 @@ mod build;
 mod contact;
 mod coupling;
 mod edit;
+mod stage;
 mod monitor;
 mod world;
 
 pub use contact::ContactState;
+pub use stage::Stage;
 
 thread_local! {
     static IN_RAPIER: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };

@@ -80,6 +80,10 @@ pub struct RapierSettings {
     /// [`DEFAULT_MAX_RECORD_SAMPLES`] (10 min at 1 kHz, ≈ 140 MB for the Panda). A scene left running
     /// keeps its memory bounded; `RapierWorld::set_recording(false)` stops recording altogether.
     pub max_record_samples: usize,
+    /// Add the stage ([`Stage`](super::Stage): a floor, a pedestal under the plate, link colliders from
+    /// the URDF visuals) to the world, so the links collide with the plate, the pedestal and the floor;
+    /// default false (only the end-effector sphere and the URDF collision geometry collide).
+    pub stage_collisions: bool,
 }
 
 /// Default [`RapierSettings::max_record_samples`]: 600 000 samples (10 min at 1 kHz).
@@ -97,6 +101,7 @@ impl Default for RapierSettings {
             coupling: Coupling::Classic,
             restitution: 0.0,
             max_record_samples: DEFAULT_MAX_RECORD_SAMPLES,
+            stage_collisions: false,
         }
     }
 }

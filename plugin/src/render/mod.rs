@@ -15,7 +15,7 @@ pub use controls::{
     KT_FACTORS, MAX_FRAME_TIME_S, MU_STEPS, PLATE_HEIGHT_STEP_M, PLATE_TILT_STEP_RAD,
     TeachingControlsPlugin, TeachingError, TeachingState,
 };
-pub use hud::{FrameStats, HudSettings, ImpactMapHudPlugin, VariantShown};
+pub use hud::{FrameStats, HudSettings, HudStatus, ImpactMapHudPlugin, VariantShown};
 pub use live_plot::{LiveImpact, LivePlotError, draw_live_velocities};
 pub use visuals::{ImpactMapVisualsPlugin, VisualSettings};
 
@@ -322,8 +322,62 @@ fn measure(
     }
 }
 
-/// Command-line options shared by the scenes: `--screenshot OUT.png`, `--measure SECONDS` and, for
-/// scenes with experiment types, `--type N`.
+/// Write the focused robot's state and the HUD's status text to `path` four times per second of real
+/// time (atomically: a reader never sees half a file), for checks that drive a real window from outside
+/// (`scripts/window_keys.sh` sends keys through the X server and reads this file). Lines `key=value`
+/// (`frame`, `scenario`, `time`, `paused`, `restarts`, `kt` of joint 1, `mu`, `plate_z` top of the plate
+/// \[m\]), then `hud:` and the status text.
+#[derive(Resource, Clone, Debug)]
+pub struct StateLogPlugin {
+    /// Output file.
+    pub path: PathBuf,
+}
+
+impl Plugin for StateLogPlugin {
+    fn build(&self, app: &mut App) {
+        app.insert_resource(self.clone())
+            .add_systems(Last, write_state_log);
+    }
+}
+
+fn write_state_log(
+    cfg: Res<StateLogPlugin>,
+    robots: Query<RobotView>,
+    control: Res<crate::ImpactMapControl>,
+    hud: Option<Res<HudStatus>>,
+    stats: Option<Res<FrameStats>>,
+    time: Res<Time<Real>>,
+    mut last: Local<f64>,
+) {
+    let now = time.elapsed_secs_f64();
+    if now - *last < 0.25 {
+        return;
+    }
+    let Some(robot) = focused(&robots) else {
+        return;
+    };
+    *last = now;
+    let w = robot.world.world();
+    let env = w.environment();
+    let text = format!(
+        "frame={}\nscenario={}\ntime={:.6}\npaused={}\nrestarts={}\nkt={:.6}\nmu={:.6}\nplate_z={:.6}\nhud:\n{}\n",
+        stats.map_or(0, |s| s.frames),
+        robot.world.scenario().name,
+        w.time(),
+        control.paused,
+        robot.status.restarts,
+        w.robot().actuators.torque_gain()[0],
+        env.friction.mu,
+        env.plate.pose.translation.vector.z + env.plate.half_extents.z,
+        hud.map_or(String::new(), |h| h.0.clone()),
+    );
+    if let Err(e) = impact_map::util::write_atomic(&cfg.path, text.as_bytes()) {
+        warn!("{}: {e}", cfg.path.display());
+    }
+}
+
+/// Command-line options shared by the scenes: `--screenshot OUT.png`, `--measure SECONDS`,
+/// `--state-log PATH` and, for scenes with experiment types, `--type N`.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct SceneArgs {
     /// `--type N`: experiment type, 1-based.
@@ -332,6 +386,8 @@ pub struct SceneArgs {
     pub screenshot: Option<PathBuf>,
     /// `--measure SECONDS`: print the frame and physics rates after that long and exit.
     pub measure: Option<f64>,
+    /// `--state-log PATH`: write the state four times a second ([`StateLogPlugin`]).
+    pub state_log: Option<PathBuf>,
 }
 
 /// A scene command-line argument that does not parse.
@@ -401,6 +457,12 @@ impl SceneArgs {
                     }
                     out.screenshot = Some(p.into());
                 }
+                "--state-log" => {
+                    let p = args
+                        .next()
+                        .ok_or_else(|| missing("--state-log", "a path"))?;
+                    out.state_log = Some(p.into());
+                }
                 "--measure" => {
                     let v = args.next().ok_or_else(|| missing("--measure", "seconds"))?;
                     out.measure = Some(
@@ -423,6 +485,9 @@ impl SceneArgs {
         }
         if let Some(seconds) = self.measure {
             app.add_plugins(MeasurePlugin { seconds });
+        }
+        if let Some(path) = &self.state_log {
+            app.add_plugins(StateLogPlugin { path: path.clone() });
         }
     }
 }

@@ -23,6 +23,7 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};
 
+#[cfg(not(target_arch = "wasm32"))]
 static FONT: &[u8] = include_bytes!("../../../assets/fonts/DejaVuSans.ttf");
 pub(super) const SIZE: (u32, u32) = (1100, 650);
 
@@ -63,12 +64,16 @@ pub enum PlotError {
     },
 }
 
-/// Register the embedded DejaVu Sans as plotters' `sans-serif` (once per process).
+/// Register the embedded DejaVu Sans as plotters' `sans-serif` (once per process). On wasm32 plotters
+/// has no font registry (text goes through the browser's fonts): nothing to do.
 pub fn register_font() {
-    static ONCE: std::sync::Once = std::sync::Once::new();
-    ONCE.call_once(|| {
-        let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
-    });
+    #[cfg(not(target_arch = "wasm32"))]
+    {
+        static ONCE: std::sync::Once = std::sync::Once::new();
+        ONCE.call_once(|| {
+            let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
+        });
+    }
 }
 
 /// What a plotters drawing call returns on backend `DB`.

@@ -98,6 +98,7 @@ fn main() -> ExitCode {
     }
     // Ctrl-C: outputs are only ever replaced whole (write_atomic), so nothing partial is left; remove
     // a temporary file being written and exit 130 (the shell's convention for SIGINT)
+    #[cfg(not(target_arch = "wasm32"))]
     let _ = ctrlc::set_handler(|| {
         impact_map::util::remove_pending_temp_files();
         eprintln!("impact-map: interrupted");

@@ -106,6 +106,10 @@ impl Default for HudSettings {
     }
 }
 
+/// The status panel's text as last drawn (for checks of a real window: `StateLogPlugin`).
+#[derive(Resource, Clone, Debug, Default, PartialEq)]
+pub struct HudStatus(pub String);
+
 /// Frame rate and physics rate, averaged over the last second of real time.
 #[derive(Resource, Clone, Copy, Debug, Default, PartialEq)]
 pub struct FrameStats {
@@ -127,6 +131,7 @@ impl Plugin for ImpactMapHudPlugin {
     fn build(&self, app: &mut App) {
         app.init_resource::<HudSettings>()
             .init_resource::<FrameStats>()
+            .init_resource::<HudStatus>()
             .add_systems(
                 Update,
                 (

@@ -106,6 +106,7 @@ pub(super) fn update_status(
     looping: Res<crate::ImpactMapLoop>,
     mut texts: Query<(&HudText, &mut Text)>,
     mut predictor: Local<Option<PredictorData>>,
+    mut shown: ResMut<HudStatus>,
 ) {
     let Some(robot) = focused(&robots) else {
         return;
@@ -171,6 +172,9 @@ pub(super) fn update_status(
         .map(|(k, a)| format!("{k:>6}  {a}"))
         .collect::<Vec<_>>()
         .join("\n");
+    if shown.0 != s {
+        shown.0.clone_from(&s);
+    }
     for (kind, mut t) in &mut texts {
         match kind {
             HudText::Status => t.0.clone_from(&s),
