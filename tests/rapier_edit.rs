@@ -68,7 +68,11 @@ fn a_moved_plate_is_hit_where_it_now_is() {
     plate.pose.translation.vector.z -= 0.003;
     w.set_plate(&plate).unwrap();
     let r = first_report(&mut w);
-    assert!(r.time > t0 + 0.005, "contact at {} s, before {t0} s", r.time);
+    assert!(
+        r.time > t0 + 0.005,
+        "contact at {} s, before {t0} s",
+        r.time
+    );
     let top = plate.pose.translation.vector.z + plate.half_extents.z;
     assert!(
         (r.contact_point[2] - top).abs() < 2e-3,
@@ -108,7 +112,10 @@ fn a_new_restitution_is_used_by_the_next_prediction() {
     // same ante-impact state (the plate is untouched until the contact), other prediction
     assert_eq!(r.qdot_minus, r0.qdot_minus);
     let dn = r.predicted_normal_impulse.theta / r0.predicted_normal_impulse.theta;
-    assert!((dn - 1.5).abs() < 1e-9, "impulse ratio {dn}, expected 1 + e");
+    assert!(
+        (dn - 1.5).abs() < 1e-9,
+        "impulse ratio {dn}, expected 1 + e"
+    );
 }
 
 /// Bad values are refused by name and change nothing.
@@ -118,7 +125,13 @@ fn bad_plate_values_are_refused_and_change_nothing() {
     let mut plate = sc.environment.plate.clone();
     plate.half_extents.y = 0.0;
     let e = w.set_plate(&plate).unwrap_err();
-    assert!(matches!(e, RapierError::BadSetting { setting: "plate.half_extents.y", .. }));
+    assert!(matches!(
+        e,
+        RapierError::BadSetting {
+            setting: "plate.half_extents.y",
+            ..
+        }
+    ));
     plate.half_extents.y = 0.25;
     plate.pose.translation.vector.x = f64::NAN;
     assert!(w.set_plate(&plate).is_err());

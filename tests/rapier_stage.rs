@@ -85,13 +85,20 @@ fn the_stage_leaves_every_teaching_impact_unchanged() {
             .simulated_qdot_plus
             .iter()
             .zip(&b.simulated_qdot_plus)
-            .chain(a.predicted_qdot_plus.theta.iter().zip(&b.predicted_qdot_plus.theta))
+            .chain(
+                a.predicted_qdot_plus
+                    .theta
+                    .iter()
+                    .zip(&b.predicted_qdot_plus.theta),
+            )
             .chain(a.qdot_minus.iter().zip(&b.qdot_minus))
             .map(|(x, y)| (x - y).abs())
             .fold(0.0, f64::max);
         largest = largest.max(d);
     }
-    println!("largest difference of a simulated q'+ with and without the stage: {largest:.2e} rad/s");
+    println!(
+        "largest difference of a simulated q'+ with and without the stage: {largest:.2e} rad/s"
+    );
     assert!(largest < STAGE_ROUNDING_RAD_S, "{largest:e} rad/s");
 }
 
@@ -121,8 +128,13 @@ fn with_the_stage_the_arm_left_running_stays_out_of_the_plate_and_the_floor() {
         worst
     };
     let (without, with) = (run(false), run(true));
-    println!("deepest intrusion over {T_S} s: without the stage {without:.4} m, with it {with:.4} m");
-    assert!(without > 0.05, "the control run must show the problem: {without} m");
+    println!(
+        "deepest intrusion over {T_S} s: without the stage {without:.4} m, with it {with:.4} m"
+    );
+    assert!(
+        without > 0.05,
+        "the control run must show the problem: {without} m"
+    );
     assert!(with < 0.01, "{with} m");
 }
 
@@ -131,7 +143,6 @@ const STAGE_ROUNDING_RAD_S: f64 = 3.5e-11;
 
 /// Simulated time of the left-running test \[s\].
 const T_S: f64 = 25.0;
-
 
 /// Without the stage, what stops an arm left running after its impact is the joint friction of the
 /// scenarios (Gaz et al. 2019): over `T_S` of simulated time no link of any Panda experiment enters the
@@ -153,11 +164,16 @@ fn the_joint_friction_stops_every_panda_arm_left_running() {
             worst = worst.max(deepest_intrusion(&w, &mut data));
         }
         let speed = w.qdot().amax();
-        println!("type {i}: deepest intrusion {worst:.4} m, |qdot|max {speed:.2e} rad/s after {T_FRICTION_S} s");
+        println!(
+            "type {i}: deepest intrusion {worst:.4} m, |qdot|max {speed:.2e} rad/s after {T_FRICTION_S} s"
+        );
         // type 9's forearm overlaps the plate by 2 cm from its impact configuration on (see above)
         let allowed = if i == 9 { 0.025 } else { 0.005 };
         assert!(worst < allowed, "type {i}: {worst} m");
-        assert!(speed < MAX_SPEED_AT_REST, "type {i}: still moving at {speed} rad/s");
+        assert!(
+            speed < MAX_SPEED_AT_REST,
+            "type {i}: still moving at {speed} rad/s"
+        );
     }
 }
 

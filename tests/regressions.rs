@@ -250,7 +250,16 @@ fn monitor_keeps_its_failures_instead_of_dropping_them() {
     let mut m = ImpactMonitor::new(&robot).unwrap();
     let q = DVector::from_vec(vec![0.0, 0.2, 0.0, -2.0, 0.0, 2.2, 0.785]);
     let qd = DVector::from_vec(vec![0.0, 0.5, 0.0, 0.3, 0.0, -0.3, 0.0]);
-    assert!(m.contact_started(&robot, 0.1, &q, &qd, Vector3::zeros(), Vector3::z(), 0.3, 0.0));
+    assert!(m.contact_started(
+        &robot,
+        0.1,
+        &q,
+        &qd,
+        Vector3::zeros(),
+        Vector3::z(),
+        0.3,
+        0.0
+    ));
     let mut bad = q.clone();
     bad[1] = f64::NAN;
     let mut t = 0.1;

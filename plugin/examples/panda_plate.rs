@@ -17,11 +17,11 @@
 //! `--state-log PATH` writes the state for scripts/window_keys.sh, which drives the keys).
 
 use bevy::prelude::*;
-use bevy_impact_map::ImpactMapPlugin;
 use bevy_impact_map::render::{
-    ImpactMapRenderPlugins, OrbitCamera, SceneArgs, TeachingControlsPlugin, scene_window,
-    spawn_camera_and_lights,
+    FrameStats, ImpactMapRenderPlugins, OrbitCamera, SceneArgs, TeachingControlsPlugin,
+    scene_window, spawn_camera_and_lights,
 };
+use bevy_impact_map::{ImpactMapPlugin, ImpactReportMessage};
 
 fn main() -> AppExit {
     let args = match SceneArgs::parse(std::env::args().skip(1), 10) {
@@ -48,7 +48,8 @@ fn main() -> AppExit {
         .add_plugins(physics) // the f64 Rapier world, stepped in FixedUpdate
         .add_plugins(ImpactMapRenderPlugins) // meshes, contact gizmos, HUD, orbit camera
         .add_plugins(TeachingControlsPlugin { types })
-        .add_systems(Startup, setup);
+        .add_systems(Startup, setup)
+        .add_systems(Update, log_reports_and_rates);
     args.add_to(&mut app); // --screenshot, --measure
     app.run()
 }
@@ -64,4 +65,33 @@ fn setup(mut commands: Commands) {
             pitch: 0.32,
         },
     );
+}
+
+/// One log line per impact report, and the frame rate every 10 s of real time (the web check reads
+/// them from the browser's console).
+fn log_reports_and_rates(
+    mut reports: MessageReader<ImpactReportMessage>,
+    stats: Res<FrameStats>,
+    time: Res<Time<Real>>,
+    mut last: Local<f64>,
+) {
+    for m in reports.read() {
+        let n = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
+        let e = &m.report.abs_error_deg_s;
+        info!(
+            "impact report at t = {:.4} s: error norms M {:.2}, M+B_rho {:.2}, M+B_theta {:.2} deg/s",
+            m.report.time,
+            n(&e.link),
+            n(&e.rho),
+            n(&e.theta)
+        );
+    }
+    let now = time.elapsed_secs_f64();
+    if now - *last >= 10.0 {
+        *last = now;
+        info!(
+            "{:.2} frames/s, {:.0} physics steps/s",
+            stats.fps, stats.physics_steps_per_s
+        );
+    }
 }

@@ -53,7 +53,10 @@ pub struct RobotLoader;
 #[derive(Default, TypePath)]
 pub struct ScenarioLoader;
 
-async fn read_text(ctx: &mut LoadContext<'_>, path: &AssetPath<'static>) -> Result<String, AssetLoadError> {
+async fn read_text(
+    ctx: &mut LoadContext<'_>,
+    path: &AssetPath<'static>,
+) -> Result<String, AssetLoadError> {
     let bytes = ctx
         .read_asset_bytes(path.clone())
         .await
@@ -66,7 +69,10 @@ async fn read_text(ctx: &mut LoadContext<'_>, path: &AssetPath<'static>) -> Resu
     })
 }
 
-async fn read_reader(reader: &mut dyn Reader, path: &AssetPath<'_>) -> Result<String, AssetLoadError> {
+async fn read_reader(
+    reader: &mut dyn Reader,
+    path: &AssetPath<'_>,
+) -> Result<String, AssetLoadError> {
     let mut bytes = Vec::new();
     reader
         .read_to_end(&mut bytes)
@@ -104,7 +110,9 @@ async fn robot_from_text(
     let urdf_path = resolve(path, &urdf)?;
     let urdf_text = read_text(ctx, &urdf_path).await?;
     let urdf_label = label(&urdf_path);
-    Ok(Robot::from_toml_str(text, &file, |_| Ok((urdf_text, urdf_label)))?)
+    Ok(Robot::from_toml_str(text, &file, |_| {
+        Ok((urdf_text, urdf_label))
+    })?)
 }
 
 impl AssetLoader for RobotLoader {
@@ -152,7 +160,11 @@ impl AssetLoader for ScenarioLoader {
             Err(AssetLoadError::Robot(e)) => Err(e),
             Err(other) => return Err(other),
         };
-        Ok(ScenarioAsset(Scenario::from_toml_str(&text, &file, |_| robot)?))
+        Ok(ScenarioAsset(Scenario::from_toml_str(
+            &text,
+            &file,
+            |_| robot,
+        )?))
     }
 
     fn extensions(&self) -> &[&str] {

@@ -458,11 +458,7 @@ impl Plugin for ImpactMapPlugin {
             .add_systems(PreUpdate, systems::build_worlds)
             .add_systems(
                 schedule,
-                (
-                    systems::build_worlds,
-                    systems::prepare,
-                    plate::sync_plates,
-                )
+                (systems::build_worlds, systems::prepare, plate::sync_plates)
                     .chain()
                     .in_set(ImpactMapSystems::Prepare),
             )
@@ -475,8 +471,7 @@ impl Plugin for ImpactMapPlugin {
             let (scenario, settings) = (scenario.clone(), *settings);
             app.add_systems(
                 Startup,
-                move |mut commands: Commands,
-                      mut scenarios: ResMut<Assets<ScenarioAsset>>| {
+                move |mut commands: Commands, mut scenarios: ResMut<Assets<ScenarioAsset>>| {
                     commands.spawn(ImpactRobot {
                         scenario: scenarios.add(ScenarioAsset(scenario.clone())),
                         settings,

@@ -67,10 +67,18 @@ impl PlateSnapshot {
     }
 }
 
+impl ImpactPlate {
+    /// The core's plate for this component at pose `t` (f32 → f64).
+    pub fn to_plate(&self, t: &Transform) -> Plate {
+        to_plate(self, t)
+    }
+}
+
 fn to_plate(p: &ImpactPlate, t: &Transform) -> Plate {
     let c = t.translation.as_dvec3();
     let r = t.rotation.as_dquat();
-    let q = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(r.w, r.x, r.y, r.z));
+    let q =
+        nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(r.w, r.x, r.y, r.z));
     let h = p.half_extents.as_dvec3();
     Plate {
         pose: nalgebra::IsometryMatrix3::from_parts(

@@ -73,6 +73,7 @@ fn spawn_links(
         .collect()
 }
 
+#[allow(clippy::too_many_arguments)]
 /// Replace `w`'s world (a restart or a changed asset): new links, history and trace cleared, the plate
 /// kept (its edits are pushed again by `sync_plates`).
 fn install(
@@ -145,7 +146,8 @@ pub(crate) fn build_worlds(
         let ids = (spec.robot.id(), spec.scenario.id());
         let changed = modified_robots.contains(&ids.0) || modified_scenarios.contains(&ids.1);
         let stale = world.as_ref().is_some_and(|w| w.built_from != ids);
-        if !(world.is_none() || changed || stale) || (failed.is_some_and(|f| f.0 == ids) && !changed)
+        if !(world.is_none() || changed || stale)
+            || (failed.is_some_and(|f| f.0 == ids) && !changed)
         {
             continue;
         }

@@ -21,14 +21,18 @@ fn collect(mut reader: MessageReader<ImpactReportMessage>, mut got: ResMut<Recei
 
 /// The one robot of an app.
 fn robot(app: &mut App) -> Entity {
-    let mut q = app.world_mut().query_filtered::<Entity, With<ImpactRobot>>();
+    let mut q = app
+        .world_mut()
+        .query_filtered::<Entity, With<ImpactRobot>>();
     q.single(app.world()).expect("one robot")
 }
 
 /// The one robot's world.
 fn world(app: &mut App) -> &ImpactWorld {
     let e = robot(app);
-    app.world().get::<ImpactWorld>(e).expect("the world is built")
+    app.world()
+        .get::<ImpactWorld>(e)
+        .expect("the world is built")
 }
 
 fn history(app: &mut App) -> &ImpactHistory {
@@ -229,7 +233,10 @@ fn restart_world_switches_scenarios_and_respawns_entities() {
 fn trace_keeps_the_last_capacity_samples() {
     let mut app = app_for("panda_type01");
     let e = robot(&mut app);
-    app.world_mut().get_mut::<ImpactMapTrace>(e).unwrap().capacity = 10;
+    app.world_mut()
+        .get_mut::<ImpactMapTrace>(e)
+        .unwrap()
+        .capacity = 10;
     for _ in 0..25 {
         app.update();
     }
@@ -237,7 +244,10 @@ fn trace_keeps_the_last_capacity_samples() {
     assert_eq!((tr.t.len(), tr.qdot.len()), (10, 10));
     assert!((tr.t[9] - 25.0 * 16.0 / 4000.0).abs() < 1e-12);
     assert!(tr.t.iter().zip(tr.t.iter().skip(1)).all(|(a, b)| b > a));
-    assert_eq!(tr.qdot[9].as_slice(), world(&mut app).world().qdot().as_slice());
+    assert_eq!(
+        tr.qdot[9].as_slice(),
+        world(&mut app).world().qdot().as_slice()
+    );
 }
 
 /// Every torque-loop gain the teaching scenes' `K` key offers runs the type-1 impact in Rapier without
@@ -469,7 +479,9 @@ fn a_robot_from_asset_handles_reports_what_the_scenario_path_reports() {
     assert_eq!(links, link_count(&mut one_line));
     // the robot file's asset is the robot the world runs
     let handle: Handle<bevy_impact_map::RobotAsset> = server.load("panda.toml");
-    let robots = app.world().resource::<Assets<bevy_impact_map::RobotAsset>>();
+    let robots = app
+        .world()
+        .resource::<Assets<bevy_impact_map::RobotAsset>>();
     let w = app.world().get::<ImpactWorld>(e).unwrap();
     assert_eq!(robots.get(&handle).unwrap().0.name, w.scenario().robot.name);
 }
@@ -549,7 +561,11 @@ fn changing_the_plate_mu_changes_the_next_prediction() {
     let mut low = app_for("panda_type01");
     let el = robot(&mut low);
     let pl = world(&mut low).plate();
-    low.world_mut().get_mut::<Transform>(pl).unwrap().translation.z -= 0.003;
+    low.world_mut()
+        .get_mut::<Transform>(pl)
+        .unwrap()
+        .translation
+        .z -= 0.003;
     let rl = run_first_report(&mut low, el, 200);
     assert!(rl.time > r0.time + 0.005, "{} vs {}", rl.time, r0.time);
     // a bad value is refused by name, and the world runs on
@@ -569,7 +585,11 @@ fn a_bad_robot_file_is_a_load_failure_not_a_panic() {
     let dir = std::env::temp_dir().join(format!("impact_map_bad_robot_{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let good = std::fs::read_to_string(format!("{}/panda.toml", asset_root())).unwrap();
-    std::fs::copy(format!("{}/panda.urdf", asset_root()), dir.join("panda.urdf")).unwrap();
+    std::fs::copy(
+        format!("{}/panda.urdf", asset_root()),
+        dir.join("panda.urdf"),
+    )
+    .unwrap();
     let bad = good.replace("end_effector_radius = ", "end_effector_radius = -");
     assert_ne!(bad, good, "the robot file has an end_effector_radius line");
     std::fs::write(dir.join("bad.toml"), bad).unwrap();
@@ -577,7 +597,10 @@ fn a_bad_robot_file_is_a_load_failure_not_a_panic() {
     let mut app = asset_app(dir.to_string_lossy().into_owned());
     let server = app.world().resource::<AssetServer>().clone();
     let mut spawned = Vec::new();
-    for (file, expected) in [("bad.toml", "end_effector_radius"), ("garbage.toml", "garbage.toml")] {
+    for (file, expected) in [
+        ("bad.toml", "end_effector_radius"),
+        ("garbage.toml", "garbage.toml"),
+    ] {
         let handle = server.load(file);
         let e = app
             .world_mut()

@@ -35,8 +35,8 @@ mod build;
 mod contact;
 mod coupling;
 mod edit;
-mod stage;
 mod monitor;
+mod stage;
 mod world;
 
 pub use contact::ContactState;

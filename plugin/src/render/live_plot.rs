@@ -2,6 +2,11 @@
 //! the core's figure font and joint colours.
 
 use impact_map::analysis::{joint_color, register_font};
+
+/// Tick labels per axis. On wasm32 plotters cannot draw text into a bitmap (its text goes through the
+/// browser's canvas, and its bitmap backend panics on it: found by scripts/web_check.sh), so the web
+/// page's plot has none.
+const TICK_LABELS: usize = if cfg!(target_arch = "wasm32") { 0 } else { 6 };
 use plotters::prelude::*;
 
 /// Why the live plot could not be drawn.
@@ -128,8 +133,8 @@ pub fn draw_live_velocities(
         .bold_line_style(RGBColor(60, 64, 74))
         .light_line_style(RGBColor(32, 35, 43))
         .axis_style(fg)
-        .x_labels(6)
-        .y_labels(6)
+        .x_labels(TICK_LABELS)
+        .y_labels(TICK_LABELS)
         .x_label_formatter(&|x| format!("{x:.1} s"))
         .y_label_formatter(&|y| format!("{y:.0}"))
         .label_style(("sans-serif", 13).into_font().color(&fg))

@@ -20,8 +20,8 @@ pub use live_plot::{LiveImpact, LivePlotError, draw_live_velocities};
 pub use visuals::{ImpactMapVisualsPlugin, VisualSettings};
 
 use crate::{ImpactHistory, ImpactMapStatus, ImpactMapTrace, ImpactWorld};
-use bevy::ecs::query::QueryData;
 use bevy::app::PluginGroupBuilder;
+use bevy::ecs::query::QueryData;
 use bevy::prelude::*;
 use bevy::render::view::screenshot::{Screenshot, ScreenshotCaptured};
 use std::path::PathBuf;
@@ -64,6 +64,11 @@ pub fn scene_window(title: &str) -> PluginGroupBuilder {
         primary_window: Some(Window {
             title: title.into(),
             resolution: (1280u32, 720u32).into(),
+            // in a web page: the canvas of scripts/web.sh's index.html
+            #[cfg(target_arch = "wasm32")]
+            canvas: Some("#impact-map".into()),
+            #[cfg(target_arch = "wasm32")]
+            fit_canvas_to_parent: true,
             ..default()
         }),
         ..default()

@@ -21,7 +21,8 @@ pub struct VisualSettings {
     pub normal_length: f32,
     /// Draw the contact gizmos; default true.
     pub contact_gizmos: bool,
-    /// Draw a floor at `z = min(0, plate bottom)` and a pedestal under a plate that floats above it;
+    /// Draw a floor at `z = min(0, plate bottom)` and a pedestal under a plate that floats above it
+    /// (`impact_map::rapier::Stage`, what the world collides with when its `stage_collisions` is on);
     /// default true.
     pub floor: bool,
 }
@@ -41,8 +42,7 @@ impl Default for VisualSettings {
 
 impl Plugin for ImpactMapVisualsPlugin {
     fn build(&self, app: &mut App) {
-        app.init_resource::<VisualSettings>()
-            .add_systems(
+        app.init_resource::<VisualSettings>().add_systems(
             Update,
             (
                 add_visibility,
@@ -185,8 +185,9 @@ fn spawn_floor(
     meshes: &mut Assets<Mesh>,
     materials: &mut Assets<StandardMaterial>,
 ) -> Vec<Entity> {
-    let bottom = pose.translation.z - plate.half_extents.z;
-    let z_floor = bottom.min(0.0);
+    // the stage the Rapier world collides with when `RapierSettings::stage_collisions` is on
+    let stage = impact_map::rapier::Stage::for_plate(&plate.to_plate(pose));
+    let z_floor = stage.floor_z as f32;
     let local = Transform::from_translation;
     let (x, y) = (pose.translation.x, pose.translation.y);
     let mut out = vec![
@@ -203,22 +204,21 @@ fn spawn_floor(
             ))
             .id(),
     ];
-    let h = bottom - z_floor;
-    if h > 1e-3 {
+    if let Some((c, h)) = stage.pedestal {
         out.push(
             commands
                 .spawn((
                     Mesh3d(meshes.add(Cuboid::new(
-                        1.6 * plate.half_extents.x,
-                        1.6 * plate.half_extents.y,
-                        h,
+                        2.0 * h.x as f32,
+                        2.0 * h.y as f32,
+                        2.0 * h.z as f32,
                     ))),
                     MeshMaterial3d(materials.add(StandardMaterial {
                         base_color: Color::srgb(0.30, 0.26, 0.22),
                         perceptual_roughness: 0.8,
                         ..default()
                     })),
-                    local(Vec3::new(x, y, z_floor + h / 2.0)),
+                    local(Vec3::new(c.x as f32, c.y as f32, c.z as f32)),
                 ))
                 .id(),
         );

@@ -27,7 +27,9 @@ pub(super) fn frame_stats(
 
 /// One value per joint, or one for all when they are equal.
 fn per_joint(v: &[f64], digits: usize) -> String {
-    if v.iter().all(|k| (k - v[0]).abs() < 1e-12 * v[0].abs().max(1.0)) {
+    if v.iter()
+        .all(|k| (k - v[0]).abs() < 1e-12 * v[0].abs().max(1.0))
+    {
         format!("{:.digits$} (every joint)", v[0])
     } else {
         let v: Vec<String> = v.iter().map(|k| format!("{k:.digits$}")).collect();

@@ -1,0 +1,60 @@
+#!/usr/bin/env bash
+# The teaching scene (plugin/examples/panda_plate.rs) in a web page: built for wasm32-unknown-unknown with
+# WebGL2, bound with wasm-bindgen, written as a static folder (index.html + wasm + js), optionally served.
+#
+#   scripts/web.sh [OUT_DIR] [--serve [PORT]]     default target/site; serve on 127.0.0.1:8080
+#
+# Installs what it needs when missing: the wasm32-unknown-unknown target (rustup) and wasm-bindgen-cli at
+# exactly the wasm-bindgen version in Cargo.lock (cargo install --locked). The build uses the `web`
+# profile (release, opt-level "s") and the plugin's `web` feature. The scene runs on the embedded assets.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+OUT="target/site"
+SERVE=""
+PORT=8080
+while [ $# -gt 0 ]; do
+    case "$1" in
+        --serve)
+            SERVE=1
+            if [ $# -gt 1 ] && [[ "$2" =~ ^[0-9]+$ ]]; then PORT="$2"; shift; fi
+            ;;
+        -*) echo "web.sh: unknown option $1 (usage: scripts/web.sh [OUT_DIR] [--serve [PORT]])" >&2; exit 2 ;;
+        *) OUT="$1" ;;
+    esac
+    shift
+done
+
+if ! rustup target list --installed | grep -qx wasm32-unknown-unknown; then
+    echo "== rustup target add wasm32-unknown-unknown"
+    rustup target add wasm32-unknown-unknown
+fi
+WB_VERSION="$(awk '/^name = "wasm-bindgen"$/ { getline; gsub(/version = |"/, ""); print; exit }' Cargo.lock)"
+if [ -z "$WB_VERSION" ]; then echo "web.sh: no wasm-bindgen in Cargo.lock" >&2; exit 1; fi
+if ! command -v wasm-bindgen >/dev/null || [ "$(wasm-bindgen --version | awk '{print $2}')" != "$WB_VERSION" ]; then
+    echo "== cargo install --locked wasm-bindgen-cli --version $WB_VERSION (the version in Cargo.lock)"
+    if ! cargo install --locked wasm-bindgen-cli --version "$WB_VERSION"; then
+        # a registry index that lacks one of the CLI's own locked dependencies (measured here: webpki-roots
+        # 1.0.11) refuses --locked; the CLI's version, which is what must match, stays pinned
+        echo "== --locked refused by this registry index; installing $WB_VERSION with current dependencies"
+        cargo install wasm-bindgen-cli --version "$WB_VERSION"
+    fi
+fi
+
+echo "== building panda_plate for wasm32-unknown-unknown (profile web, feature web)"
+START=$SECONDS
+cargo build --profile web --target wasm32-unknown-unknown -p bevy_impact_map --features web --example panda_plate
+echo "== built in $((SECONDS - START)) s"
+WASM="${CARGO_TARGET_DIR:-target}/wasm32-unknown-unknown/web/examples/panda_plate.wasm"
+TMP="$OUT.tmp"
+rm -rf "$TMP"
+mkdir -p "$TMP"
+wasm-bindgen --no-typescript --target web --out-dir "$TMP" --out-name panda_plate "$WASM"
+cp web/index.html "$TMP/index.html"
+# replace the folder whole: a server never sees half of it
+rm -rf "$OUT"
+mv "$TMP" "$OUT"
+echo "== $OUT: $(du -b "$OUT/panda_plate_bg.wasm" | awk '{printf "%.1f MB wasm", $1 / 1e6}'), $(ls "$OUT" | tr '\n' ' ')"
+if [ -n "$SERVE" ]; then
+    echo "== serving $OUT on http://127.0.0.1:$PORT/ (Ctrl-C stops)"
+    exec python3 -m http.server "$PORT" --bind 127.0.0.1 --directory "$OUT"
+fi

@@ -1,0 +1,37 @@
+#!/usr/bin/env bash
+# The web build of the teaching scene in a real browser: builds it (scripts/web.sh), serves the folder on
+# 127.0.0.1, opens it in headless Chromium with software WebGL2 (SwiftShader), waits past the first
+# impact, saves a screenshot and fails on a blank or black page or a page whose console shows a panic.
+#
+#   scripts/web_check.sh [OUT.png]        default docs/web.png
+#
+# Needs the Debian package chromium (installed with apt-get when missing, as root or through sudo) and
+# python3; the build needs what scripts/web.sh installs.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+OUT="${1:-docs/web.png}"
+if ! command -v chromium >/dev/null; then
+    echo "== installing chromium"
+    SUDO=""
+    if [ "$(id -u)" != 0 ]; then SUDO="sudo"; fi
+    export DEBIAN_FRONTEND=noninteractive
+    $SUDO apt-get update -qq
+    $SUDO apt-get install -y -qq --no-install-recommends chromium >/dev/null
+fi
+# not target/web: that is cargo's own directory for the web profile
+DIR="target/site"
+scripts/web.sh "$DIR"
+PORT=$((8100 + $$ % 800))
+python3 -m http.server "$PORT" --bind 127.0.0.1 --directory "$DIR" >/tmp/web_check_http.log 2>&1 &
+HTTP_PID=$!
+trap 'kill $HTTP_PID 2>/dev/null || true' EXIT
+for _ in $(seq 50); do
+    python3 -c "import urllib.request; urllib.request.urlopen('http://127.0.0.1:$PORT/', timeout=1)" 2>/dev/null && break
+    sleep 0.1
+done
+mkdir -p "$(dirname "$OUT")"
+rm -f "$OUT"
+python3 scripts/web_check.py "http://127.0.0.1:$PORT/" "$OUT" --timeout "${WEB_CHECK_TIMEOUT:-600}"
+# the same check as the window screenshot: not blank, not one colour
+cargo run --quiet --example png_check -- "$OUT"
+echo "web check OK: $OUT"
