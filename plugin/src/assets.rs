@@ -9,7 +9,7 @@ use bevy::asset::{AssetLoader, AssetPath, LoadContext};
 use bevy::prelude::*;
 use impact_map::robot::{Robot, RobotFileError};
 use impact_map::sim::{Scenario, ScenarioError};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 /// A robot (robot TOML + its URDF), loaded by [`RobotLoader`].
 #[derive(Asset, TypePath, Clone, Debug)]
@@ -53,37 +53,36 @@ pub struct RobotLoader;
 #[derive(Default, TypePath)]
 pub struct ScenarioLoader;
 
-async fn read_text(
-    ctx: &mut LoadContext<'_>,
-    path: &AssetPath<'static>,
+/// The bytes read for `path` (or why they could not be), as UTF-8 text.
+fn text_of(
+    path: &AssetPath<'_>,
+    read: Result<Vec<u8>, impl std::fmt::Display>,
 ) -> Result<String, AssetLoadError> {
-    let bytes = ctx
-        .read_asset_bytes(path.clone())
-        .await
-        .map_err(|e| AssetLoadError::Read {
-            path: path.to_string(),
-            message: e.to_string(),
-        })?;
+    let bytes = read.map_err(|e| AssetLoadError::Read {
+        path: path.to_string(),
+        message: e.to_string(),
+    })?;
     String::from_utf8(bytes).map_err(|_| AssetLoadError::Utf8 {
         path: path.to_string(),
     })
 }
 
+/// A file an entry names, read through the asset source (a loader dependency: its change reloads).
+async fn read_text(
+    ctx: &mut LoadContext<'_>,
+    path: &AssetPath<'static>,
+) -> Result<String, AssetLoadError> {
+    text_of(path, ctx.read_asset_bytes(path.clone()).await)
+}
+
+/// The asset's own file.
 async fn read_reader(
     reader: &mut dyn Reader,
     path: &AssetPath<'_>,
 ) -> Result<String, AssetLoadError> {
     let mut bytes = Vec::new();
-    reader
-        .read_to_end(&mut bytes)
-        .await
-        .map_err(|e| AssetLoadError::Read {
-            path: path.to_string(),
-            message: e.to_string(),
-        })?;
-    String::from_utf8(bytes).map_err(|_| AssetLoadError::Utf8 {
-        path: path.to_string(),
-    })
+    let read = reader.read_to_end(&mut bytes).await.map(|_| bytes);
+    text_of(path, read)
 }
 
 /// `entry` relative to the file at `base` (RFC 1808, like a link in a page).
@@ -96,7 +95,7 @@ fn resolve(base: &AssetPath<'_>, entry: &str) -> Result<AssetPath<'static>, Asse
 }
 
 fn label(path: &AssetPath<'_>) -> PathBuf {
-    Path::new(&path.to_string()).to_path_buf()
+    PathBuf::from(path.to_string())
 }
 
 /// The robot file at `path` with text `text`, its URDF read through the asset source.

@@ -293,7 +293,8 @@ impl ImpactWorld {
     pub fn world(&self) -> &RapierWorld {
         &self.world
     }
-    /// The scenario it was built from (with the robot it runs, and the plate as last edited).
+    /// The scenario it was built from, with the robot it runs. Plate edits are not written back here:
+    /// the plate the world hits now is `world().environment().plate`.
     pub fn scenario(&self) -> &Scenario {
         &self.scenario
     }

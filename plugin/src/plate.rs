@@ -68,24 +68,21 @@ impl PlateSnapshot {
 }
 
 impl ImpactPlate {
-    /// The core's plate for this component at pose `t` (f32 → f64).
+    /// The core's plate for this component at pose `t` (f32 → f64; scale ignored).
     pub fn to_plate(&self, t: &Transform) -> Plate {
-        to_plate(self, t)
-    }
-}
-
-fn to_plate(p: &ImpactPlate, t: &Transform) -> Plate {
-    let c = t.translation.as_dvec3();
-    let r = t.rotation.as_dquat();
-    let q =
-        nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(r.w, r.x, r.y, r.z));
-    let h = p.half_extents.as_dvec3();
-    Plate {
-        pose: nalgebra::IsometryMatrix3::from_parts(
-            nalgebra::Translation3::new(c.x, c.y, c.z),
-            q.to_rotation_matrix(),
-        ),
-        half_extents: nalgebra::Vector3::new(h.x, h.y, h.z),
+        let c = t.translation.as_dvec3();
+        let r = t.rotation.as_dquat();
+        let q = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
+            r.w, r.x, r.y, r.z,
+        ));
+        let h = self.half_extents.as_dvec3();
+        Plate {
+            pose: nalgebra::IsometryMatrix3::from_parts(
+                nalgebra::Translation3::new(c.x, c.y, c.z),
+                q.to_rotation_matrix(),
+            ),
+            half_extents: nalgebra::Vector3::new(h.x, h.y, h.z),
+        }
     }
 }
 
@@ -113,7 +110,7 @@ pub(crate) fn sync_plates(
         let mut changes = Vec::new();
         let mut errors = Vec::new();
         if before.transform != now.transform || before.plate.half_extents != p.half_extents {
-            match world.set_plate(&to_plate(p, t)) {
+            match world.set_plate(&p.to_plate(t)) {
                 Ok(()) => changes.push(format!(
                     "plate centre ({:.3}, {:.3}, {:.3}) m",
                     t.translation.x, t.translation.y, t.translation.z
@@ -161,5 +158,33 @@ pub(crate) fn sync_plates(
         if !errors.is_empty() {
             status.error = Some(format!("plate edit refused: {}", errors.join("; ")));
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A tilted plate survives the trip through its components (f64 → `Transform` → f64) to f32
+    /// precision: the quaternion's component order is right both ways.
+    #[test]
+    fn a_tilted_plate_round_trips_through_its_transform() {
+        let plate = Plate::new(
+            nalgebra::Vector3::new(0.6, -0.1, 0.5),
+            nalgebra::Vector3::new(0.5, 0.3, 0.02),
+            nalgebra::Vector3::new(0.1, -0.2, 0.3),
+        );
+        let h = plate.half_extents;
+        let component = ImpactPlate {
+            half_extents: Vec3::new(h.x as f32, h.y as f32, h.z as f32),
+            mu: 0.3,
+            contact: PlateContact::Rigid,
+            restitution: 0.0,
+        };
+        let back = component.to_plate(&crate::to_transform(&plate.pose));
+        let dr = (back.pose.rotation.matrix() - plate.pose.rotation.matrix()).amax();
+        let dt = (back.pose.translation.vector - plate.pose.translation.vector).amax();
+        let dh = (back.half_extents - plate.half_extents).amax();
+        assert!(dr < 1e-6 && dt < 1e-6 && dh < 1e-6, "{dr} {dt} {dh}");
     }
 }
