@@ -480,3 +480,21 @@ fn absurd_gains_and_stiffnesses_are_refused_at_load() {
     let e = law.validate().unwrap_err().to_string();
     assert!(e.contains("stiffness") && e.contains("at most 1e15"), "{e}");
 }
+
+/// Found by `tests/fuzz.rs::urdf_inputs`: a link name with a newline in it (an XML attribute may hold one)
+/// was printed raw, so the error took two lines. Names from the file are shown escaped.
+#[test]
+fn a_urdf_name_with_a_newline_gives_a_one_line_error() {
+    let urdf =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/assets/panda.urdf")).unwrap();
+    let first = urdf
+        .find("<child link=\"panda_link1\"")
+        .expect("joint 1's child");
+    let mut bad = urdf.clone();
+    bad.replace_range(first..first + 25, "<child link=\"panda\nlink1\"");
+    let e = impact_map::model::from_urdf_str(&bad, Path::new("nl.urdf"))
+        .expect_err("an undefined child link")
+        .to_string();
+    assert!(!e.contains('\n'), "{e}");
+    assert!(e.contains("panda\\nlink1"), "{e}");
+}

@@ -368,7 +368,7 @@ impl Builder {
                 return Err(ModelError::DuplicateName {
                     file: file.clone(),
                     kind: "link",
-                    name: l.name.clone(),
+                    name: shown(&l.name),
                 });
             }
         }
@@ -381,7 +381,7 @@ impl Builder {
                 return Err(ModelError::DuplicateName {
                     file: file.clone(),
                     kind: "joint",
-                    name: j.name.clone(),
+                    name: shown(&j.name),
                 });
             }
             use urdf_rs::JointType as T;
@@ -397,9 +397,9 @@ impl Builder {
                     .copied()
                     .ok_or_else(|| ModelError::UnknownLink {
                         file: file.clone(),
-                        joint: j.name.clone(),
+                        joint: shown(&j.name),
                         role,
-                        link: name.to_string(),
+                        link: shown(name),
                     })
             };
             let p = lookup("parent", &j.parent.link)?;
@@ -407,9 +407,9 @@ impl Builder {
             if let Some(prev) = parent_joint[c] {
                 return Err(ModelError::TwoParents {
                     file: file.clone(),
-                    link: robot.links[c].name.clone(),
-                    first: robot.joints[prev].name.clone(),
-                    second: j.name.clone(),
+                    link: shown(&robot.links[c].name),
+                    first: shown(&robot.joints[prev].name),
+                    second: shown(&j.name),
                 });
             }
             parent_joint[c] = Some(ji);
@@ -442,7 +442,7 @@ impl Builder {
                 if j.joint_type != T::Continuous && lim.lower > lim.upper {
                     return Err(ModelError::InvalidLimits {
                         file: file.clone(),
-                        joint: j.name.clone(),
+                        joint: shown(&j.name),
                         lower: lim.lower,
                         upper: lim.upper,
                     });
@@ -452,7 +452,7 @@ impl Builder {
                 if a.amax() < 1e-12 {
                     return Err(ModelError::ZeroAxis {
                         file: file.clone(),
-                        joint: j.name.clone(),
+                        joint: shown(&j.name),
                     });
                 }
             }
@@ -463,7 +463,7 @@ impl Builder {
         if roots.len() != 1 {
             return Err(ModelError::Roots {
                 file: file.clone(),
-                roots: roots.iter().map(|&i| robot.links[i].name.clone()).collect(),
+                roots: roots.iter().map(|&i| shown(&robot.links[i].name)).collect(),
             });
         }
 
@@ -517,7 +517,7 @@ impl Builder {
                         (lim.lower, lim.upper)
                     };
                     joints.push(Joint {
-                        name: j.name.clone(),
+                        name: shown(&j.name),
                         kind,
                         parent,
                         origin,
@@ -599,7 +599,7 @@ impl Builder {
             if inr.mass.value < 0.0 {
                 return Err(ModelError::NegativeMass {
                     file: file.clone(),
-                    link: link.name.clone(),
+                    link: shown(&link.name),
                     mass: inr.mass.value,
                 });
             }
@@ -627,8 +627,8 @@ impl Builder {
             if s.mass <= 0.0 {
                 return Err(ModelError::NonPositiveMass {
                     file: file.clone(),
-                    link: joints[b].child_link.clone(),
-                    joint: joints[b].name.clone(),
+                    link: shown(&joints[b].child_link),
+                    joint: shown(&joints[b].name),
                     mass: s.mass,
                 });
             }
@@ -706,7 +706,7 @@ impl Builder {
     fn unsupported(&self, j: &urdf_rs::Joint, kind: &str) -> ModelError {
         ModelError::UnsupportedJointType {
             file: self.file.clone(),
-            joint: j.name.clone(),
+            joint: shown(&j.name),
             kind: kind.to_string(),
         }
     }
@@ -758,7 +758,7 @@ impl Builder {
         p.sort_by(|a, b| a.total_cmp(b));
         let err = |reason| ModelError::InvalidInertia {
             file: self.file.clone(),
-            link: link.to_string(),
+            link: shown(link),
             reason,
             principal: p,
         };
@@ -789,4 +789,12 @@ fn material_color(robot: &urdf_rs::Robot, v: &urdf_rs::Visual) -> Option<[f64; 4
 fn unit_axis(xyz: &[f64]) -> Unit<Vector3<f64>> {
     let a = Vector3::new(xyz[0], xyz[1], xyz[2]);
     Unit::new_normalize(a / a.amax())
+}
+
+/// A name from the file as an error message shows it: control characters and quotes escaped, so that a
+/// name with a newline in it cannot break the one-line error (found by `tests/fuzz.rs::urdf_inputs`: a
+/// link name with a newline gave a two-line message). Every joint or link name a [`ModelError`] carries
+/// goes through it.
+fn shown(name: &str) -> String {
+    name.escape_debug().to_string()
 }
