@@ -8,6 +8,8 @@
 #   f      plate friction off       mu = 0, the HUD's parameter panel and change line show it
 #   m      next mu                  mu = 0.15
 #   Prior  plate up (PageUp)        the plate top rises 2 mm
+#   mouse  left-drag on the plate   20 px up: the plate top rises (3 mm to 20 cm), the HUD names the move
+#   mouse  right-drag on the plate  50 px right: the plate tilts 10° about its y axis (5° to 15° checked)
 #   r      restart                  one restart more, time back near 0
 #   space  pause                    paused, the HUD says PAUSED, simulated time stands still
 #
@@ -116,6 +118,40 @@ step "f: plate friction off" f 60 \
     "float(s['mu']) == 0.0 and 'mu = 0.00' in s['hud'] and '-> 0.00' in s['hud']"
 step "m: next mu" m 60 "abs(float(s['mu']) - 0.15) < 1e-9 and 'mu = 0.15' in s['hud']"
 step "PageUp: plate 2 mm up" Prior 60 "abs(float(s['plate_z']) - float(s0['plate_z']) - 0.002) < 1e-6"
+# wait_frames N: until the scene has drawn N more frames (it reads the cursor and buttons once a frame)
+wait_frames() {
+    local f0
+    f0="$(sed -n 's/^frame=//p' "$LOG")"
+    python_check - 60 "int(s['frame']) >= $f0 + $1" || { echo "window_keys.sh: no frames" >&2; exit 1; }
+}
+# drag BUTTON DX DY WHAT EXPR: press BUTTON on the plate's top centre (the state log's plate_screen),
+# move by (DX, DY) px, release; EXPR must then hold
+drag() {
+    local button="$1" dx="$2" dy="$3" what="$4" expr="$5" at
+    at="$(sed -n 's/^plate_screen=//p' "$LOG")"
+    if [ -z "$at" ] || [ "$at" = none ]; then echo "window_keys.sh: the plate is not on screen" >&2; exit 1; fi
+    cp "$LOG" "$LOG.before"
+    xdotool mousemove --window "$WID" $(echo "$at" | awk -F, '{ printf "%d %d", $1, $2 }')
+    wait_frames 2
+    xdotool mousedown "$button"
+    wait_frames 2
+    xdotool mousemove_relative -- "$dx" "$dy"
+    wait_frames 2
+    xdotool mouseup "$button"
+    wait_frames 2
+    if python_check "$LOG.before" 30 "$expr"; then
+        v() { sed -n "s/^$1=//p" "$2"; }
+        echo "ok: $what (at $at px: plate top $(v plate_z "$LOG.before") -> $(v plate_z "$LOG") m, tilt $(v plate_tilt_deg "$LOG.before") -> $(v plate_tilt_deg "$LOG")°)"
+    else
+        echo "window_keys.sh: FAILED: $what (plate at $at; expected $expr)" >&2
+        tail -5 /tmp/window_keys_app.log >&2
+        exit 1
+    fi
+}
+drag 1 0 -20 "mouse: left-drag on the plate raises it" \
+    "0.003 < float(s['plate_z']) - float(s0['plate_z']) < 0.2 and 'plate centre' in s['hud']"
+drag 3 50 0 "mouse: right-drag on the plate tilts it" \
+    "5.0 < abs(float(s['plate_tilt_deg']) - float(s0['plate_tilt_deg'])) < 15.0"
 step "r: restart" r 60 "int(s['restarts']) > int(s0['restarts']) and float(s['time']) < float(s0['time'])"
 step "space: pause" space 60 "s['paused'] == 'true' and 'PAUSED' in s['hud']"
 sleep 1

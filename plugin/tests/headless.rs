@@ -578,11 +578,10 @@ fn changing_the_plate_mu_changes_the_next_prediction() {
     );
 }
 
-/// A robot file that does not parse is a Bevy load failure with our message (file and field), set
-/// on the robot's status; no panic, no world.
-#[test]
-fn a_bad_robot_file_is_a_load_failure_not_a_panic() {
-    let dir = std::env::temp_dir().join(format!("impact_map_bad_robot_{}", std::process::id()));
+/// A fresh asset folder `impact_map_<tag>_<pid>` in the temp dir with the Panda's URDF, and the text of
+/// the Panda's robot file (not written: each test writes its own files).
+fn robot_dir(tag: &str) -> (std::path::PathBuf, String) {
+    let dir = std::env::temp_dir().join(format!("impact_map_{tag}_{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let good = std::fs::read_to_string(format!("{}/panda.toml", asset_root())).unwrap();
     std::fs::copy(
@@ -590,6 +589,14 @@ fn a_bad_robot_file_is_a_load_failure_not_a_panic() {
         dir.join("panda.urdf"),
     )
     .unwrap();
+    (dir, good)
+}
+
+/// A robot file that does not parse is a Bevy load failure with our message (file and field), set
+/// on the robot's status; no panic, no world.
+#[test]
+fn a_bad_robot_file_is_a_load_failure_not_a_panic() {
+    let (dir, good) = robot_dir("bad_robot");
     let bad = good.replace("end_effector_radius = ", "end_effector_radius = -");
     assert_ne!(bad, good, "the robot file has an end_effector_radius line");
     std::fs::write(dir.join("bad.toml"), bad).unwrap();
@@ -632,5 +639,57 @@ fn a_bad_robot_file_is_a_load_failure_not_a_panic() {
         );
         assert!(app.world().get::<ImpactWorld>(*e).is_none());
     }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A robot file edited on disk and reloaded (`AssetServer::reload`: what Bevy's file watcher calls on a
+/// change, with the plugin's `file_watcher` feature) rebuilds the robot that uses it with the new
+/// values; the robot's entity stays, its world starts again.
+#[test]
+fn a_reloaded_robot_file_rebuilds_the_robot_with_its_new_values() {
+    let (dir, good) = robot_dir("reload");
+    std::fs::write(dir.join("panda.toml"), &good).unwrap();
+    let mut app = asset_app(dir.to_string_lossy().into_owned());
+    let server = app.world().resource::<AssetServer>().clone();
+    let e = app
+        .world_mut()
+        .spawn(ImpactRobot {
+            robot: server.load("panda.toml"),
+            ..Default::default()
+        })
+        .id();
+    assert!(update_until(&mut app, 2000, built), "the robot loads");
+    let kt = |app: &mut App| {
+        app.world()
+            .get::<ImpactWorld>(e)
+            .unwrap()
+            .world()
+            .robot()
+            .actuators
+            .torque_gain()[0]
+    };
+    assert_eq!(kt(&mut app), 3.0, "K_T of the robot file");
+    for _ in 0..20 {
+        app.update();
+    }
+    let t_before = app.world().get::<ImpactWorld>(e).unwrap().world().time();
+    assert!(t_before > 0.0);
+    let edited = good.replace("torque_gain = 3.0", "torque_gain = 1.5");
+    assert_ne!(edited, good);
+    std::fs::write(dir.join("panda.toml"), edited).unwrap();
+    server.reload("panda.toml");
+    assert!(
+        update_until(&mut app, 2000, |app| kt(app) == 1.5),
+        "the robot is rebuilt with the edited K_T"
+    );
+    let w = app.world().get::<ImpactWorld>(e).unwrap();
+    assert!(w.world().time() < t_before, "its world started again");
+    assert!(
+        app.world()
+            .get::<ImpactMapStatus>(e)
+            .unwrap()
+            .error
+            .is_none()
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }

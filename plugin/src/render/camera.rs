@@ -1,4 +1,5 @@
-//! An orbit camera around a target point, world z up (the robot's frame): left-drag or arrow keys
+//! An orbit camera around a target point, world z up (the robot's frame): left-drag (off the plate:
+//! a drag that starts on the plate moves the plate, [`PlateDrag`](super::PlateDrag)) or arrow keys
 //! orbit, the wheel or `+`/`-` zoom.
 
 use bevy::input::mouse::{AccumulatedMouseMotion, AccumulatedMouseScroll};
@@ -51,20 +52,24 @@ impl Plugin for OrbitCameraPlugin {
     }
 }
 
-fn orbit(
+pub(crate) fn orbit(
     mut cams: Query<(&mut OrbitCamera, &mut Transform)>,
     buttons: Option<Res<ButtonInput<MouseButton>>>,
     keys: Option<Res<ButtonInput<KeyCode>>>,
     motion: Option<Res<AccumulatedMouseMotion>>,
     scroll: Option<Res<AccumulatedMouseScroll>>,
     time: Res<Time<Real>>,
+    drag: Option<Res<super::PlateDrag>>,
 ) {
+    // a left-drag that holds a plate moves the plate, not the camera
+    let holding_plate = drag.is_some_and(|d| d.grab.is_some());
     let dt = time.delta_secs().min(0.1);
     let mut d_yaw = 0.0;
     let mut d_pitch = 0.0;
     let mut zoom = 0.0;
     if let (Some(b), Some(m)) = (&buttons, &motion)
         && b.pressed(MouseButton::Left)
+        && !holding_plate
     {
         d_yaw -= m.delta.x * 0.005;
         d_pitch += m.delta.y * 0.005;

@@ -1,5 +1,5 @@
-//! Keyboard controls of the teaching scenes: restart, experiment type, inertia variant, plate friction,
-//! height and tilt, torque-loop gain, pause and single step.
+//! Keyboard and mouse controls of the teaching scenes: restart, experiment type, inertia variant, plate
+//! friction, height and tilt (keys or a mouse drag), torque-loop gain, pause and single step.
 
 use super::hud::HudSettings;
 use super::{RobotView, focused};
@@ -23,7 +23,9 @@ pub const PLATE_TILT_STEP_RAD: f32 = 2.0 * std::f32::consts::PI / 180.0;
 /// Keys: `R` restart, `1`–`9`, `0` the embedded scenarios in [`TeachingState::types`] (1–10), `I` cycle
 /// the inertia variant shown, `F` plate friction off / as in the scenario, `M` next μ of [`MU_STEPS`],
 /// `PageUp`/`PageDown` raise/lower the plate, `[`/`]` tilt it, `K` next factor of [`KT_FACTORS`],
-/// `Space` pause, `.` single fixed step (pauses). Plate and μ changes edit the focused robot's
+/// `Space` pause, `.` single fixed step (pauses). The mouse: left-drag on a plate moves it up and down,
+/// right-drag (or Shift + left-drag) tilts it ([`PlateDrag`](super::PlateDrag)). Plate and μ changes
+/// edit the focused robot's
 /// [`ImpactPlate`](crate::ImpactPlate): the next contact and the HUD's live prediction use them at
 /// once, and the experiment loop keeps them. Also caps the virtual time per frame at
 /// [`MAX_FRAME_TIME_S`], so on a slow machine (software rendering) the scene runs in slow motion
@@ -88,7 +90,12 @@ impl Plugin for TeachingControlsPlugin {
             base: None,
             kt_index: 0,
         })
-        .add_systems(Update, (remember_base, keys).chain());
+        .init_resource::<super::PlateDrag>()
+        .add_systems(Update, (remember_base, keys).chain())
+        .add_systems(
+            Update,
+            super::plate_drag::drag_plate.before(super::camera::orbit),
+        );
     }
 }
 

@@ -8,6 +8,7 @@ mod camera;
 mod controls;
 mod hud;
 mod live_plot;
+mod plate_drag;
 mod visuals;
 
 pub use camera::{OrbitCamera, OrbitCameraPlugin};
@@ -17,6 +18,9 @@ pub use controls::{
 };
 pub use hud::{FrameStats, HudSettings, HudStatus, ImpactMapHudPlugin, VariantShown};
 pub use live_plot::{LiveImpact, LivePlotError, draw_live_velocities};
+pub use plate_drag::{
+    DragMode, Grab, PlateDrag, TILT_RAD_PER_PX, drag_plane_normal, ray_box_distance, vertical_drag,
+};
 pub use visuals::{ImpactMapVisualsPlugin, VisualSettings};
 
 use crate::{ImpactHistory, ImpactMapStatus, ImpactMapTrace, ImpactWorld};
@@ -331,7 +335,9 @@ fn measure(
 /// time (atomically: a reader never sees half a file), for checks that drive a real window from outside
 /// (`scripts/window_keys.sh` sends keys through the X server and reads this file). Lines `key=value`
 /// (`frame`, `scenario`, `time`, `paused`, `restarts`, `kt` of joint 1, `mu`, `plate_z` top of the plate
-/// \[m\]), then `hud:` and the status text.
+/// \[m\], `plate_tilt_deg` angle of the plate's normal from z \[°\], `plate_screen` the window position
+/// of the plate's top centre in logical pixels `x,y`, or `none` off screen), then `hud:` and the status
+/// text.
 #[derive(Resource, Clone, Debug)]
 pub struct StateLogPlugin {
     /// Output file.
@@ -345,9 +351,12 @@ impl Plugin for StateLogPlugin {
     }
 }
 
+#[allow(clippy::too_many_arguments)]
 fn write_state_log(
     cfg: Res<StateLogPlugin>,
     robots: Query<RobotView>,
+    plates: Query<(&crate::ImpactPlate, &GlobalTransform)>,
+    cams: Query<(&Camera, &GlobalTransform), With<OrbitCamera>>,
     control: Res<crate::ImpactMapControl>,
     hud: Option<Res<HudStatus>>,
     stats: Option<Res<FrameStats>>,
@@ -364,8 +373,18 @@ fn write_state_log(
     *last = now;
     let w = robot.world.world();
     let env = w.environment();
+    let normal = env.plate.pose.rotation * nalgebra::Vector3::z();
+    let screen = plates
+        .get(robot.world.plate())
+        .ok()
+        .zip(cams.single().ok())
+        .and_then(|((p, gt), (cam, cam_t))| {
+            let top = gt.transform_point(Vec3::new(0.0, 0.0, p.half_extents.z));
+            cam.world_to_viewport(cam_t, top).ok()
+        })
+        .map_or("none".to_string(), |v| format!("{:.1},{:.1}", v.x, v.y));
     let text = format!(
-        "frame={}\nscenario={}\ntime={:.6}\npaused={}\nrestarts={}\nkt={:.6}\nmu={:.6}\nplate_z={:.6}\nhud:\n{}\n",
+        "frame={}\nscenario={}\ntime={:.6}\npaused={}\nrestarts={}\nkt={:.6}\nmu={:.6}\nplate_z={:.6}\nplate_tilt_deg={:.4}\nplate_screen={}\nhud:\n{}\n",
         stats.map_or(0, |s| s.frames),
         robot.world.scenario().name,
         w.time(),
@@ -374,6 +393,8 @@ fn write_state_log(
         w.robot().actuators.torque_gain()[0],
         env.friction.mu,
         env.plate.pose.translation.vector.z + env.plate.half_extents.z,
+        normal.z.clamp(-1.0, 1.0).acos().to_degrees(),
+        screen,
         hud.map_or(String::new(), |h| h.0.clone()),
     );
     if let Err(e) = impact_map::util::write_atomic(&cfg.path, text.as_bytes()) {
