@@ -2,23 +2,35 @@
 # The teaching scene (plugin/examples/panda_plate.rs) in a web page: built for wasm32-unknown-unknown with
 # WebGL2, bound with wasm-bindgen, written as a static folder (index.html + wasm + js), optionally served.
 #
-#   scripts/web.sh [OUT_DIR] [--serve [PORT]]     default target/site; serve on 127.0.0.1:8080
+#   scripts/web.sh [OUT_DIR] [--profile NAME] [--serve [PORT]]
+#       OUT_DIR default target/site; NAME default web; serve on 127.0.0.1:8080
+#   scripts/web.sh --install-only     only what the build needs (the target, wasm-bindgen-cli), then exit
 #
 # Installs what it needs when missing: the wasm32-unknown-unknown target (rustup) and wasm-bindgen-cli at
 # exactly the wasm-bindgen version in Cargo.lock (cargo install --locked). The build uses the `web`
-# profile (release, opt-level "s") and the plugin's `web` feature. The scene runs on the embedded assets.
+# profile (release, opt-level "s": what a class should get) unless --profile names another, and the
+# plugin's `web` feature. `--profile dev` builds in 9 min 52 s instead of 17 min 7 s on 2 cores (its
+# dependencies unoptimised but the physics crates, see Cargo.toml): CI checks the page in that build.
+# The scene runs on the embedded assets.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 OUT="target/site"
 SERVE=""
 PORT=8080
+PROFILE="${WEB_PROFILE:-web}"
+INSTALL_ONLY=""
 while [ $# -gt 0 ]; do
     case "$1" in
         --serve)
             SERVE=1
             if [ $# -gt 1 ] && [[ "$2" =~ ^[0-9]+$ ]]; then PORT="$2"; shift; fi
             ;;
-        -*) echo "web.sh: unknown option $1 (usage: scripts/web.sh [OUT_DIR] [--serve [PORT]])" >&2; exit 2 ;;
+        --install-only) INSTALL_ONLY=1 ;;
+        --profile)
+            if [ $# -lt 2 ]; then echo "web.sh: --profile needs a name (web, dev, release)" >&2; exit 2; fi
+            PROFILE="$2"; shift
+            ;;
+        -*) echo "web.sh: unknown option $1 (usage: scripts/web.sh [OUT_DIR] [--profile NAME] [--serve [PORT]])" >&2; exit 2 ;;
         *) OUT="$1" ;;
     esac
     shift
@@ -40,11 +52,19 @@ if ! command -v wasm-bindgen >/dev/null || [ "$(wasm-bindgen --version | awk '{p
     fi
 fi
 
-echo "== building panda_plate for wasm32-unknown-unknown (profile web, feature web)"
+if [ -n "$INSTALL_ONLY" ]; then
+    echo "== wasm32-unknown-unknown and wasm-bindgen $WB_VERSION are installed"
+    exit 0
+fi
+
+echo "== building panda_plate for wasm32-unknown-unknown (profile $PROFILE, feature web)"
 START=$SECONDS
-cargo build --profile web --target wasm32-unknown-unknown -p bevy_impact_map --features web --example panda_plate
+cargo build --profile "$PROFILE" --target wasm32-unknown-unknown -p bevy_impact_map --features web --example panda_plate
 echo "== built in $((SECONDS - START)) s"
-WASM="${CARGO_TARGET_DIR:-target}/wasm32-unknown-unknown/web/examples/panda_plate.wasm"
+# cargo's directory for a profile: dev's is debug, the others carry their own name
+PROFILE_DIR="$PROFILE"
+if [ "$PROFILE" = dev ]; then PROFILE_DIR=debug; fi
+WASM="${CARGO_TARGET_DIR:-target}/wasm32-unknown-unknown/$PROFILE_DIR/examples/panda_plate.wasm"
 TMP="$OUT.tmp"
 rm -rf "$TMP"
 mkdir -p "$TMP"

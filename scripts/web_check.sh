@@ -3,13 +3,25 @@
 # 127.0.0.1, opens it in headless Chromium with software WebGL2 (SwiftShader), waits past the first
 # impact, saves a screenshot and fails on a blank or black page or a page whose console shows a panic.
 #
-#   scripts/web_check.sh [OUT.png]        default docs/web.png
+#   scripts/web_check.sh [OUT.png] [--profile NAME]     default docs/web.png, profile web (scripts/web.sh)
 #
 # Needs the Debian package chromium (installed with apt-get when missing, as root or through sudo) and
 # python3; the build needs what scripts/web.sh installs.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-OUT="${1:-docs/web.png}"
+OUT="docs/web.png"
+WEB_ARGS=()
+while [ $# -gt 0 ]; do
+    case "$1" in
+        --profile)
+            if [ $# -lt 2 ]; then echo "web_check.sh: --profile needs a name" >&2; exit 2; fi
+            WEB_ARGS+=(--profile "$2"); shift
+            ;;
+        -*) echo "web_check.sh: unknown option $1 (usage: scripts/web_check.sh [OUT.png] [--profile NAME])" >&2; exit 2 ;;
+        *) OUT="$1" ;;
+    esac
+    shift
+done
 if ! command -v chromium >/dev/null; then
     echo "== installing chromium"
     SUDO=""
@@ -20,7 +32,7 @@ if ! command -v chromium >/dev/null; then
 fi
 # not target/web: that is cargo's own directory for the web profile
 DIR="target/site"
-scripts/web.sh "$DIR"
+scripts/web.sh "$DIR" "${WEB_ARGS[@]}"
 PORT=$((8100 + $$ % 800))
 python3 -m http.server "$PORT" --bind 127.0.0.1 --directory "$DIR" >/tmp/web_check_http.log 2>&1 &
 HTTP_PID=$!
