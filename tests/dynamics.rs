@@ -410,4 +410,24 @@ fn hand_written_cholesky_matches_nalgebra() {
     }
     let mut not_pd = DMatrix::from_row_slice(2, 2, &[1.0, 2.0, 2.0, 1.0]);
     assert!(!cholesky::factor_in_place(&mut not_pd));
+    // every size: the unrolled copies (n <= 8) and the dynamic loops (n > 8), on A = G Gᵀ + n·1
+    for n in 1..=14 {
+        let g = DMatrix::from_fn(n, n, |_, _| rng.range(-1.0, 1.0));
+        let a = &g * g.transpose() + DMatrix::identity(n, n) * n as f64;
+        let b = rng.vec(n, 3.0);
+        let mut l = a.clone();
+        assert!(cholesky::factor_in_place(&mut l), "n = {n}");
+        let mut x = b.clone();
+        cholesky::solve_in_place(&l, &mut x);
+        let reference = a.clone().cholesky().unwrap().solve(&b);
+        let err = (&x - &reference).abs().max();
+        assert!(
+            err < 1e-12 * (1.0 + reference.abs().max()),
+            "n = {n}: {err:e}"
+        );
+        // a matrix with a negative pivot at the last position is refused at every size
+        let mut bad = DMatrix::<f64>::identity(n, n);
+        bad[(n - 1, n - 1)] = -1.0;
+        assert!(!cholesky::factor_in_place(&mut bad), "n = {n}");
+    }
 }

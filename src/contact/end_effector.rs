@@ -60,8 +60,13 @@ pub fn sphere_centre(robot: &Robot, data: &Data) -> Option<(Vector3<f64>, usize)
 /// `v = J q̇` from the linear rows of a 6 × n point Jacobian [m/s].
 pub fn point_velocity(jac: &DMatrix<f64>, qdot: &DVector<f64>) -> Vector3<f64> {
     let mut v = Vector3::zeros();
-    for (j, qd) in qdot.iter().enumerate() {
-        v += Vector3::new(jac[(0, j)], jac[(1, j)], jac[(2, j)]) * *qd;
+    // column-major: column j starts at j · rows; its first three entries are the linear rows
+    for (col, qd) in jac
+        .as_slice()
+        .chunks_exact(jac.nrows())
+        .zip(qdot.as_slice())
+    {
+        v += Vector3::new(col[0], col[1], col[2]) * *qd;
     }
     v
 }

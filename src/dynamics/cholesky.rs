@@ -3,16 +3,119 @@
 //!
 //! Hand-written because nalgebra's generic `Cholesky` on a dynamic 7 × 7 matrix costs several hundred
 //! nanoseconds, most of the impact map's budget; this one works on the column-major slice (Golub & Van
-//! Loan, *Matrix Computations*, Alg. 4.2.1) and allocates nothing. Checked against nalgebra in the tests.
+//! Loan, *Matrix Computations*, Alg. 4.2.1) and allocates nothing. For `n ≤ 8` (every arm of this
+//! project: planar RRR, Panda) each routine runs a copy compiled for that size, with the loops fully
+//! unrolled and no bounds checks; larger `n` take the same loops on dynamic sizes. Checked against
+//! nalgebra in the tests, for every size from 1 to 14.
 
 use nalgebra::{DMatrix, DVector};
+
+/// Call `$f::<N>($args)` for the matrix size `$n` when `$n ≤ 8`, else `$dynamic($args, $n)`.
+macro_rules! by_size {
+    ($n:expr, $f:ident, $dynamic:ident, $($arg:expr),*) => {
+        match $n {
+            1 => $f::<1>($($arg),*),
+            2 => $f::<2>($($arg),*),
+            3 => $f::<3>($($arg),*),
+            4 => $f::<4>($($arg),*),
+            5 => $f::<5>($($arg),*),
+            6 => $f::<6>($($arg),*),
+            7 => $f::<7>($($arg),*),
+            8 => $f::<8>($($arg),*),
+            n => $dynamic($($arg),*, n),
+        }
+    };
+}
 
 /// Overwrite the lower triangle of the SPD matrix `a` with `L` (`A = L Lᵀ`); the strict upper triangle
 /// is left untouched. Returns `false` (and leaves `a` partly overwritten) if a pivot is not positive.
 pub fn factor_in_place(a: &mut DMatrix<f64>) -> bool {
     let n = a.nrows();
     debug_assert_eq!(n, a.ncols());
-    let s = a.as_mut_slice(); // column-major: (i, j) at j * n + i
+    by_size!(n, factor_fixed, factor_dynamic, a.as_mut_slice())
+}
+
+/// Solve `L z = b` in place (forward substitution) with the factor from [`factor_in_place`].
+pub fn forward_substitute(l: &DMatrix<f64>, b: &mut [f64]) {
+    let n = l.nrows();
+    assert_eq!(b.len(), n, "forward_substitute: b has the factor's size");
+    by_size!(n, forward_fixed, forward_dynamic, l.as_slice(), b)
+}
+
+/// Solve `Lᵀ x = z` in place (back substitution).
+pub fn backward_substitute(l: &DMatrix<f64>, b: &mut [f64]) {
+    let n = l.nrows();
+    assert_eq!(b.len(), n, "backward_substitute: b has the factor's size");
+    by_size!(n, backward_fixed, backward_dynamic, l.as_slice(), b)
+}
+
+/// Solve `A x = b` in place given the factor of `A`.
+pub fn solve_in_place(l: &DMatrix<f64>, b: &mut DVector<f64>) {
+    forward_substitute(l, b.as_mut_slice());
+    backward_substitute(l, b.as_mut_slice());
+}
+
+/// The column-major `N × N` slice as `N` columns.
+#[inline(always)]
+fn columns<const N: usize>(s: &[f64]) -> &[[f64; N]; N] {
+    let (cols, _) = s.as_chunks::<N>();
+    cols.try_into().expect("an N × N matrix")
+}
+
+#[inline(always)]
+fn factor_fixed<const N: usize>(s: &mut [f64]) -> bool {
+    let (cols, _) = s.as_chunks_mut::<N>();
+    let c: &mut [[f64; N]; N] = cols.try_into().expect("an N × N matrix");
+    for j in 0..N {
+        let mut d = c[j][j];
+        for col in &c[..j] {
+            d -= col[j] * col[j];
+        }
+        if !(d > 0.0 && d.is_finite()) {
+            return false;
+        }
+        let d = d.sqrt();
+        c[j][j] = d;
+        let inv = 1.0 / d;
+        for i in (j + 1)..N {
+            let mut v = c[j][i];
+            for col in &c[..j] {
+                v -= col[i] * col[j];
+            }
+            c[j][i] = v * inv;
+        }
+    }
+    true
+}
+
+#[inline(always)]
+fn forward_fixed<const N: usize>(s: &[f64], b: &mut [f64]) {
+    let c = columns::<N>(s);
+    let b: &mut [f64; N] = b.try_into().expect("b of length N");
+    for i in 0..N {
+        let mut v = b[i];
+        for k in 0..i {
+            v -= c[k][i] * b[k];
+        }
+        b[i] = v / c[i][i];
+    }
+}
+
+#[inline(always)]
+fn backward_fixed<const N: usize>(s: &[f64], b: &mut [f64]) {
+    let c = columns::<N>(s);
+    let b: &mut [f64; N] = b.try_into().expect("b of length N");
+    for i in (0..N).rev() {
+        let mut v = b[i];
+        for k in (i + 1)..N {
+            v -= c[i][k] * b[k];
+        }
+        b[i] = v / c[i][i];
+    }
+}
+
+fn factor_dynamic(s: &mut [f64], n: usize) -> bool {
+    // column-major: (i, j) at j * n + i
     for j in 0..n {
         let mut d = s[j * n + j];
         for k in 0..j {
@@ -35,10 +138,7 @@ pub fn factor_in_place(a: &mut DMatrix<f64>) -> bool {
     true
 }
 
-/// Solve `L z = b` in place (forward substitution) with the factor from [`factor_in_place`].
-pub fn forward_substitute(l: &DMatrix<f64>, b: &mut [f64]) {
-    let n = l.nrows();
-    let s = l.as_slice();
+fn forward_dynamic(s: &[f64], b: &mut [f64], n: usize) {
     for i in 0..n {
         let mut v = b[i];
         for k in 0..i {
@@ -48,10 +148,7 @@ pub fn forward_substitute(l: &DMatrix<f64>, b: &mut [f64]) {
     }
 }
 
-/// Solve `Lᵀ x = z` in place (back substitution).
-pub fn backward_substitute(l: &DMatrix<f64>, b: &mut [f64]) {
-    let n = l.nrows();
-    let s = l.as_slice();
+fn backward_dynamic(s: &[f64], b: &mut [f64], n: usize) {
     for i in (0..n).rev() {
         let mut v = b[i];
         for k in (i + 1)..n {
@@ -59,10 +156,4 @@ pub fn backward_substitute(l: &DMatrix<f64>, b: &mut [f64]) {
         }
         b[i] = v / s[i * n + i];
     }
-}
-
-/// Solve `A x = b` in place given the factor of `A`.
-pub fn solve_in_place(l: &DMatrix<f64>, b: &mut DVector<f64>) {
-    forward_substitute(l, b.as_mut_slice());
-    backward_substitute(l, b.as_mut_slice());
 }

@@ -32,15 +32,17 @@ pub(crate) fn crba_after_kinematics(model: &Model, data: &mut Data) {
             data.composite[p].add(&c);
         }
     }
-    data.mass_matrix.fill(0.0);
+    let m = data.mass_matrix.as_mut_slice(); // column-major: (r, c) at c * n + r
+    m.fill(0.0);
     for i in 0..n {
-        let f = data.composite[i].mul_motion(&data.motion_subspace[i]);
-        data.mass_matrix[(i, i)] = data.motion_subspace[i].dot(&f);
+        let s_i = &data.motion_subspace[i];
+        let f = data.composite[i].mul_motion(s_i);
+        m[i * n + i] = s_i.dot(&f);
         let mut j = model.joints[i].parent;
         while let Some(k) = j {
-            let m = data.motion_subspace[k].dot(&f);
-            data.mass_matrix[(i, k)] = m;
-            data.mass_matrix[(k, i)] = m;
+            let v = data.motion_subspace[k].dot(&f);
+            m[k * n + i] = v;
+            m[i * n + k] = v;
             j = model.joints[k].parent;
         }
     }

@@ -32,6 +32,26 @@ pub fn point_jacobian(
     }
 }
 
+/// Write the linear rows of [`point_jacobian`] (3 × n: the velocity of the world point `p` on body
+/// `body` per unit `q̇_j`, world frame) into `out`; the angular rows are not computed.
+pub fn point_linear_jacobian(
+    model: &Model,
+    data: &Data,
+    body: Option<usize>,
+    p: &Vector3<f64>,
+    out: &mut DMatrix<f64>,
+) {
+    debug_assert_eq!(out.shape(), (3, model.nv()));
+    let o = out.as_mut_slice(); // column-major: column j at 3 j
+    o.fill(0.0);
+    let mut b = body;
+    while let Some(j) = b {
+        let v = data.motion_subspace[j].point_velocity(p);
+        o[3 * j..3 * j + 3].copy_from_slice(v.as_slice());
+        b = model.joints[j].parent;
+    }
+}
+
 /// Write the 6 × n Jacobian of the origin of frame `frame` into `data.jacobian` and return it.
 pub fn frame_jacobian<'a>(model: &Model, data: &'a mut Data, frame: usize) -> &'a DMatrix<f64> {
     let p = frame_pose(model, data, frame).translation.vector;

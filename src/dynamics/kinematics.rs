@@ -59,19 +59,23 @@ fn kinematics_pass<const FULL: bool>(model: &Model, data: &mut Data, q: &DVector
         let (rot, pos, s) = match joint.kind {
             JointKind::Revolute | JointKind::Continuous => {
                 let a = joint.axis.into_inner();
-                let rot = if a.x == 0.0 && a.y == 0.0 {
-                    // axis ±z (the common URDF case): R · R_z(±q) by columns, no matrix product
-                    let (sn, cs) = (q[i] * a.z.signum()).sin_cos();
+                let (rot, axis_w) = if a.x == 0.0 && a.y == 0.0 {
+                    // axis ±z (the common URDF case): R · R_z(±q) by columns, no matrix product;
+                    // the world axis is ± the third column
+                    let sign = a.z.signum();
+                    let (sn, cs) = (q[i] * sign).sin_cos();
                     let (c0, c1) = (xr.column(0).into_owned(), xr.column(1).into_owned());
-                    Matrix3::from_columns(&[
-                        c0 * cs + c1 * sn,
-                        c1 * cs - c0 * sn,
-                        xr.column(2).into_owned(),
-                    ])
+                    let c2 = xr.column(2).into_owned();
+                    (
+                        Matrix3::from_columns(&[c0 * cs + c1 * sn, c1 * cs - c0 * sn, c2]),
+                        c2 * sign,
+                    )
                 } else {
-                    xr * Rotation3::from_axis_angle(&joint.axis, q[i]).matrix()
+                    (
+                        xr * Rotation3::from_axis_angle(&joint.axis, q[i]).matrix(),
+                        xr * a,
+                    )
                 };
-                let axis_w = xr * a;
                 (
                     rot,
                     xp,
@@ -102,9 +106,19 @@ fn kinematics_pass<const FULL: bool>(model: &Model, data: &mut Data, q: &DVector
             let b = &model.bodies[i];
             let c = rot * b.com + pos;
             data.inertia_world[i] =
-                SpatialInertia::from_com(b.mass, &c, &(rot * b.inertia * rot.transpose()));
+                SpatialInertia::from_com(b.mass, &c, &rotate_symmetric(&rot, &b.inertia));
         }
     }
+}
+
+/// `R I Rᵀ` for a symmetric `I`: the six distinct entries only.
+#[inline(always)]
+fn rotate_symmetric(r: &Matrix3<f64>, i: &Matrix3<f64>) -> Matrix3<f64> {
+    let a = r * i;
+    let e =
+        |p: usize, q: usize| a[(p, 0)] * r[(q, 0)] + a[(p, 1)] * r[(q, 1)] + a[(p, 2)] * r[(q, 2)];
+    let (xx, yy, zz, xy, xz, yz) = (e(0, 0), e(1, 1), e(2, 2), e(0, 1), e(0, 2), e(1, 2));
+    Matrix3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz)
 }
 
 /// World pose of frame `frame` (a URDF link) from the body poses of the last

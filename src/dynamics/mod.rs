@@ -31,7 +31,9 @@ pub use crba::crba;
 pub use data::Data;
 pub use energy::{kinetic_energy, potential_energy};
 pub use forward_dynamics::forward_dynamics;
-pub use jacobian::{frame_bias_acceleration, frame_jacobian, point_jacobian};
+pub use jacobian::{
+    frame_bias_acceleration, frame_jacobian, point_jacobian, point_linear_jacobian,
+};
 pub use kinematics::{forward_kinematics, forward_kinematics_placements, frame_pose};
 pub use rnea::{bias_forces, gravity_torques, rnea};
 
@@ -84,7 +86,7 @@ pub fn check_vector(model: &Model, what: &'static str, v: &DVector<f64>) -> Resu
             got: v.len(),
         });
     }
-    match v.iter().position(|x| !x.is_finite()) {
+    match v.as_slice().iter().position(|x| !x.is_finite()) {
         Some(index) => Err(InputError::NonFinite {
             what,
             index,

@@ -24,7 +24,7 @@ use super::{
 use crate::contact::{point_velocity, sphere_centre_at};
 use crate::dynamics::{
     InputError, check_vector, cholesky, crba::crba_after_kinematics, frame_pose,
-    kinematics::forward_kinematics_unchecked, point_jacobian,
+    kinematics::forward_kinematics_unchecked, point_linear_jacobian,
 };
 use crate::model::Model;
 use nalgebra::{DMatrix, DVector, Matrix2, Matrix3, Vector2, Vector3};
@@ -46,43 +46,58 @@ pub fn predict<'a>(
     let nv = model.nv();
     forward_kinematics_unchecked(model, &mut data.dynamics, q);
     let (body, p) = resolve_point(model, data, contact)?;
-    point_jacobian(model, &data.dynamics, Some(body), &p, &mut data.jac);
+    // the contact rows need the point's linear Jacobian only (3 × n)
+    point_linear_jacobian(model, &data.dynamics, Some(body), &p, &mut data.jac);
     crba_after_kinematics(model, &mut data.dynamics);
 
     let (t1, t2) = contact.tangent_basis();
     let out = &mut data.prediction;
     out.contact_point = p;
-    out.mass_matrix.copy_from(&data.dynamics.mass_matrix);
+    // slice copies: nalgebra's element iterators cost several instructions per entry
+    out.mass_matrix
+        .as_mut_slice()
+        .copy_from_slice(data.dynamics.mass_matrix.as_slice());
     add_motor_inertia(
         &mut out.mass_matrix,
         settings.inertia,
         &data.b_rho,
         &data.b_theta,
     );
-    for j in 0..nv {
-        let col = Vector3::new(data.jac[(0, j)], data.jac[(1, j)], data.jac[(2, j)]);
-        out.jacobian_normal[(0, j)] = n_vec.dot(&col);
-        out.jacobian_tangential[(0, j)] = t1.dot(&col);
-        out.jacobian_tangential[(1, j)] = t2.dot(&col);
+    // the contact rows J_N = nᵀ J, J_T = [t₁ t₂]ᵀ J and v⁻ = J q̇⁻, on the column-major slices
+    let mut v = Vector3::zeros();
+    for (((col, jn), jt), qd) in data
+        .jac
+        .as_slice()
+        .chunks_exact(3)
+        .zip(out.jacobian_normal.as_mut_slice())
+        .zip(out.jacobian_tangential.as_mut_slice().chunks_exact_mut(2))
+        .zip(qdot_minus.as_slice())
+    {
+        let col = Vector3::new(col[0], col[1], col[2]);
+        *jn = n_vec.dot(&col);
+        jt[0] = t1.dot(&col);
+        jt[1] = t2.dot(&col);
+        v += col * *qd;
     }
-    let v = point_velocity(&data.jac, qdot_minus);
     out.contact_velocity_minus = v;
     let v_n = n_vec.dot(&v);
     let v_t = v - n_vec * v_n;
 
     // Cholesky M_θ = L Lᵀ into the reusable buffer (M_θ is SPD: M is, and B ≥ 0).
-    data.chol.copy_from(&out.mass_matrix);
+    data.chol
+        .as_mut_slice()
+        .copy_from_slice(out.mass_matrix.as_slice());
     if !cholesky::factor_in_place(&mut data.chol) {
         return Err(PredictError::NotPositiveDefinite);
     }
 
     // z₀ = L⁻¹ J_Nᵀ; the frictionless inverse effective mass J_N M⁻¹ J_Nᵀ = |z₀|² scales every
     // Delassus term.
-    for j in 0..nv {
-        data.z[j] = out.jacobian_normal[(0, j)];
-    }
+    data.z
+        .as_mut_slice()
+        .copy_from_slice(out.jacobian_normal.as_slice());
     cholesky::forward_substitute(&data.chol, data.z.as_mut_slice());
-    let delassus0 = data.z.norm_squared();
+    let delassus0 = dot(data.z.as_slice(), data.z.as_slice());
 
     if v_n >= 0.0 {
         out.outcome = Outcome::NoImpact;
@@ -111,20 +126,24 @@ pub fn predict<'a>(
     let sliding = u_t != Vector3::zeros();
     // J̃_μ = J_N − μ u_Tᵀ J_T, with u_T in tangent coordinates (u_T·t₁, u_T·t₂)
     let (u1, u2) = (u_t.dot(&t1), u_t.dot(&t2));
-    for j in 0..nv {
-        out.jacobian_tilde[(0, j)] = out.jacobian_normal[(0, j)]
-            - settings.mu
-                * (u1 * out.jacobian_tangential[(0, j)] + u2 * out.jacobian_tangential[(1, j)]);
+    for ((jtil, jn), jt) in out
+        .jacobian_tilde
+        .as_mut_slice()
+        .iter_mut()
+        .zip(out.jacobian_normal.as_slice())
+        .zip(out.jacobian_tangential.as_slice().chunks_exact(2))
+    {
+        *jtil = jn - settings.mu * (u1 * jt[0] + u2 * jt[1]);
     }
     // y = M⁻¹ J̃ᵀ = L⁻ᵀ z̃ with z̃ = L⁻¹ J̃ᵀ; δ = J_N M⁻¹ J̃ᵀ = z₀ · z̃
     let delassus = if sliding {
-        for j in 0..nv {
-            data.y[j] = out.jacobian_tilde[(0, j)];
-        }
+        data.y
+            .as_mut_slice()
+            .copy_from_slice(out.jacobian_tilde.as_slice());
         cholesky::forward_substitute(&data.chol, data.y.as_mut_slice());
-        data.z.dot(&data.y)
+        dot(data.z.as_slice(), data.y.as_slice())
     } else {
-        data.y.copy_from(&data.z);
+        data.y.as_mut_slice().copy_from_slice(data.z.as_slice());
         delassus0
     };
     cholesky::backward_substitute(&data.chol, data.y.as_mut_slice());
@@ -143,8 +162,14 @@ pub fn predict<'a>(
     out.impulse_tangential = -u_t * (settings.mu * lambda_n);
     out.u_t = u_t;
     out.friction_mode = friction_mode(settings, sliding);
-    for j in 0..nv {
-        out.qdot_plus[j] = qdot_minus[j] + data.y[j] * lambda_n;
+    for ((qp, qm), y) in out
+        .qdot_plus
+        .as_mut_slice()
+        .iter_mut()
+        .zip(qdot_minus.as_slice())
+        .zip(data.y.as_slice())
+    {
+        *qp = qm + y * lambda_n;
     }
     out.contact_velocity_plus = point_velocity(&data.jac, &out.qdot_plus);
 
@@ -166,7 +191,7 @@ pub fn predict<'a>(
     }
     // an overflow (a huge q̇⁻ or model value) is an error naming the quantity, never NaN/inf
     let p = &data.prediction;
-    if !(p.qdot_plus.iter().all(|x| x.is_finite())
+    if !(p.qdot_plus.as_slice().iter().all(|x| x.is_finite())
         && p.impulse_normal.is_finite()
         && p.impulse_tangential.iter().all(|x| x.is_finite()))
     {
@@ -175,6 +200,12 @@ pub fn predict<'a>(
         }));
     }
     Ok(&data.prediction)
+}
+
+/// `a · b` of two slices of equal length.
+#[inline]
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
 /// The contact-space inverse inertia `W = G M_θ⁻¹ Gᵀ` (3 × 3, rows `n, t₁, t₂`) with `G = [J_N; J_T]`,

@@ -429,7 +429,7 @@ impl PredictorData {
                 jacobian_tilde: DMatrix::zeros(1, n),
                 delassus: 0.0,
             },
-            jac: DMatrix::zeros(6, n),
+            jac: DMatrix::zeros(3, n),
             chol: DMatrix::zeros(n, n),
             y: DVector::zeros(n),
             z: DVector::zeros(n),
