@@ -59,12 +59,15 @@ fi
 
 echo "== building panda_plate for wasm32-unknown-unknown (profile $PROFILE, feature web)"
 START=$SECONDS
-cargo build --profile "$PROFILE" --target wasm32-unknown-unknown -p bevy_impact_map --features web --example panda_plate
+# WEB_TARGET_DIR: a target directory for this build alone (CI builds the page in the background in its
+# own, so that it never waits for the lock of the directory the other stages build in)
+TARGET_DIR="${WEB_TARGET_DIR:-${CARGO_TARGET_DIR:-target}}"
+CARGO_TARGET_DIR="$TARGET_DIR" cargo build --profile "$PROFILE" --target wasm32-unknown-unknown -p bevy_impact_map --features web --example panda_plate
 echo "== built in $((SECONDS - START)) s"
 # cargo's directory for a profile: dev's is debug, the others carry their own name
 PROFILE_DIR="$PROFILE"
 if [ "$PROFILE" = dev ]; then PROFILE_DIR=debug; fi
-WASM="${CARGO_TARGET_DIR:-target}/wasm32-unknown-unknown/$PROFILE_DIR/examples/panda_plate.wasm"
+WASM="$TARGET_DIR/wasm32-unknown-unknown/$PROFILE_DIR/examples/panda_plate.wasm"
 TMP="$OUT.tmp"
 rm -rf "$TMP"
 mkdir -p "$TMP"

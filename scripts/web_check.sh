@@ -44,6 +44,9 @@ done
 mkdir -p "$(dirname "$OUT")"
 rm -f "$OUT"
 python3 scripts/web_check.py "http://127.0.0.1:$PORT/" "$OUT" --timeout "${WEB_CHECK_TIMEOUT:-600}"
-# the same check as the window screenshot: not blank, not one colour
-cargo run --quiet --example png_check -- "$OUT"
+# the same check as the window screenshot: not blank, not one colour. Built with --workspace (the features
+# of `cargo test --workspace`: after the tests nothing is rebuilt; `cargo run` of the root package alone
+# resolves fewer features and rebuilt the core's dependency tree)
+cargo build --quiet --workspace --example png_check
+"${CARGO_TARGET_DIR:-target}/debug/examples/png_check" "$OUT"
 echo "web check OK: $OUT"

@@ -31,7 +31,7 @@
 //! world runs the physics periods (1/physics_hz) that fit, carrying the remainder to the next run.
 //!
 //! Without features the crate is headless (Bevy's `std`, `multi_threaded` and `bevy_asset` only: no
-//! window, no GPU). The cargo feature `render` adds [`render`]: URDF-primitive meshes for the links and
+//! window, no GPU). The cargo feature `render` adds the module `render`: URDF-primitive meshes for the links and
 //! the plate, contact gizmos, the HUD comparing each velocity jump with the refined predictor, an orbit
 //! camera, the teaching-scene keys and a screenshot helper (examples `panda_plate` and `planar_rrr`).
 //!
