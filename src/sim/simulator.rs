@@ -8,7 +8,7 @@ use crate::contact::{Plate, end_effector_contact, sphere_centre};
 use crate::control::Controller;
 use crate::dynamics::{self, Data, cholesky};
 use crate::robot::Robot;
-use nalgebra::{DMatrix, DVector, DVectorView, DVectorViewMut, Vector3};
+use nalgebra::{DMatrix, DVector, DVectorView, Vector3};
 
 /// Preallocated buffers of the derivative evaluation.
 #[derive(Clone, Debug)]
@@ -141,9 +141,23 @@ fn part(y: &DVector<f64>, n: usize, p: Part) -> DVectorView<'_, f64> {
     y.rows(p as usize * n, n)
 }
 
-/// Block `p` of a state vector of `n` joints, mutable.
-fn part_mut(y: &mut DVector<f64>, n: usize, p: Part) -> DVectorViewMut<'_, f64> {
-    y.rows_mut(p as usize * n, n)
+/// Block `p` of a state vector of `n` joints as a slice (the hot paths copy through slices: nalgebra's
+/// `copy_from` and `axpy` walk the entries one by one).
+fn block(y: &DVector<f64>, n: usize, p: Part) -> &[f64] {
+    &y.as_slice()[p as usize * n..(p as usize + 1) * n]
+}
+
+/// Block `p` of a state vector of `n` joints as a mutable slice.
+fn block_mut(y: &mut DVector<f64>, n: usize, p: Part) -> &mut [f64] {
+    &mut y.as_mut_slice()[p as usize * n..(p as usize + 1) * n]
+}
+
+/// `y ← y + a x` (the same rounding as nalgebra's `y.axpy(a, x, 1.0)`).
+#[inline]
+fn axpy(y: &mut [f64], a: f64, x: &[f64]) {
+    for (y, x) in y.iter_mut().zip(x) {
+        *y += a * x;
+    }
 }
 
 /// Contact quantities of one derivative evaluation.
@@ -207,11 +221,11 @@ impl Simulator {
         controller.torque(&robot, 0.0, &q0, &qdot0, None, &mut u)?;
         let act = ActuatorState::at_equilibrium(&robot.actuators, &q0, &qdot0, &u);
         let mut y = DVector::zeros(PARTS * n);
-        part_mut(&mut y, n, Part::Q).copy_from(&q0);
-        part_mut(&mut y, n, Part::Qdot).copy_from(&qdot0);
-        part_mut(&mut y, n, Part::Theta).copy_from(&act.theta);
-        part_mut(&mut y, n, Part::ThetaDot).copy_from(&act.theta_dot);
-        part_mut(&mut y, n, Part::TauMeasured).copy_from(&act.tau_measured);
+        block_mut(&mut y, n, Part::Q).copy_from_slice(q0.as_slice());
+        block_mut(&mut y, n, Part::Qdot).copy_from_slice(qdot0.as_slice());
+        block_mut(&mut y, n, Part::Theta).copy_from_slice(act.theta.as_slice());
+        block_mut(&mut y, n, Part::ThetaDot).copy_from_slice(act.theta_dot.as_slice());
+        block_mut(&mut y, n, Part::TauMeasured).copy_from_slice(act.tau_measured.as_slice());
         let ws = Workspace {
             data: Data::new(model),
             jac: DMatrix::zeros(6, n),
@@ -359,9 +373,14 @@ impl Simulator {
         }
         if due.torque_loop {
             let ws = &mut self.ws;
-            ws.act.tau_act.copy_from(&self.tau_act);
+            ws.act
+                .tau_act
+                .as_mut_slice()
+                .copy_from_slice(self.tau_act.as_slice());
             torque_loop_update(&self.robot.actuators, &ws.q, &self.u, &mut ws.act);
-            self.tau_act.copy_from(&ws.act.tau_act);
+            self.tau_act
+                .as_mut_slice()
+                .copy_from_slice(ws.act.tau_act.as_slice());
         }
         if due.record {
             self.record_sample();
@@ -382,8 +401,14 @@ impl Simulator {
         };
         let h = self.settings.dt / subs as f64;
         // ws.q, ws.qd hold the state at the start of this step (load_actuator_state)
-        self.ws.prev_q.copy_from(&self.ws.q);
-        self.ws.prev_qd.copy_from(&self.ws.qd);
+        self.ws
+            .prev_q
+            .as_mut_slice()
+            .copy_from_slice(self.ws.q.as_slice());
+        self.ws
+            .prev_qd
+            .as_mut_slice()
+            .copy_from_slice(self.ws.qd.as_slice());
         // the first contact's start, located to the sub-step: (time, state before that sub-step)
         let mut first_touch: Option<f64> = None;
         match self.settings.contact_tolerance {
@@ -400,8 +425,14 @@ impl Simulator {
                     self.rk4(h, fine)?;
                     if locate && first_touch.is_none() && self.penetration_of_y() > 0.0 {
                         first_touch = Some(t + (k + 1) as f64 * h);
-                        self.ws.prev_q.copy_from(&self.ws.sub_q);
-                        self.ws.prev_qd.copy_from(&self.ws.sub_qd);
+                        self.ws
+                            .prev_q
+                            .as_mut_slice()
+                            .copy_from_slice(self.ws.sub_q.as_slice());
+                        self.ws
+                            .prev_qd
+                            .as_mut_slice()
+                            .copy_from_slice(self.ws.sub_qd.as_slice());
                     }
                 }
             }
@@ -447,7 +478,7 @@ impl Simulator {
         let dt = self.settings.dt;
         let ws = &mut self.ws;
         let fz = &mut ws.frozen;
-        fz.qd_start.copy_from(&ws.qd);
+        fz.qd_start.as_mut_slice().copy_from_slice(ws.qd.as_slice());
         for i in 0..ws.q.len() {
             let a = fz.accel[i];
             fz.q[i] = ws.q[i] + ws.qd[i] * dt / 2.0 + a * dt * dt / 8.0;
@@ -456,8 +487,13 @@ impl Simulator {
         dynamics::kinematics::forward_kinematics_unchecked(model, &mut ws.data, &fz.q);
         crate::dynamics::crba::crba_after_kinematics(model, &mut ws.data);
         crate::dynamics::rnea::rnea_after_kinematics(model, &mut ws.data, &fz.qd, None, true);
-        fz.bias.copy_from(&ws.data.tau);
-        ws.data.chol.copy_from(&ws.data.mass_matrix);
+        fz.bias
+            .as_mut_slice()
+            .copy_from_slice(ws.data.tau.as_slice());
+        ws.data
+            .chol
+            .as_mut_slice()
+            .copy_from_slice(ws.data.mass_matrix.as_slice());
         if !cholesky::factor_in_place(&mut ws.data.chol) {
             fz.valid = false;
             return Err(SimError::MassMatrix { time: t });
@@ -473,14 +509,23 @@ impl Simulator {
 
     fn keep_sub_start(&mut self) {
         let n = self.robot.model.nv();
-        self.ws.sub_q.copy_from(&part(&self.y, n, Part::Q));
-        self.ws.sub_qd.copy_from(&part(&self.y, n, Part::Qdot));
+        self.ws
+            .sub_q
+            .as_mut_slice()
+            .copy_from_slice(block(&self.y, n, Part::Q));
+        self.ws
+            .sub_qd
+            .as_mut_slice()
+            .copy_from_slice(block(&self.y, n, Part::Qdot));
     }
 
     /// Penetration of the sphere at the positions of `self.y` \[m\] (negative: the gap; −1 beyond 5 cm).
     fn penetration_of_y(&mut self) -> f64 {
         let n = self.robot.model.nv();
-        self.ws.q.copy_from(&part(&self.y, n, Part::Q));
+        self.ws
+            .q
+            .as_mut_slice()
+            .copy_from_slice(block(&self.y, n, Part::Q));
         let ws = &mut self.ws;
         if ws.frozen.valid {
             let r = self.robot.contact.radius;
@@ -581,13 +626,19 @@ impl Simulator {
                 if locate && self.penetration_of_y() > 0.0 {
                     if h > h_event * (1.0 + 1e-9) {
                         // the contact starts inside a long step: undo it and retry with half the step
-                        self.y.copy_from(&self.ws.y0);
+                        self.y.as_mut_slice().copy_from_slice(self.ws.y0.as_slice());
                         self.h_contact = (h / 2.0).max(h_event);
                         continue;
                     }
                     *first_touch = Some(t + done + h);
-                    self.ws.prev_q.copy_from(&self.ws.sub_q);
-                    self.ws.prev_qd.copy_from(&self.ws.sub_qd);
+                    self.ws
+                        .prev_q
+                        .as_mut_slice()
+                        .copy_from_slice(self.ws.sub_q.as_slice());
+                    self.ws
+                        .prev_qd
+                        .as_mut_slice()
+                        .copy_from_slice(self.ws.sub_qd.as_slice());
                 }
                 done += h;
                 let grow = if err > 0.0 {
@@ -603,7 +654,7 @@ impl Simulator {
                     next
                 };
             } else {
-                self.y.copy_from(&self.ws.y0);
+                self.y.as_mut_slice().copy_from_slice(self.ws.y0.as_slice());
                 self.h_contact = h * (0.9 * err.powf(-pair.exponent)).clamp(0.2, 1.0);
                 if self.h_contact < h_min {
                     return Err(SimError::Diverged {
@@ -625,14 +676,14 @@ impl Simulator {
         let mut kd = std::mem::replace(&mut self.ws.kd, std::array::from_fn(|_| DVector::zeros(0)));
         let mut y0 = std::mem::take(&mut self.ws.y0);
         let mut yt = std::mem::take(&mut self.ws.ytmp);
-        y0.copy_from(&self.y);
+        y0.as_mut_slice().copy_from_slice(self.y.as_slice());
         let mut stages = || -> Result<(), SimError> {
             self.derivative(&y0, &mut kd[0], true)?;
             for (s, row) in pair.a.iter().enumerate() {
-                yt.copy_from(&y0);
+                yt.as_mut_slice().copy_from_slice(y0.as_slice());
                 for (j, a) in row.iter().enumerate() {
                     if *a != 0.0 {
-                        yt.axpy(h * a, &kd[j], 1.0);
+                        axpy(yt.as_mut_slice(), h * a, kd[j].as_slice());
                     }
                 }
                 let (_, rest) = kd.split_at_mut(s + 1);
@@ -649,7 +700,7 @@ impl Simulator {
             err.fill(0.0);
             for (j, e) in pair.e.iter().enumerate() {
                 if *e != 0.0 {
-                    err.axpy(h * e, &kd[j], 1.0);
+                    axpy(err.as_mut_slice(), h * e, kd[j].as_slice());
                 }
             }
             const SCALE: [f64; PARTS] = [1e-3, 1.0, 1e-3, 1.0, 10.0];
@@ -662,7 +713,7 @@ impl Simulator {
             if !norm.is_finite() {
                 norm = f64::INFINITY;
             }
-            self.y.copy_from(&yt);
+            self.y.as_mut_slice().copy_from_slice(yt.as_slice());
         }
         self.ws.kd = kd;
         self.ws.y0 = y0;
@@ -674,25 +725,25 @@ impl Simulator {
         let mut k = std::mem::replace(&mut self.ws.k, std::array::from_fn(|_| DVector::zeros(0)));
         let mut y0 = std::mem::take(&mut self.ws.y0);
         let mut yt = std::mem::take(&mut self.ws.ytmp);
-        y0.copy_from(&self.y);
+        y0.as_mut_slice().copy_from_slice(self.y.as_slice());
         let mut stages = || -> Result<(), SimError> {
             self.derivative(&y0, &mut k[0], contact)?;
-            yt.copy_from(&y0);
-            yt.axpy(h / 2.0, &k[0], 1.0);
+            yt.as_mut_slice().copy_from_slice(y0.as_slice());
+            axpy(yt.as_mut_slice(), h / 2.0, k[0].as_slice());
             self.derivative(&yt, &mut k[1], contact)?;
-            yt.copy_from(&y0);
-            yt.axpy(h / 2.0, &k[1], 1.0);
+            yt.as_mut_slice().copy_from_slice(y0.as_slice());
+            axpy(yt.as_mut_slice(), h / 2.0, k[1].as_slice());
             self.derivative(&yt, &mut k[2], contact)?;
-            yt.copy_from(&y0);
-            yt.axpy(h, &k[2], 1.0);
+            yt.as_mut_slice().copy_from_slice(y0.as_slice());
+            axpy(yt.as_mut_slice(), h, k[2].as_slice());
             self.derivative(&yt, &mut k[3], contact)
         };
         let result = stages();
         if result.is_ok() {
-            self.y.axpy(h / 6.0, &k[0], 1.0);
-            self.y.axpy(h / 3.0, &k[1], 1.0);
-            self.y.axpy(h / 3.0, &k[2], 1.0);
-            self.y.axpy(h / 6.0, &k[3], 1.0);
+            axpy(self.y.as_mut_slice(), h / 6.0, k[0].as_slice());
+            axpy(self.y.as_mut_slice(), h / 3.0, k[1].as_slice());
+            axpy(self.y.as_mut_slice(), h / 3.0, k[2].as_slice());
+            axpy(self.y.as_mut_slice(), h / 6.0, k[3].as_slice());
         }
         self.ws.k = k;
         self.ws.y0 = y0;
@@ -711,7 +762,10 @@ impl Simulator {
         let n = model.nv();
         let ws = &mut self.ws;
         ws.load(y, n);
-        ws.act.tau_act.copy_from(&self.tau_act);
+        ws.act
+            .tau_act
+            .as_mut_slice()
+            .copy_from_slice(self.tau_act.as_slice());
         // link-side joint torque τ + D K⁻¹ τ̇ (eq 2)
         link_torque(&self.robot.actuators, &ws.q, &ws.qd, &ws.act, &mut ws.tau);
         if let Some(f) = &self.env.joint_friction {
@@ -746,7 +800,10 @@ impl Simulator {
                         + jac[(5, j)] * m.z;
                 }
             }
-            ws.data.qddot.copy_from(&ws.tau);
+            ws.data
+                .qddot
+                .as_mut_slice()
+                .copy_from_slice(ws.tau.as_slice());
             ws.data.qddot -= &fz.bias;
             cholesky::solve_in_place(&ws.data.chol, &mut ws.data.qddot);
         } else {
@@ -782,9 +839,15 @@ impl Simulator {
                     None,
                     true,
                 );
-                ws.data.qddot.copy_from(&ws.tau);
+                ws.data
+                    .qddot
+                    .as_mut_slice()
+                    .copy_from_slice(ws.tau.as_slice());
                 ws.data.qddot -= &ws.data.tau;
-                ws.data.chol.copy_from(&ws.data.mass_matrix);
+                ws.data
+                    .chol
+                    .as_mut_slice()
+                    .copy_from_slice(ws.data.mass_matrix.as_slice());
                 if !cholesky::factor_in_place(&mut ws.data.chol) {
                     return Err(SimError::MassMatrix { time });
                 }
@@ -799,11 +862,11 @@ impl Simulator {
             &mut ws.thdd,
             &mut ws.tmd,
         );
-        part_mut(dy, n, Part::Q).copy_from(&ws.qd);
-        part_mut(dy, n, Part::Qdot).copy_from(&ws.data.qddot);
-        part_mut(dy, n, Part::Theta).copy_from(&ws.act.theta_dot);
-        part_mut(dy, n, Part::ThetaDot).copy_from(&ws.thdd);
-        part_mut(dy, n, Part::TauMeasured).copy_from(&ws.tmd);
+        block_mut(dy, n, Part::Q).copy_from_slice(ws.qd.as_slice());
+        block_mut(dy, n, Part::Qdot).copy_from_slice(ws.data.qddot.as_slice());
+        block_mut(dy, n, Part::Theta).copy_from_slice(ws.act.theta_dot.as_slice());
+        block_mut(dy, n, Part::ThetaDot).copy_from_slice(ws.thdd.as_slice());
+        block_mut(dy, n, Part::TauMeasured).copy_from_slice(ws.tmd.as_slice());
         Ok(())
     }
 
@@ -903,13 +966,22 @@ impl BaseStepper for Simulator {
 impl Workspace {
     /// Copy the blocks of `y` into the named buffers.
     fn load(&mut self, y: &DVector<f64>, n: usize) {
-        self.q.copy_from(&part(y, n, Part::Q));
-        self.qd.copy_from(&part(y, n, Part::Qdot));
-        self.act.theta.copy_from(&part(y, n, Part::Theta));
-        self.act.theta_dot.copy_from(&part(y, n, Part::ThetaDot));
+        self.q.as_mut_slice().copy_from_slice(block(y, n, Part::Q));
+        self.qd
+            .as_mut_slice()
+            .copy_from_slice(block(y, n, Part::Qdot));
+        self.act
+            .theta
+            .as_mut_slice()
+            .copy_from_slice(block(y, n, Part::Theta));
+        self.act
+            .theta_dot
+            .as_mut_slice()
+            .copy_from_slice(block(y, n, Part::ThetaDot));
         self.act
             .tau_measured
-            .copy_from(&part(y, n, Part::TauMeasured));
+            .as_mut_slice()
+            .copy_from_slice(block(y, n, Part::TauMeasured));
     }
 }
 
