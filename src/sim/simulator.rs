@@ -152,6 +152,12 @@ fn block_mut(y: &mut DVector<f64>, n: usize, p: Part) -> &mut [f64] {
     &mut y.as_mut_slice()[p as usize * n..(p as usize + 1) * n]
 }
 
+/// `dst ← src` through the slices (nalgebra's `copy_from` walks the entries one by one).
+#[inline]
+fn copy(dst: &mut DVector<f64>, src: &DVector<f64>) {
+    dst.as_mut_slice().copy_from_slice(src.as_slice());
+}
+
 /// `y ← y + a x` (the same rounding as nalgebra's `y.axpy(a, x, 1.0)`).
 #[inline]
 fn axpy(y: &mut [f64], a: f64, x: &[f64]) {
@@ -373,14 +379,9 @@ impl Simulator {
         }
         if due.torque_loop {
             let ws = &mut self.ws;
-            ws.act
-                .tau_act
-                .as_mut_slice()
-                .copy_from_slice(self.tau_act.as_slice());
+            copy(&mut ws.act.tau_act, &self.tau_act);
             torque_loop_update(&self.robot.actuators, &ws.q, &self.u, &mut ws.act);
-            self.tau_act
-                .as_mut_slice()
-                .copy_from_slice(ws.act.tau_act.as_slice());
+            copy(&mut self.tau_act, &ws.act.tau_act);
         }
         if due.record {
             self.record_sample();
@@ -401,14 +402,8 @@ impl Simulator {
         };
         let h = self.settings.dt / subs as f64;
         // ws.q, ws.qd hold the state at the start of this step (load_actuator_state)
-        self.ws
-            .prev_q
-            .as_mut_slice()
-            .copy_from_slice(self.ws.q.as_slice());
-        self.ws
-            .prev_qd
-            .as_mut_slice()
-            .copy_from_slice(self.ws.qd.as_slice());
+        copy(&mut self.ws.prev_q, &self.ws.q);
+        copy(&mut self.ws.prev_qd, &self.ws.qd);
         // the first contact's start, located to the sub-step: (time, state before that sub-step)
         let mut first_touch: Option<f64> = None;
         match self.settings.contact_tolerance {
@@ -425,14 +420,8 @@ impl Simulator {
                     self.rk4(h, fine)?;
                     if locate && first_touch.is_none() && self.penetration_of_y() > 0.0 {
                         first_touch = Some(t + (k + 1) as f64 * h);
-                        self.ws
-                            .prev_q
-                            .as_mut_slice()
-                            .copy_from_slice(self.ws.sub_q.as_slice());
-                        self.ws
-                            .prev_qd
-                            .as_mut_slice()
-                            .copy_from_slice(self.ws.sub_qd.as_slice());
+                        copy(&mut self.ws.prev_q, &self.ws.sub_q);
+                        copy(&mut self.ws.prev_qd, &self.ws.sub_qd);
                     }
                 }
             }
@@ -478,7 +467,7 @@ impl Simulator {
         let dt = self.settings.dt;
         let ws = &mut self.ws;
         let fz = &mut ws.frozen;
-        fz.qd_start.as_mut_slice().copy_from_slice(ws.qd.as_slice());
+        copy(&mut fz.qd_start, &ws.qd);
         for i in 0..ws.q.len() {
             let a = fz.accel[i];
             fz.q[i] = ws.q[i] + ws.qd[i] * dt / 2.0 + a * dt * dt / 8.0;
@@ -487,9 +476,7 @@ impl Simulator {
         dynamics::kinematics::forward_kinematics_unchecked(model, &mut ws.data, &fz.q);
         crate::dynamics::crba::crba_after_kinematics(model, &mut ws.data);
         crate::dynamics::rnea::rnea_after_kinematics(model, &mut ws.data, &fz.qd, None, true);
-        fz.bias
-            .as_mut_slice()
-            .copy_from_slice(ws.data.tau.as_slice());
+        copy(&mut fz.bias, &ws.data.tau);
         ws.data
             .chol
             .as_mut_slice()
@@ -626,19 +613,13 @@ impl Simulator {
                 if locate && self.penetration_of_y() > 0.0 {
                     if h > h_event * (1.0 + 1e-9) {
                         // the contact starts inside a long step: undo it and retry with half the step
-                        self.y.as_mut_slice().copy_from_slice(self.ws.y0.as_slice());
+                        copy(&mut self.y, &self.ws.y0);
                         self.h_contact = (h / 2.0).max(h_event);
                         continue;
                     }
                     *first_touch = Some(t + done + h);
-                    self.ws
-                        .prev_q
-                        .as_mut_slice()
-                        .copy_from_slice(self.ws.sub_q.as_slice());
-                    self.ws
-                        .prev_qd
-                        .as_mut_slice()
-                        .copy_from_slice(self.ws.sub_qd.as_slice());
+                    copy(&mut self.ws.prev_q, &self.ws.sub_q);
+                    copy(&mut self.ws.prev_qd, &self.ws.sub_qd);
                 }
                 done += h;
                 let grow = if err > 0.0 {
@@ -654,7 +635,7 @@ impl Simulator {
                     next
                 };
             } else {
-                self.y.as_mut_slice().copy_from_slice(self.ws.y0.as_slice());
+                copy(&mut self.y, &self.ws.y0);
                 self.h_contact = h * (0.9 * err.powf(-pair.exponent)).clamp(0.2, 1.0);
                 if self.h_contact < h_min {
                     return Err(SimError::Diverged {
@@ -676,11 +657,11 @@ impl Simulator {
         let mut kd = std::mem::replace(&mut self.ws.kd, std::array::from_fn(|_| DVector::zeros(0)));
         let mut y0 = std::mem::take(&mut self.ws.y0);
         let mut yt = std::mem::take(&mut self.ws.ytmp);
-        y0.as_mut_slice().copy_from_slice(self.y.as_slice());
+        copy(&mut y0, &self.y);
         let mut stages = || -> Result<(), SimError> {
             self.derivative(&y0, &mut kd[0], true)?;
             for (s, row) in pair.a.iter().enumerate() {
-                yt.as_mut_slice().copy_from_slice(y0.as_slice());
+                copy(&mut yt, &y0);
                 for (j, a) in row.iter().enumerate() {
                     if *a != 0.0 {
                         axpy(yt.as_mut_slice(), h * a, kd[j].as_slice());
@@ -713,7 +694,7 @@ impl Simulator {
             if !norm.is_finite() {
                 norm = f64::INFINITY;
             }
-            self.y.as_mut_slice().copy_from_slice(yt.as_slice());
+            copy(&mut self.y, &yt);
         }
         self.ws.kd = kd;
         self.ws.y0 = y0;
@@ -725,16 +706,16 @@ impl Simulator {
         let mut k = std::mem::replace(&mut self.ws.k, std::array::from_fn(|_| DVector::zeros(0)));
         let mut y0 = std::mem::take(&mut self.ws.y0);
         let mut yt = std::mem::take(&mut self.ws.ytmp);
-        y0.as_mut_slice().copy_from_slice(self.y.as_slice());
+        copy(&mut y0, &self.y);
         let mut stages = || -> Result<(), SimError> {
             self.derivative(&y0, &mut k[0], contact)?;
-            yt.as_mut_slice().copy_from_slice(y0.as_slice());
+            copy(&mut yt, &y0);
             axpy(yt.as_mut_slice(), h / 2.0, k[0].as_slice());
             self.derivative(&yt, &mut k[1], contact)?;
-            yt.as_mut_slice().copy_from_slice(y0.as_slice());
+            copy(&mut yt, &y0);
             axpy(yt.as_mut_slice(), h / 2.0, k[1].as_slice());
             self.derivative(&yt, &mut k[2], contact)?;
-            yt.as_mut_slice().copy_from_slice(y0.as_slice());
+            copy(&mut yt, &y0);
             axpy(yt.as_mut_slice(), h, k[2].as_slice());
             self.derivative(&yt, &mut k[3], contact)
         };
@@ -762,10 +743,7 @@ impl Simulator {
         let n = model.nv();
         let ws = &mut self.ws;
         ws.load(y, n);
-        ws.act
-            .tau_act
-            .as_mut_slice()
-            .copy_from_slice(self.tau_act.as_slice());
+        copy(&mut ws.act.tau_act, &self.tau_act);
         // link-side joint torque τ + D K⁻¹ τ̇ (eq 2)
         link_torque(&self.robot.actuators, &ws.q, &ws.qd, &ws.act, &mut ws.tau);
         if let Some(f) = &self.env.joint_friction {
@@ -800,10 +778,7 @@ impl Simulator {
                         + jac[(5, j)] * m.z;
                 }
             }
-            ws.data
-                .qddot
-                .as_mut_slice()
-                .copy_from_slice(ws.tau.as_slice());
+            copy(&mut ws.data.qddot, &ws.tau);
             ws.data.qddot -= &fz.bias;
             cholesky::solve_in_place(&ws.data.chol, &mut ws.data.qddot);
         } else {
@@ -839,10 +814,7 @@ impl Simulator {
                     None,
                     true,
                 );
-                ws.data
-                    .qddot
-                    .as_mut_slice()
-                    .copy_from_slice(ws.tau.as_slice());
+                copy(&mut ws.data.qddot, &ws.tau);
                 ws.data.qddot -= &ws.data.tau;
                 ws.data
                     .chol
