@@ -1,7 +1,8 @@
-//! Criterion benchmark of the Rapier world: one simulated second of `panda_type01` at 4 kHz physics
-//! (4 coupling sub-steps; with Hunt–Crossley, 20 sub-steps near contact and, in contact, as many as the
-//! contact's stiffness needs, at most 20: `hunt_crossley`; or always 20: `hunt_crossley_fixed`, the scheme
-//! until 2026-12-16).
+//! Criterion benchmark of the Rapier world: one simulated second of `panda_type01` at 4 kHz physics.
+//! `rigid`, `hunt_crossley`: the default implicit coupling, one pipeline step per period (with
+//! Hunt–Crossley, 20 sub-steps near contact and, in contact, as many as the contact's stiffness needs,
+//! at most 20); `…_explicit`: the explicit coupling with 4 sub-steps per period (the default until
+//! 2026-12-21, `RapierSettings::explicit`).
 //! Run: `cargo bench --bench rapier`.
 
 use criterion::{Criterion, criterion_group, criterion_main};
@@ -12,10 +13,23 @@ fn bench(c: &mut Criterion) {
     let sc = assets::embedded_scenario("panda_type01").unwrap();
     let mut g = c.benchmark_group("rapier_panda_1s");
     g.sample_size(10);
-    for (name, mode, adaptive) in [
-        ("rigid", ContactMode::Rapier, true),
-        ("hunt_crossley", ContactMode::HuntCrossley, true),
-        ("hunt_crossley_fixed", ContactMode::HuntCrossley, false),
+    for (name, mode, base) in [
+        ("rigid", ContactMode::Rapier, RapierSettings::default()),
+        (
+            "hunt_crossley",
+            ContactMode::HuntCrossley,
+            RapierSettings::default(),
+        ),
+        (
+            "rigid_explicit",
+            ContactMode::Rapier,
+            RapierSettings::explicit(),
+        ),
+        (
+            "hunt_crossley_explicit",
+            ContactMode::HuntCrossley,
+            RapierSettings::explicit(),
+        ),
     ] {
         g.bench_function(name, |b| {
             b.iter(|| {
@@ -23,8 +37,7 @@ fn bench(c: &mut Criterion) {
                     &sc,
                     RapierSettings {
                         contact: mode,
-                        adaptive_contact_substeps: adaptive,
-                        ..Default::default()
+                        ..base
                     },
                 )
                 .unwrap();

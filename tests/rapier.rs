@@ -1,6 +1,6 @@
 //! The Rapier world: the multibody's mass matrix equals CRBA, free motion matches the simulator, the
 //! Hunt–Crossley contact matches the simulator's impact, Rapier's rigid contact gives jumps closest to
-//! `M + B_θ`, one report per contact start, and the explicit series-elastic coupling conserves energy.
+//! `M + B_θ`, one report per contact start, and the series-elastic couplings conserve energy.
 #![cfg(feature = "rapier")]
 
 mod common;
@@ -47,12 +47,12 @@ fn far_plate(sc: &impact_map::sim::Scenario) -> impact_map::sim::Environment {
 }
 
 /// Free motion (no contact, the push of panda_type01, then gravity compensation) for 0.2 s: Rapier's
-/// semi-implicit Euler (4 × 62.5 µs per 250 µs period) against the simulator with exact stages (its
-/// own error is 3e-8 rad: `tests/simulator.rs`). The coupling converges:
-/// with the leapfrog coupling (an option) halving Rapier's step divides the difference by ≈ 3.8
-/// (1.63e-4 → 4.32e-5 rad: second order), with the classic one (the default) by ≈ 2.7 (3.03e-4 →
-/// 1.13e-4 rad), so the
-/// tolerance (2e-3 rad, 0.1°) bounds the integration error of the coarser scheme, not a model mismatch.
+/// semi-implicit Euler against the simulator with exact stages (its own error is 3e-8 rad:
+/// `tests/simulator.rs`). The default implicit coupling, one 250 µs pipeline step per period: 9.81e-5
+/// rad, and halving the step halves it (4.90e-5: first order, Rapier's integrator). The explicit
+/// couplings with 4 × 62.5 µs steps: leapfrog 1.63e-4 rad, halving divides by ≈ 3.8 (4.32e-5: second
+/// order); classic 3.03e-4 rad, by ≈ 2.7 (1.13e-4). The bounds are about 3× the measured values, so
+/// they bound the integration error of each scheme, not a model mismatch.
 #[test]
 fn free_motion_matches_the_simulator() {
     let sc = assets::embedded_scenario("panda_type01").unwrap();
@@ -88,28 +88,38 @@ fn free_motion_matches_the_simulator() {
         (w.q() - sim.q()).abs().max()
     };
     let travel = (sim.q() - &sc.q0).abs().max();
-    // (coupling, bound on the 4-step difference, bound on the halving ratio): measured 1.63e-4 rad and
-    // 0.265 (leapfrog), 3.03e-4 rad and 0.372 (classic)
-    for (coupling, ratio_bound) in [(Coupling::Leapfrog, 0.35), (Coupling::Classic, 0.5)] {
-        let (d4, d8) = (diff(4, coupling), diff(8, coupling));
+    // (coupling, sub-steps, bound on the difference, bound on the halving ratio)
+    for (coupling, subs, bound, ratio_bound) in [
+        (Coupling::Implicit, 1, 3e-4, 0.6),
+        (Coupling::Leapfrog, 4, 5e-4, 0.35),
+        (Coupling::Classic, 4, 9e-4, 0.5),
+    ] {
+        let (d, d2) = (diff(subs, coupling), diff(2 * subs, coupling));
         println!(
-            "{coupling:?}: free motion over 0.2 s (travel {travel:.4} rad): max |q_rapier - q_sim| = {d4:.3e} rad (4 sub-steps), {d8:.3e} (8), ratio {:.3}",
-            d8 / d4
+            "{coupling:?}: free motion over 0.2 s (travel {travel:.4} rad): max |q_rapier - q_sim| = {d:.3e} rad ({subs} sub-steps), {d2:.3e} ({}), ratio {:.3}",
+            2 * subs,
+            d2 / d
         );
-        assert!(d4 < 2e-3, "{coupling:?}: {d4}");
+        assert!(d < bound, "{coupling:?}: {d}");
         assert!(
-            d8 < ratio_bound * d4,
-            "{coupling:?}: convergence {d8} vs {d4}"
+            d2 < ratio_bound * d,
+            "{coupling:?}: convergence {d2} vs {d}"
         );
     }
-    assert_eq!(RapierSettings::default().coupling, Coupling::Classic);
+    let default = RapierSettings::default();
+    assert_eq!(
+        (default.coupling, default.coupling_substeps),
+        (Coupling::Implicit, 1)
+    );
 }
 
 /// An undamped passive SEA arm (no torque loop, no command, no contact) in Rapier: link, motor, spring
-/// and gravity energy stays within 0.1 % over 1 s — the explicit joint-torque coupling is stable and
-/// conservative (the reason torques are used instead of Rapier's implicit, dissipative motors).
+/// and gravity energy stays close to its start over 1 s with both couplings, and the error is first
+/// order in the step (Rapier's semi-implicit Euler; the implicit coupling's spring is Newmark's average
+/// acceleration, which adds no damping of its own). Measured: explicit classic, 4 × 62.5 µs, 2.6e-4 of
+/// the largest kinetic energy; implicit, one 250 µs step, 1.5e-3, and 7.5e-4 with two steps.
 #[test]
-fn explicit_sea_coupling_conserves_energy() {
+fn sea_coupling_conserves_energy() {
     let sc = assets::embedded_scenario("panda_type01").unwrap();
     let mut robot = sc.robot.clone();
     for a in &mut robot.actuators.joints {
@@ -117,42 +127,53 @@ fn explicit_sea_coupling_conserves_energy() {
         a.torque_gain = 0.0;
         a.apparent_inertia = a.motor_inertia;
     }
-    let mut w = RapierWorld::new(
-        robot.clone(),
-        far_plate(&sc),
-        Controller::Passive,
-        &sc.q0,
-        &sc.qdot0,
-        &SimSettings::default(),
-        RapierSettings::default(),
-    )
-    .unwrap();
     let model = &robot.model;
-    let mut data = Data::new(model);
-    let mut data2 = Data::new(model);
-    let mut energy = |w: &RapierWorld| {
-        let (q, qd, a) = (w.q().clone(), w.qdot().clone(), w.actuators());
-        let mut e = dynamics::kinetic_energy(model, &mut data, &q, &qd).unwrap()
-            + dynamics::potential_energy(model, &mut data, &q).unwrap();
-        for (i, p) in robot.actuators.joints.iter().enumerate() {
-            e += 0.5 * p.motor_inertia * a.theta_dot[i].powi(2)
-                + 0.5 * p.stiffness * (a.theta[i] - q[i]).powi(2);
+    let run = |coupling: Coupling, subs: usize| {
+        let mut w = RapierWorld::new(
+            robot.clone(),
+            far_plate(&sc),
+            Controller::Passive,
+            &sc.q0,
+            &sc.qdot0,
+            &SimSettings::default(),
+            RapierSettings {
+                coupling,
+                coupling_substeps: subs,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        let mut data = Data::new(model);
+        let mut energy = |w: &RapierWorld| {
+            let (q, qd, a) = (w.q().clone(), w.qdot().clone(), w.actuators());
+            let mut e = dynamics::kinetic_energy(model, &mut data, &q, &qd).unwrap()
+                + dynamics::potential_energy(model, &mut data, &q).unwrap();
+            for (i, p) in robot.actuators.joints.iter().enumerate() {
+                e += 0.5 * p.motor_inertia * a.theta_dot[i].powi(2)
+                    + 0.5 * p.stiffness * (a.theta[i] - q[i]).powi(2);
+            }
+            e
+        };
+        let e0 = energy(&w);
+        let mut data2 = Data::new(model);
+        let (mut worst, mut kin): (f64, f64) = (0.0, 0.0);
+        for _ in 0..100 {
+            w.run(w.time() + 0.01).unwrap();
+            worst = worst.max((energy(&w) - e0).abs());
+            kin = kin.max(dynamics::kinetic_energy(model, &mut data2, w.q(), w.qdot()).unwrap());
         }
-        e
+        println!(
+            "passive SEA arm in Rapier, {coupling:?} x{subs}: max |dE| = {worst:.3e} J over 1 s, max kinetic {kin:.3} J, ratio {:.2e}",
+            worst / kin
+        );
+        assert!(kin > 1.0, "the arm falls");
+        worst / kin
     };
-    let e0 = energy(&w);
-    let (mut worst, mut kin): (f64, f64) = (0.0, 0.0);
-    for _ in 0..100 {
-        w.run(w.time() + 0.01).unwrap();
-        worst = worst.max((energy(&w) - e0).abs());
-        kin = kin.max(dynamics::kinetic_energy(model, &mut data2, w.q(), w.qdot()).unwrap());
-    }
-    println!(
-        "passive SEA arm in Rapier: max |dE| = {worst:.3e} J over 1 s, max kinetic {kin:.3} J"
-    );
-    assert!(kin > 1.0, "the arm falls");
-    // measured 2.6e-4 of the kinetic energy (README)
-    assert!(worst < 7.5e-4 * kin, "{worst}");
+    let classic = run(Coupling::Classic, 4);
+    assert!(classic < 7.5e-4, "{classic}");
+    let (one, two) = (run(Coupling::Implicit, 1), run(Coupling::Implicit, 2));
+    assert!(one < 4.5e-3, "{one}");
+    assert!(two < 0.6 * one, "first order: {two} vs {one}");
 }
 
 /// `panda_type01` and its Rapier world with the contact law `mode`.
@@ -193,28 +214,78 @@ fn rapier_report(mode: ContactMode) -> (impact_map::rapier::ImpactReport, usize)
     (r, w.contact_starts())
 }
 
+/// The gross q̇⁺ of a Hunt–Crossley impact in Rapier against the simulator's (issue 13: within 0.4 °/s per
+/// joint), with the default implicit coupling and with the explicit one. Measured: 0.018 °/s (implicit,
+/// contact start 0.003 ms from the simulator's) and 0.021 °/s (explicit, 1.0 ms late); the bounds are
+/// about 3×, and the start within two 250 µs periods for the implicit coupling.
 #[test]
-fn hunt_crossley_in_rapier_matches_the_simulator_within_one_degree_per_second() {
-    let (r, _) = rapier_report(ContactMode::HuntCrossley);
+fn hunt_crossley_in_rapier_matches_the_simulator_within_0_06_degree_per_second() {
+    let sc = assets::embedded_scenario("panda_type01").unwrap();
+    let mut sim = sc.simulator().unwrap();
+    sim.run(sc.duration).unwrap();
+    let s = summarize(&sim, sc.environment.friction.mu).unwrap();
+    for (base, start_bound) in [
+        (RapierSettings::default(), 0.5e-3),
+        // the explicit coupling's coarser free motion (test above) shifts the slow approach (3.3 cm/s
+        // along the normal) by tens of µm, i.e. the contact by about a millisecond
+        (RapierSettings::explicit(), 3e-3),
+    ] {
+        let mut w = RapierWorld::from_scenario(
+            &sc,
+            RapierSettings {
+                contact: ContactMode::HuntCrossley,
+                ..base
+            },
+        )
+        .unwrap();
+        w.run(sc.duration).unwrap();
+        let reports = w.take_reports();
+        assert_eq!(reports.len(), 1, "{:?}", base.coupling);
+        let r = &reports[0];
+        let d: Vec<f64> = r
+            .simulated_qdot_plus
+            .iter()
+            .zip(&s.gross_qdot_plus)
+            .map(|(a, b)| (a - b).abs().to_degrees())
+            .collect();
+        println!(
+            "{:?}: HC gross qdot+ Rapier vs simulator [deg/s]: {d:.3?}; contact time {:.5} vs {:.5}",
+            base.coupling, r.time, s.contact_time
+        );
+        assert!(d.iter().all(|&x| x < 0.06), "{:?}: {d:?}", base.coupling);
+        assert!(
+            (r.time - s.contact_time).abs() < start_bound,
+            "{:?}: contact at {} vs {}",
+            base.coupling,
+            r.time,
+            s.contact_time
+        );
+    }
+}
+
+/// Rapier's speculative contact stops the sphere in the step before it would pass the plate, while
+/// the contact point is still apart. The contact start must be that step, so that the report's q̇⁻ is
+/// the ante-impact velocity (regression: with one pipeline step per period it was found a period late,
+/// after the impulse: q̇⁻ off by 1.7 °/s on joint 6 against the simulator's; now 0.04 °/s at most).
+#[test]
+fn rigid_contact_start_is_the_step_of_the_speculative_impulse() {
+    let (r, _) = rapier_report(ContactMode::Rapier);
     let sc = assets::embedded_scenario("panda_type01").unwrap();
     let mut sim = sc.simulator().unwrap();
     sim.run(sc.duration).unwrap();
     let s = summarize(&sim, sc.environment.friction.mu).unwrap();
     let d: Vec<f64> = r
-        .simulated_qdot_plus
+        .qdot_minus
         .iter()
-        .zip(&s.gross_qdot_plus)
+        .zip(&s.qdot_minus)
         .map(|(a, b)| (a - b).abs().to_degrees())
         .collect();
     println!(
-        "HC gross qdot+ Rapier vs simulator [deg/s]: {d:.3?}; contact time {:.5} vs {:.5}",
+        "rigid contact: qdot- Rapier vs simulator [deg/s] {d:.3?}; start {:.5} vs {:.5}",
         r.time, s.contact_time
     );
-    assert!(d.iter().all(|&x| x < 1.0), "{d:?}");
-    // The approach is slow along the normal (3.3 cm/s on panda_type01), so the coarser Rapier
-    // integration's position error (free-motion test: < 2e-3 rad) shifts the contact by tens of µm,
-    // i.e. by up to a few ms: measured 1.0 ms.
-    assert!((r.time - s.contact_time).abs() < 3e-3);
+    assert!(d.iter().all(|&x| x < 0.12), "{d:?}");
+    assert!((r.time - s.contact_time).abs() < 0.5e-3);
 }
 
 #[test]
@@ -310,8 +381,9 @@ fn monitor_reports_once_per_impact() {
 /// Hunt–Crossley force law (6): it never decreases, the contact has a start and an end, and the
 /// impulse lies between the rigid map's `Λ_N` with the links alone (`M`: nothing behind the springs
 /// takes part) and with the motors rigidly attached (`M + B_ρ`), within 5 %. On `panda_type01`:
-/// rigid 0.078 N s (`Λ_N`: M 0.077, M + B_θ 0.103, M + B_ρ 0.134), Hunt–Crossley 0.122 N s; the
-/// compliant contact lasts long enough (5.5 ms) for the springs to add to it.
+/// rigid 0.116 N s over a 14.3 ms first contact (0.078 N s on 2026-12-15 with the explicit coupling and
+/// the earlier contact-start test), Hunt–Crossley 0.122 N s over 5.5 ms (`Λ_N`: M 0.077, M + B_θ 0.104,
+/// M + B_ρ 0.134): the springs add to the impulse while the contact lasts.
 #[test]
 fn first_contact_impulse_lies_between_the_link_and_rigid_motor_maps() {
     let mut totals = Vec::new();

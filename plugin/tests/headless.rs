@@ -252,9 +252,10 @@ fn trace_keeps_the_last_capacity_samples() {
 
 /// Every torque-loop gain the teaching scenes' `K` key offers runs the type-1 impact in Rapier without
 /// divergence. With the loop off (×0) `B_θ = B_ρ`, so both predictions are the same; at the nominal and
-/// the doubled gain `M + B_θ` is the best predictor. At half the gain Rapier's rigid contact puts
-/// `M + B_ρ` ahead (`M + B_θ` 19.7, `M + B_ρ` 16.2 °/s), while the flexible-joint simulator puts `M + B_θ` ahead on
-/// type 1 (6.3 vs 11.6) but not on type 4 (1.14 vs 0.97): no claim is made there.
+/// the doubled gain `M + B_θ` is the best predictor (error norms with the implicit coupling, 2026-12-21:
+/// ×1 0.12 against `M + B_ρ` 1.98 °/s, ×2 0.08 against 3.29). At half the gain it is ahead too (0.50
+/// against 1.14), but the flexible-joint simulator once put `M + B_ρ` ahead at half the gain on another
+/// type: no claim is made there.
 #[test]
 fn every_teaching_torque_gain_runs_and_b_theta_follows_the_loop() {
     for factor in [1.0, 0.5, 0.0, 2.0] {

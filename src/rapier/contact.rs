@@ -68,7 +68,7 @@ impl RapierWorld {
     /// `m = 1 / (nᵀ J M(q)⁻¹ Jᵀ n)` (CRBA, Cholesky; the motors are behind the springs on this time
     /// scale). Steps: `⌈max(ω, γ) T / 0.25⌉` (8× inside the limits), at least `coupling_substeps` and at
     /// most `contact_substeps`. At the impact the approach speed makes `δ*` deep and the count is the
-    /// most (20 on `panda_type01`); resting on the plate it falls to the coupling's 4 (`panda_type01`).
+    /// most (20 on `panda_type01`); resting on the plate it falls toward `coupling_substeps`.
     pub(super) fn contact_substeps_for_period(&mut self) -> usize {
         let (lo, hi) = (
             self.settings.coupling_substeps,
@@ -180,14 +180,22 @@ impl RapierWorld {
         self.touching_sub = now;
     }
 
+    /// Whether Rapier's contact acted in the step just taken: a contact point at or below zero
+    /// distance, or one that took an impulse. The second catches Rapier's speculative contact, which
+    /// stops the sphere in the step before it would pass the plate, while the point is still apart
+    /// (regression: with one pipeline step per period the contact start was found a period late, after
+    /// the impulse, so the report's q̇⁻ was the post-impact velocity in part: 1.7 °/s on joint 6 of
+    /// `panda_type01`).
     pub(super) fn rapier_touching(&self) -> bool {
         self.physics
             .narrow_phase
             .contact_pair(self.physics.hooks.sphere, self.physics.hooks.plate)
             .is_some_and(|p| {
-                p.manifolds()
-                    .iter()
-                    .any(|m| m.points.iter().any(|c| c.dist <= 0.0))
+                p.manifolds().iter().any(|m| {
+                    m.points
+                        .iter()
+                        .any(|c| c.dist <= 0.0 || c.data.impulse > 0.0)
+                })
             })
     }
 }

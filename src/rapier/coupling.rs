@@ -1,15 +1,51 @@
 //! The series-elastic coupling of the Rapier world: the joint torques `τ_J = K(θ − q) + D(θ̇ − q̇)`
-//! (eq 2), less the joint friction, applied to the links as equal and opposite torques (forces for prismatic joints) about the
-//! world joint axis, the Hunt–Crossley contact force (eq 6) when Rapier's contact is replaced, and the
-//! motor side `(θ, θ̇, τ_m)` (eq 3 and the sensor low-pass) integrated by RK4 against the mid-step
-//! link state, with the simulator's functions. No allocation per step.
+//! (eq 2), less the joint friction, applied to the links as equal and opposite torques (forces for
+//! prismatic joints) about the world joint axis, the Hunt–Crossley contact force (eq 6) when Rapier's
+//! contact is replaced, and the motor side `(θ, θ̇, τ_m)` (eq 3 and the sensor low-pass). No allocation
+//! per step.
+//!
+//! **Explicit couplings** ([`Coupling::Classic`](super::Coupling::Classic),
+//! [`Coupling::Leapfrog`](super::Coupling::Leapfrog)): the links feel `τ_J` of the state at the step's
+//! start; the motor side is integrated by RK4 against the mid-step link state, with the simulator's
+//! functions. The joint-7 spring mode (≈ 1.4 krad/s) and the damping rate `D / I` (≈ 2 krad/s) need 4
+//! such steps per 250 µs period.
+//!
+//! **Implicit coupling** ([`Coupling::Implicit`](super::Coupling::Implicit), the default). Rapier
+//! integrates the links by semi-implicit Euler, `v' = v + h M⁻¹(τ − h(q, v))`, `q' = q + h v'`, whose
+//! velocity `v` is the mean over the step just taken (a leapfrog half step behind `q`). The motor side
+//! is stepped the same way, `ω' = ω + h (τ_act − τ_J) / B`, `θ' = θ + h ω'` (eq 3). The step's joint
+//! torque is taken at the step's end of the unknown velocity changes `x = v' − v`, `y = ω' − ω`:
+//!
+//! `τ_J = K(θ − q) + β h K (y − x) + D(ω + y/2 − v − x/2) = τ₀ + c (y − x)`,
+//! `τ₀ = K(θ − q) + D(ω − v)`, `c = β h K + D/2`, `β = 1/4`:
+//!
+//! the spring at Newmark's average-acceleration point (for the undamped spring the step's map has
+//! determinant 1 and is stable at every `h`: no numerical damping), the damping at the synchronous
+//! velocities `v + x/2`, `ω + y/2`. The joint friction is linearised the same way,
+//! `τ_f(v + x/2) ≈ τ_f(v) + τ_f'(v) x/2`. The motor row is diagonal, `(B + h c) y = h(τ_act − τ₀ + c x)`;
+//! eliminating it leaves one symmetric positive-definite system for the links,
+//!
+//! `(M(q) + h diag(c (1 − s) + τ_f'/2)) x = h (τ₀ + s (τ_act − τ₀) − τ_f(v) − h(q, v))`,
+//! `s = h c / (B + h c)`,
+//!
+//! (CRBA, RNEA, Cholesky of our model: Rapier's multibody mass matrix is the same, `tests/rapier.rs`).
+//! Rapier is given the resulting `τ_J − τ_f` as an ordinary torque, so its contact impulses act on top;
+//! after its step the motor row is solved again with the velocity change Rapier actually produced (the
+//! links keep the torque of the predicted change: paying them the difference in the next step was
+//! tried and agreed worse with the simulator, 0.21 against 0.065 °/s on `panda_type01`), and
+//! the sensor low-pass `τ̇_m = ω_c (K(θ − q) − τ_m)` is integrated exactly for a spring torque linear
+//! over the step. One pipeline step per physics period suffices in free flight.
 
 use super::RapierWorld;
 use crate::actuation::{ActuatorState, link_torque, motor_derivatives};
 use crate::convert::to_glam_vec;
 use crate::dynamics;
+use crate::dynamics::{cholesky, crba::crba_after_kinematics, rnea::rnea_after_kinematics};
 use crate::model::JointKind;
 use nalgebra::DVector;
+
+/// `β` of the implicit coupling's spring: Newmark's average acceleration (unconditionally stable).
+const BETA: f64 = 0.25;
 
 /// Buffers of the coupling (allocated once).
 #[derive(Clone, Debug)]
@@ -33,6 +69,12 @@ pub(super) struct CouplingWorkspace {
     /// The link velocity at the start of the pipeline step the forces use [rad/s]: Rapier's velocity
     /// (classic coupling), or its synchronous estimate (leapfrog coupling, see [`Coupling`](super::Coupling)).
     pub(super) qd_sync: DVector<f64>,
+    /// Implicit coupling: `τ₀ = K(θ − q) + D(ω − v)` of the step's start [N·m].
+    pub(super) tau0: DVector<f64>,
+    /// Implicit coupling: the predicted link velocity change `x` of the step [rad/s].
+    pub(super) dv: DVector<f64>,
+    /// Implicit coupling: the effective damping `c (1 − s) + τ_f'/2` of the step [N·m·s/rad].
+    pub(super) damping: DVector<f64>,
 }
 
 impl CouplingWorkspace {
@@ -49,6 +91,9 @@ impl CouplingWorkspace {
             tau: DVector::zeros(n),
             qd_prev: DVector::zeros(n),
             qd_sync: DVector::zeros(n),
+            tau0: DVector::zeros(n),
+            dv: DVector::zeros(n),
+            damping: DVector::zeros(n),
         }
     }
 }
@@ -57,19 +102,30 @@ impl RapierWorld {
     /// Joint torques τ_J on the links (equal and opposite on parent and child about the world joint
     /// axis) from the motor state `self.act` and, with Hunt–Crossley, the contact force on the sphere's
     /// link. Returns the normal force applied \[N\] (0 without Hunt–Crossley or contact).
-    pub(super) fn apply_forces(&mut self, hc: bool) -> f64 {
-        let model = &self.robot.model;
-        let qd = &self.coupling.qd_sync;
-        let tau = &mut self.coupling.tau;
-        link_torque(&self.robot.actuators, &self.q, qd, &self.act, tau);
-        // joint friction on the link side, as in the simulator (regression: the Rapier world ignored
-        // the scenario's joint friction)
-        if let Some(f) = &self.env.joint_friction {
-            for (i, t) in tau.iter_mut().enumerate() {
-                *t -= f.torque(i, qd[i]);
+    /// With `implicit`, the torques of the implicit coupling for a step `h` (module doc); otherwise the
+    /// explicit ones of the link velocity `coupling.qd_sync`.
+    pub(super) fn apply_forces(&mut self, hc: bool, implicit: Option<f64>) -> f64 {
+        dynamics::kinematics::forward_kinematics_unchecked(
+            &self.robot.model,
+            &mut self.ws.data,
+            &self.q,
+        );
+        if let Some(h) = implicit {
+            self.implicit_joint_torques(h);
+        } else {
+            let qd = &self.coupling.qd_sync;
+            let tau = &mut self.coupling.tau;
+            link_torque(&self.robot.actuators, &self.q, qd, &self.act, tau);
+            // joint friction on the link side, as in the simulator (regression: the Rapier world
+            // ignored the scenario's joint friction)
+            if let Some(f) = &self.env.joint_friction {
+                for (i, t) in tau.iter_mut().enumerate() {
+                    *t -= f.torque(i, qd[i]);
+                }
             }
         }
-        dynamics::kinematics::forward_kinematics_unchecked(model, &mut self.ws.data, &self.q);
+        let model = &self.robot.model;
+        let tau = &self.coupling.tau;
         let ph = &mut self.physics;
         // Rapier's mutable body access may allocate (its modified-body list): marked as Rapier's
         super::set_in_rapier_call(true);
@@ -119,6 +175,71 @@ impl RapierWorld {
         );
         super::set_in_rapier_call(false);
         f_n
+    }
+
+    /// The implicit coupling's link torques `τ_J − τ_f` for a step `h` into `coupling.tau`, with the
+    /// predicted velocity change in `coupling.dv` and `τ₀` in `coupling.tau0` (module doc). Forward
+    /// kinematics must be current at `self.q`.
+    fn implicit_joint_torques(&mut self, h: f64) {
+        let model = &self.robot.model;
+        let data = &mut self.ws.data;
+        crba_after_kinematics(model, data);
+        // h(q, v): Coriolis, centrifugal and gravity torques into data.tau
+        rnea_after_kinematics(model, data, &self.qd, None, true);
+        let w = &mut self.coupling;
+        let friction = self.env.joint_friction.as_ref();
+        data.chol.copy_from(&data.mass_matrix);
+        for (i, a) in self.robot.actuators.joints.iter().enumerate() {
+            let (v, omega) = (self.qd[i], self.act.theta_dot[i]);
+            let c = BETA * h * a.stiffness + 0.5 * a.damping;
+            let s = h * c / (a.motor_inertia + h * c);
+            let tau0 = a.spring_torque(self.act.theta[i], self.q[i]) + a.damping * (omega - v);
+            let (f0, g) = friction.map_or((0.0, 0.0), |f| {
+                (f.torque(i, v), 0.5 * f.slope(i, v).max(0.0))
+            });
+            w.tau0[i] = tau0;
+            // τ̂ − τ_f(v) − h(q, v), and the effective damping c (1 − s) + τ_f'/2
+            w.tau[i] = tau0 + s * (self.act.tau_act[i] - tau0) - f0;
+            w.dv[i] = h * (w.tau[i] - data.tau[i]);
+            w.damping[i] = c * (1.0 - s) + g;
+            data.chol[(i, i)] += h * w.damping[i];
+        }
+        if cholesky::factor_in_place(&mut data.chol) {
+            cholesky::solve_in_place(&data.chol, &mut w.dv);
+        } else {
+            // not positive definite (cannot happen for a valid model): the explicit torques
+            w.dv.fill(0.0);
+        }
+        for i in 0..w.tau.len() {
+            w.tau[i] -= w.damping[i] * w.dv[i];
+        }
+    }
+
+    /// The implicit coupling's motor step after Rapier's step `h` (module doc): the motor row with the
+    /// link velocity change Rapier produced (`self.qd − coupling.qd_prev`), semi-implicit Euler for
+    /// `(θ, ω)`, and the sensor low-pass integrated exactly for a spring torque linear over the step.
+    /// `coupling.q_mid` holds the link positions of the step's start.
+    pub(super) fn advance_motors_implicit(&mut self, h: f64) {
+        let w = &self.coupling;
+        let s = &mut self.act;
+        for (i, a) in self.robot.actuators.joints.iter().enumerate() {
+            let c = BETA * h * a.stiffness + 0.5 * a.damping;
+            let x = self.qd[i] - w.qd_prev[i];
+            let y = h * (s.tau_act[i] - w.tau0[i] + c * x) / (a.motor_inertia + h * c);
+            let spring_start = a.spring_torque(s.theta[i], w.q_mid[i]);
+            s.theta_dot[i] += y;
+            s.theta[i] += h * s.theta_dot[i];
+            let spring_end = a.spring_torque(s.theta[i], self.q[i]);
+            // τ_m over the step for τ_s(t) = τ_a + (τ_b − τ_a) t / h: exact, with α = e^(−ω_c h)
+            let wc_h = a.sensor_rate(1.0, 0.0) * h;
+            s.tau_measured[i] = if wc_h > 1e-9 {
+                let alpha = (-wc_h).exp();
+                spring_end + alpha * (s.tau_measured[i] - spring_start)
+                    - (spring_end - spring_start) * (1.0 - alpha) / wc_h
+            } else {
+                s.tau_measured[i]
+            };
+        }
     }
 
     /// Integrate the motor state `(θ, θ̇, τ_m)` over `h` with the link state held at the mid-step

@@ -42,15 +42,23 @@ pub enum Coupling {
     /// the contact impulse for one step; not yet resolved.
     Leapfrog,
     /// Rapier's velocity read as the velocity at the step's start, and the motor side against
-    /// `((q_n + q_{n+1})/2, (v_{n−1/2} + v_{n+1/2})/2)`: first order (the default).
-    #[default]
+    /// `((q_n + q_{n+1})/2, (v_{n−1/2} + v_{n+1/2})/2)`: first order (the default until 2026-12-21,
+    /// with 4 coupling sub-steps: [`RapierSettings::explicit`]).
     Classic,
+    /// The joint springs, dampers and friction taken implicitly over each step, links and motors
+    /// together (Newmark's average-acceleration spring, trapezoidal damping; the math is in the
+    /// `rapier::coupling` module's source doc): stable at any step and accurate with one pipeline
+    /// step per 250 µs period in free flight (the default, with `coupling_substeps = 1`).
+    #[default]
+    Implicit,
 }
 
 /// Settings of the Rapier world. `Default`: 4 kHz physics (the torque-loop rate), 1 Rapier solver
-/// iteration, 4 coupling sub-steps, with Hunt–Crossley 20 sub-steps (12.5 µs) near contact and in
-/// contact as many as the contact's stiffness needs (at most 20), Rapier contact, restitution 0. The control and record rates and the divergence bound come from the
-/// scenario's `[simulation]` ([`SimSettings`]).
+/// iteration, the implicit coupling with 1 pipeline step per period, with Hunt–Crossley 20 sub-steps
+/// (12.5 µs) near contact and in contact as many as the contact's stiffness needs (at most 20), Rapier
+/// contact, restitution 0. The control and record rates and the divergence bound come from the
+/// scenario's `[simulation]` ([`SimSettings`]). [`RapierSettings::explicit`]: the explicit coupling
+/// with 4 sub-steps (the default until 2026-12-21).
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct RapierSettings {
@@ -58,8 +66,8 @@ pub struct RapierSettings {
     pub physics_hz: f64,
     /// Rapier's `num_solver_iterations` (its internal sub-steps) per pipeline step; default 1.
     pub solver_iterations: usize,
-    /// Pipeline steps per physics period, each with the joint torques re-evaluated (the explicit
-    /// series-elastic coupling needs it: the joint-7 spring mode is ≈ 1.4 krad/s); default 4.
+    /// Pipeline steps per physics period, each with the joint torques re-evaluated; default 1 (the
+    /// implicit coupling). The explicit couplings need 4: the joint-7 spring mode is ≈ 1.4 krad/s.
     pub coupling_substeps: usize,
     /// Steps per physics period near and in contact with the Hunt–Crossley law; default 20. With
     /// `adaptive_contact_substeps`, the most steps per period in contact.
@@ -71,7 +79,7 @@ pub struct RapierSettings {
     pub adaptive_contact_substeps: bool,
     /// Contact law; default Rapier's.
     pub contact: ContactMode,
-    /// How the coupling reads Rapier's velocities; default [`Coupling::Classic`].
+    /// How the joint torques meet Rapier's integrator; default [`Coupling::Implicit`].
     pub coupling: Coupling,
     /// Restitution of the sphere and the plate in Rapier's contact [-], in [0, 1]; default 0
     /// (inelastic, eq 14).
@@ -94,11 +102,11 @@ impl Default for RapierSettings {
         Self {
             physics_hz: 4000.0,
             solver_iterations: 1,
-            coupling_substeps: 4,
+            coupling_substeps: 1,
             contact_substeps: 20,
             adaptive_contact_substeps: true,
             contact: ContactMode::Rapier,
-            coupling: Coupling::Classic,
+            coupling: Coupling::Implicit,
             restitution: 0.0,
             max_record_samples: DEFAULT_MAX_RECORD_SAMPLES,
             stage_collisions: false,
@@ -107,6 +115,16 @@ impl Default for RapierSettings {
 }
 
 impl RapierSettings {
+    /// The default until 2026-12-21: the explicit [`Coupling::Classic`] with 4 coupling sub-steps per
+    /// period (kept to bench and test the two schemes side by side).
+    pub fn explicit() -> Self {
+        Self {
+            coupling: Coupling::Classic,
+            coupling_substeps: 4,
+            ..Self::default()
+        }
+    }
+
     /// Check the ranges: `physics_hz` finite and > 0, the step counts ≥ 1, `restitution` in [0, 1].
     pub fn validate(&self) -> Result<(), RapierError> {
         let bad = |setting: &'static str, value: f64, expected: &'static str| {
@@ -439,6 +457,7 @@ impl RapierWorld {
             // coupling: the link feels the spring of the motor state at the start of the step; the motor
             // state is then integrated against the mid-step link state (see `Coupling`)
             let leapfrog = self.settings.coupling == Coupling::Leapfrog;
+            let implicit = self.settings.coupling == Coupling::Implicit;
             let c = &mut self.coupling;
             c.qd_sync.copy_from(&self.qd);
             if leapfrog {
@@ -449,7 +468,7 @@ impl RapierWorld {
             c.q_mid.copy_from(&self.q);
             c.qd_mid.copy_from(&self.qd);
             c.qd_prev.copy_from(&self.qd);
-            self.last_force = self.apply_forces(hc);
+            self.last_force = self.apply_forces(hc, implicit.then_some(h));
             let ph = &mut self.physics;
             super::set_in_rapier_call(true);
             ph.pipeline.step(
@@ -470,16 +489,20 @@ impl RapierWorld {
             super::set_in_rapier_call(false);
             self.physics
                 .read_state(&self.robot.model, &mut self.q, &mut self.qd);
-            let c = &mut self.coupling;
-            c.q_mid += &self.q;
-            c.q_mid *= 0.5;
-            if leapfrog {
-                c.qd_mid.copy_from(&self.qd);
+            if implicit {
+                self.advance_motors_implicit(h);
             } else {
-                c.qd_mid += &self.qd;
-                c.qd_mid *= 0.5;
+                let c = &mut self.coupling;
+                c.q_mid += &self.q;
+                c.q_mid *= 0.5;
+                if leapfrog {
+                    c.qd_mid.copy_from(&self.qd);
+                } else {
+                    c.qd_mid += &self.qd;
+                    c.qd_mid *= 0.5;
+                }
+                self.advance_motors(h);
             }
-            self.advance_motors(h);
             let geom = self.contact_geometry();
             self.near = geom.is_some_and(|g| {
                 g.penetration

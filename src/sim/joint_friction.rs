@@ -57,6 +57,12 @@ impl SigmoidFriction {
     pub fn torque_with_offset(&self, j: usize, qdot: f64, offset: f64) -> f64 {
         self.phi1[j] * sigmoid(self.phi2[j] * (qdot + self.phi3[j])) - offset
     }
+
+    /// `∂τ/∂q̇` of joint `j` at `qdot`: `φ1 φ2 σ (1 − σ)` with `σ = σ(φ2 (q̇ + φ3))` [N·m·s/rad].
+    pub fn slope(&self, j: usize, qdot: f64) -> f64 {
+        let s = sigmoid(self.phi2[j] * (qdot + self.phi3[j]));
+        self.phi1[j] * self.phi2[j] * s * (1.0 - s)
+    }
 }
 
 /// The logistic function `1 / (1 + e^(−x))`.
@@ -229,11 +235,50 @@ impl JointFriction {
         }
         t
     }
+
+    /// `∂τ_f,j/∂q̇_j` at `qdot` [N·m·s/rad]: `f_v + (f_c/ω_s) sech²(q̇/ω_s) + φ1 φ2 σ (1 − σ)` (the
+    /// linearisation of the Rapier world's implicit coupling).
+    pub fn slope(&self, j: usize, qdot: f64) -> f64 {
+        let mut d = 0.0;
+        if let Some(fv) = self.viscous.get(j) {
+            d += fv;
+        }
+        if let Some(fc) = self.coulomb.get(j) {
+            let th = (qdot / self.coulomb_speed).tanh();
+            d += fc / self.coulomb_speed * (1.0 - th * th);
+        }
+        if let Some(s) = &self.sigmoid {
+            d += s.slope(j, qdot);
+        }
+        d
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// `slope` against a central difference of `torque`, every term on.
+    #[test]
+    fn slope_matches_a_central_difference() {
+        let f = JointFriction {
+            viscous: vec![0.3; 7],
+            coulomb: vec![0.8; 7],
+            coulomb_speed: 0.05,
+            sigmoid: Some(SigmoidFriction::gaz2019_panda()),
+        };
+        for j in 0..7 {
+            for qd in [-1.0, -0.04, 0.0, 0.02, 0.5] {
+                let e = 1e-6;
+                let fd = (f.torque(j, qd + e) - f.torque(j, qd - e)) / (2.0 * e);
+                let d = f.slope(j, qd);
+                assert!(
+                    (d - fd).abs() < 1e-6 * (1.0 + d.abs()),
+                    "joint {j} at {qd}: {d} vs {fd}"
+                );
+            }
+        }
+    }
 
     /// The sigmoid against its formula, written out independently, and `τ_f(0) = 0`.
     #[test]
