@@ -128,3 +128,32 @@ fn contact_exponent_of_1e308_is_refused() {
         "{err}"
     );
 }
+
+/// `force_and_derivatives` (the implicit Rapier coupling's linearisation) against eq (6) and its central
+/// differences, on both branches, and zeros out of contact.
+#[test]
+fn hunt_crossley_derivatives_match_central_differences() {
+    let law = HuntCrossley::default();
+    assert_eq!(law.force_and_derivatives(-1e-6, 0.1), (0.0, 0.0, 0.0));
+    assert_eq!(law.force_and_derivatives(0.0, 0.1), (0.0, 0.0, 0.0));
+    for delta in [1e-7, 2e-6, 3e-5] {
+        for rate in [-0.02, -1e-4, 1e-4, 0.03] {
+            let (f, k, c) = law.force_and_derivatives(delta, rate);
+            assert_eq!(f, law.normal_force(delta, rate));
+            let (ed, er) = (delta * 1e-6, rate.abs() * 1e-6);
+            let k_fd = (law.normal_force(delta + ed, rate) - law.normal_force(delta - ed, rate))
+                / (2.0 * ed);
+            let c_fd = (law.normal_force(delta, rate + er) - law.normal_force(delta, rate - er))
+                / (2.0 * er);
+            assert!(
+                (k - k_fd).abs() < 1e-6 * k.abs(),
+                "{delta} {rate}: {k} vs {k_fd}"
+            );
+            assert!(
+                (c - c_fd).abs() < 1e-6 * c.abs(),
+                "{delta} {rate}: {c} vs {c_fd}"
+            );
+            assert!(k >= 0.0 && c >= 0.0);
+        }
+    }
+}

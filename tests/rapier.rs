@@ -215,20 +215,21 @@ fn rapier_report(mode: ContactMode) -> (impact_map::rapier::ImpactReport, usize)
 }
 
 /// The gross q̇⁺ of a Hunt–Crossley impact in Rapier against the simulator's (issue 13: within 0.4 °/s per
-/// joint), with the default implicit coupling and with the explicit one. Measured: 0.018 °/s (implicit,
-/// contact start 0.003 ms from the simulator's) and 0.021 °/s (explicit, 1.0 ms late); the bounds are
-/// about 3×, and the start within two 250 µs periods for the implicit coupling.
+/// joint), with the default implicit coupling and with the explicit one. Measured: 0.042 °/s (implicit,
+/// the contact force in its solve, one step per radian of the contact's fastest rate; contact start
+/// 0.003 ms from the simulator's) and 0.021 °/s (explicit, 1.0 ms late); the bounds are about 3×, and the
+/// start within two 250 µs periods for the implicit coupling.
 #[test]
-fn hunt_crossley_in_rapier_matches_the_simulator_within_0_06_degree_per_second() {
+fn hunt_crossley_in_rapier_matches_the_simulator_within_a_tenth_of_a_degree_per_second() {
     let sc = assets::embedded_scenario("panda_type01").unwrap();
     let mut sim = sc.simulator().unwrap();
     sim.run(sc.duration).unwrap();
     let s = summarize(&sim, sc.environment.friction.mu).unwrap();
-    for (base, start_bound) in [
-        (RapierSettings::default(), 0.5e-3),
+    for (base, bound, start_bound) in [
+        (RapierSettings::default(), 0.13, 0.5e-3),
         // the explicit coupling's coarser free motion (test above) shifts the slow approach (3.3 cm/s
         // along the normal) by tens of µm, i.e. the contact by about a millisecond
-        (RapierSettings::explicit(), 3e-3),
+        (RapierSettings::explicit(), 0.06, 3e-3),
     ] {
         let mut w = RapierWorld::from_scenario(
             &sc,
@@ -252,7 +253,7 @@ fn hunt_crossley_in_rapier_matches_the_simulator_within_0_06_degree_per_second()
             "{:?}: HC gross qdot+ Rapier vs simulator [deg/s]: {d:.3?}; contact time {:.5} vs {:.5}",
             base.coupling, r.time, s.contact_time
         );
-        assert!(d.iter().all(|&x| x < 0.06), "{:?}: {d:?}", base.coupling);
+        assert!(d.iter().all(|&x| x < bound), "{:?}: {d:?}", base.coupling);
         assert!(
             (r.time - s.contact_time).abs() < start_bound,
             "{:?}: contact at {} vs {}",

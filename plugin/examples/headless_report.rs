@@ -49,15 +49,42 @@ fn main() -> AppExit {
         steps as f64 / secs,
         duration / secs
     );
-    match app
+    let first = app
         .world()
         .get::<ImpactHistory>(robot)
-        .and_then(|h| h.0.first())
-    {
+        .and_then(|h| h.0.first().cloned());
+    // the same run again after a restart: the memory the first run touched is the allocator's now, as
+    // in a scene that keeps running (the first run pays the page faults of its fresh memory)
+    app.world_mut()
+        .write_message(bevy_impact_map::RestartWorld::default());
+    app.update();
+    let before = app
+        .world()
+        .get::<ImpactMapStatus>(robot)
+        .expect("status")
+        .physics_steps;
+    let start = std::time::Instant::now();
+    for _ in 0..frames {
+        app.update();
+    }
+    let secs = start.elapsed().as_secs_f64();
+    let steps = app
+        .world()
+        .get::<ImpactMapStatus>(robot)
+        .expect("status")
+        .physics_steps
+        - before;
+    eprintln!(
+        "again after a restart: {frames} frames in {secs:.3} s = {:.0} frames/s, {:.0} physics steps/s ({:.2}x real time)",
+        frames as f64 / secs,
+        steps as f64 / secs,
+        steps as f64 / 4000.0 / secs
+    );
+    match first {
         Some(report) => {
             println!(
                 "{}",
-                serde_json::to_string_pretty(report).expect("finite numbers")
+                serde_json::to_string_pretty(&report).expect("finite numbers")
             );
             AppExit::Success
         }

@@ -50,6 +50,32 @@ impl HuntCrossley {
         }
     }
 
+    /// `(f_N, ∂f_N/∂δ, ∂f_N/∂δ̇)` at `(delta, delta_dot)` [N, N/m, N·s/m] (eq 6 and its partial
+    /// derivatives, both ≥ 0; zeros out of contact): the linearisation of the Rapier world's implicit
+    /// coupling.
+    pub fn force_and_derivatives(&self, delta: f64, delta_dot: f64) -> (f64, f64, f64) {
+        if !(delta > 0.0) {
+            return (0.0, 0.0, 0.0);
+        }
+        let power = delta.powf(self.exponent);
+        let d_power = self.exponent * power / delta;
+        let elastic = self.stiffness * power;
+        if delta_dot >= 0.0 {
+            (
+                elastic + self.damping * power * delta_dot,
+                (self.stiffness + self.damping * delta_dot) * d_power,
+                self.damping * power,
+            )
+        } else {
+            let e = (self.damping / self.stiffness * delta_dot).exp();
+            (
+                elastic * e,
+                self.stiffness * e * d_power,
+                self.damping * e * power,
+            )
+        }
+    }
+
     /// Whether the parameters are physical (finite, `k_c > 0`, `d_c ≥ 0`, `η ≥ 1`).
     pub fn validate(&self) -> Result<(), ContactLawError> {
         let bad = |parameter: &'static str, value: f64, expected: &'static str| {

@@ -60,15 +60,19 @@ impl RapierWorld {
 
     /// Pipeline steps for the next physics period `T` in Hunt–Crossley contact
     /// ([`RapierSettings::adaptive_contact_substeps`](super::RapierSettings::adaptive_contact_substeps)).
-    /// The contact force is explicit in each step `h`, so `h` must stay well inside the explicit
-    /// stability limits of the contact's linearisation, `ω h < 2` and `γ h < 2`, with `ω = √(k/m)`,
+    /// With the explicit couplings the contact force is explicit in each step `h`, so `h` must stay well
+    /// inside the explicit stability limits of the contact's linearisation, `ω h < 2` and `γ h < 2`
+    /// (steps: `⌈max(ω, γ) T / 0.25⌉`, 8× inside). The implicit coupling takes the force into its solve
+    /// by backward Euler, stable at any step, and resolves the contact's fastest rate to one radian per
+    /// step (`⌈max(ω, γ) T⌉`: the Hunt–Crossley gross q̇⁺ of `panda_type01` moves from 0.018 to 0.042
+    /// °/s against the simulator's, 2026-12-21; 0.079 with half as many, 0.138 with a quarter). Here `ω = √(k/m)`,
     /// `γ = c/m`. From eq (6) at the deepest penetration the period can reach,
     /// `δ* = δ + max(δ̇, 0) T`: the stiffness `k = η k_c δ*^(η−1) (1 + (d_c/k_c) max(δ̇, 0))`, the damping
     /// `c = d_c δ*^η`, and the link-side mass the contact sees along its normal,
     /// `m = 1 / (nᵀ J M(q)⁻¹ Jᵀ n)` (CRBA, Cholesky; the motors are behind the springs on this time
-    /// scale). Steps: `⌈max(ω, γ) T / 0.25⌉` (8× inside the limits), at least `coupling_substeps` and at
-    /// most `contact_substeps`. At the impact the approach speed makes `δ*` deep and the count is the
-    /// most (20 on `panda_type01`); resting on the plate it falls toward `coupling_substeps`.
+    /// scale). Steps at least `coupling_substeps` and at most `contact_substeps`. At the impact the
+    /// approach speed makes `δ*` deep and the count is the most (20 on `panda_type01` with the explicit
+    /// coupling); resting on the plate it falls toward `coupling_substeps`.
     pub(super) fn contact_substeps_for_period(&mut self) -> usize {
         let (lo, hi) = (
             self.settings.coupling_substeps,
@@ -110,7 +114,13 @@ impl RapierWorld {
             * (1.0 + law.damping / law.stiffness * rate);
         let c_damp = law.damping * depth.powf(eta);
         let fastest = (k * inv_mass).sqrt().max(c_damp * inv_mass);
-        let steps = (fastest * period / 0.25).ceil();
+        // explicit force: 8× inside the stability limits; implicit: one radian of the fastest rate
+        let limit = if self.settings.coupling == super::Coupling::Implicit {
+            1.0
+        } else {
+            0.25
+        };
+        let steps = (fastest * period / limit).ceil();
         if steps.is_finite() {
             (steps as usize).clamp(lo, hi)
         } else {

@@ -35,9 +35,20 @@
 //! tried and agreed worse with the simulator, 0.21 against 0.065 °/s on `panda_type01`), and
 //! the sensor low-pass `τ̇_m = ω_c (K(θ − q) − τ_m)` is integrated exactly for a spring torque linear
 //! over the step. One pipeline step per physics period suffices in free flight.
+//!
+//! **Hunt–Crossley contact in the implicit coupling.** The normal force of eq (6) is taken into the same
+//! solve by backward Euler (L-stable: the contact is stiff and strongly damped, `d_c / k_c` = 1000 s/m):
+//! with `w = Jᵀ n` (the contact point's linear Jacobian along the plate normal), `δ̇ = −wᵀ v`,
+//! `f_N ≈ f₀ + h k (δ̇ − wᵀ x) − c wᵀ x` with `k = ∂f_N/∂δ`, `c = ∂f_N/∂δ̇` at the step's start
+//! ([`HuntCrossley::force_and_derivatives`](crate::contact::HuntCrossley::force_and_derivatives)), which
+//! adds `h (h k + c) w wᵀ` to the matrix and `h w (f₀ + h k δ̇)` to the right side. The force applied at
+//! the contact point is that `f_N` of the predicted `x` (not below 0); the tangential Coulomb force stays
+//! explicit. The sub-steps of a contact period then follow accuracy, not stability
+//! (`RapierWorld::contact_substeps_for_period`).
 
 use super::RapierWorld;
 use crate::actuation::{ActuatorState, link_torque, motor_derivatives};
+use crate::contact::EndEffectorContact;
 use crate::convert::to_glam_vec;
 use crate::dynamics;
 use crate::dynamics::{cholesky, crba::crba_after_kinematics, rnea::rnea_after_kinematics};
@@ -75,6 +86,8 @@ pub(super) struct CouplingWorkspace {
     pub(super) dv: DVector<f64>,
     /// Implicit coupling: the effective damping `c (1 − s) + τ_f'/2` of the step [N·m·s/rad].
     pub(super) damping: DVector<f64>,
+    /// Implicit coupling with Hunt–Crossley contact: the contact normal's joint row `Jᵀ n` [m].
+    pub(super) normal_row: DVector<f64>,
 }
 
 impl CouplingWorkspace {
@@ -94,6 +107,7 @@ impl CouplingWorkspace {
             tau0: DVector::zeros(n),
             dv: DVector::zeros(n),
             damping: DVector::zeros(n),
+            normal_row: DVector::zeros(n),
         }
     }
 }
@@ -110,8 +124,16 @@ impl RapierWorld {
             &mut self.ws.data,
             &self.q,
         );
+        // the implicit coupling takes the Hunt–Crossley force into its solve
+        let mut implicit_normal_force = None;
         if let Some(h) = implicit {
-            self.implicit_joint_torques(h);
+            let contact = if hc {
+                self.contact_geometry_with(true)
+                    .filter(|c| c.penetration > 0.0)
+            } else {
+                None
+            };
+            implicit_normal_force = self.implicit_joint_torques(h, contact.as_ref());
         } else {
             let qd = &self.coupling.qd_sync;
             let tau = &mut self.coupling.tau;
@@ -164,7 +186,8 @@ impl RapierWorld {
             return 0.0;
         }
         let vn = c.normal_velocity();
-        let f_n = self.env.contact_law.normal_force(c.penetration, -vn);
+        let f_n = implicit_normal_force
+            .unwrap_or_else(|| self.env.contact_law.normal_force(c.penetration, -vn));
         let f = c.normal * f_n + self.env.friction.force(f_n, &(c.velocity - c.normal * vn));
         let ph = &mut self.physics;
         super::set_in_rapier_call(true);
@@ -179,8 +202,14 @@ impl RapierWorld {
 
     /// The implicit coupling's link torques `τ_J − τ_f` for a step `h` into `coupling.tau`, with the
     /// predicted velocity change in `coupling.dv` and `τ₀` in `coupling.tau0` (module doc). Forward
-    /// kinematics must be current at `self.q`.
-    fn implicit_joint_torques(&mut self, h: f64) {
+    /// kinematics must be current at `self.q`. With a Hunt–Crossley `contact` (its point Jacobian in
+    /// `ws.jac`), the normal force is taken in the same solve by backward Euler (module doc) and
+    /// returned, to be applied at the contact point.
+    fn implicit_joint_torques(
+        &mut self,
+        h: f64,
+        contact: Option<&EndEffectorContact>,
+    ) -> Option<f64> {
         let model = &self.robot.model;
         let data = &mut self.ws.data;
         crba_after_kinematics(model, data);
@@ -204,6 +233,26 @@ impl RapierWorld {
             w.damping[i] = c * (1.0 - s) + g;
             data.chol[(i, i)] += h * w.damping[i];
         }
+        // the contact's normal row: w = Jᵀ n, f ≈ f₀ + h k δ̇ − (h k + c) wᵀ x (backward Euler)
+        let normal = contact.map(|c| {
+            let jac = &self.ws.jac;
+            let law = &self.env.contact_law;
+            for j in 0..w.dv.len() {
+                w.normal_row[j] =
+                    jac[(0, j)] * c.normal.x + jac[(1, j)] * c.normal.y + jac[(2, j)] * c.normal.z;
+            }
+            let (delta, delta_dot) = (c.penetration, -c.normal_velocity());
+            let (f0, k, d) = law.force_and_derivatives(delta, delta_dot);
+            let base = f0 + h * k * delta_dot;
+            let gain = h * k + d;
+            for (j, wj) in w.normal_row.iter().enumerate() {
+                w.dv[j] += h * wj * base;
+                for (l, wl) in w.normal_row.iter().enumerate() {
+                    data.chol[(j, l)] += h * gain * wj * wl;
+                }
+            }
+            (base, gain)
+        });
         if cholesky::factor_in_place(&mut data.chol) {
             cholesky::solve_in_place(&data.chol, &mut w.dv);
         } else {
@@ -213,6 +262,15 @@ impl RapierWorld {
         for i in 0..w.tau.len() {
             w.tau[i] -= w.damping[i] * w.dv[i];
         }
+        normal.map(|(base, gain)| {
+            let wx: f64 = w
+                .normal_row
+                .iter()
+                .zip(w.dv.iter())
+                .map(|(a, b)| a * b)
+                .sum();
+            (base - gain * wx).max(0.0)
+        })
     }
 
     /// The implicit coupling's motor step after Rapier's step `h` (module doc): the motor row with the
