@@ -215,12 +215,12 @@ fn rapier_report(mode: ContactMode) -> (impact_map::rapier::ImpactReport, usize)
 }
 
 /// The gross q̇⁺ of a Hunt–Crossley impact in Rapier against the simulator's (issue 13: within 0.4 °/s per
-/// joint), with the default implicit coupling and with the explicit one. Measured: 0.042 °/s (implicit,
+/// joint), with the default implicit coupling and with the explicit one. Measured: 0.043 °/s (implicit,
 /// the contact force in its solve, one step per radian of the contact's fastest rate; contact start
 /// 0.003 ms from the simulator's) and 0.021 °/s (explicit, 1.0 ms late); the bounds are about 3×, and the
 /// start within two 250 µs periods for the implicit coupling.
 #[test]
-fn hunt_crossley_in_rapier_matches_the_simulator_within_a_tenth_of_a_degree_per_second() {
+fn hunt_crossley_in_rapier_matches_the_simulator_per_joint() {
     let sc = assets::embedded_scenario("panda_type01").unwrap();
     let mut sim = sc.simulator().unwrap();
     sim.run(sc.duration).unwrap();

@@ -33,6 +33,14 @@ fn main() -> AppExit {
         .scenario()
         .duration;
     let frames = (duration * fixed_hz).round() as usize;
+    let period = 1.0
+        / app
+            .world()
+            .get::<bevy_impact_map::ImpactWorld>(robot)
+            .expect("built")
+            .world()
+            .settings()
+            .physics_hz;
     let start = std::time::Instant::now();
     for _ in 0..frames {
         app.update();
@@ -78,7 +86,7 @@ fn main() -> AppExit {
         "again after a restart: {frames} frames in {secs:.3} s = {:.0} frames/s, {:.0} physics steps/s ({:.2}x real time)",
         frames as f64 / secs,
         steps as f64 / secs,
-        steps as f64 / 4000.0 / secs
+        steps as f64 * period / secs
     );
     match first {
         Some(report) => {

@@ -54,7 +54,7 @@ impl HuntCrossley {
     /// derivatives, both ≥ 0; zeros out of contact): the linearisation of the Rapier world's implicit
     /// coupling.
     pub fn force_and_derivatives(&self, delta: f64, delta_dot: f64) -> (f64, f64, f64) {
-        if !(delta > 0.0) {
+        if delta.is_nan() || delta <= 0.0 {
             return (0.0, 0.0, 0.0);
         }
         let power = delta.powf(self.exponent);

@@ -64,8 +64,9 @@ impl RapierWorld {
     /// inside the explicit stability limits of the contact's linearisation, `ω h < 2` and `γ h < 2`
     /// (steps: `⌈max(ω, γ) T / 0.25⌉`, 8× inside). The implicit coupling takes the force into its solve
     /// by backward Euler, stable at any step, and resolves the contact's fastest rate to one radian per
-    /// step (`⌈max(ω, γ) T⌉`: the Hunt–Crossley gross q̇⁺ of `panda_type01` moves from 0.018 to 0.042
-    /// °/s against the simulator's, 2026-12-21; 0.079 with half as many, 0.138 with a quarter). Here `ω = √(k/m)`,
+    /// step (`⌈max(ω, γ, γ_t) T⌉` with the explicit friction's rate `γ_t = μ f_N / (v_s m)`: the
+    /// Hunt–Crossley gross q̇⁺ of `panda_type01` moves from 0.018 to 0.043 °/s against the simulator's,
+    /// 2026-12-21; 0.079 with half as many, 0.138 with a quarter). Here `ω = √(k/m)`,
     /// `γ = c/m`. From eq (6) at the deepest penetration the period can reach,
     /// `δ* = δ + max(δ̇, 0) T`: the stiffness `k = η k_c δ*^(η−1) (1 + (d_c/k_c) max(δ̇, 0))`, the damping
     /// `c = d_c δ*^η`, and the link-side mass the contact sees along its normal,
@@ -83,6 +84,7 @@ impl RapierWorld {
         let Some(c) = self.contact_geometry() else {
             return hi;
         };
+        let implicit = self.settings.coupling == super::Coupling::Implicit;
         let period = 1.0 / self.settings.physics_hz;
         let rate = (-c.normal_velocity()).max(0.0);
         let depth = c.penetration.max(0.0) + rate * period;
@@ -113,13 +115,16 @@ impl RapierWorld {
             * depth.powf(eta - 1.0)
             * (1.0 + law.damping / law.stiffness * rate);
         let c_damp = law.damping * depth.powf(eta);
-        let fastest = (k * inv_mass).sqrt().max(c_damp * inv_mass);
+        let mut fastest = (k * inv_mass).sqrt().max(c_damp * inv_mass);
+        if implicit {
+            // the tangential Coulomb force stays explicit: its rate μ f_N / (v_s m), at the force of
+            // the deepest penetration
+            let fr = &self.env.friction;
+            let f_n = law.normal_force(depth, rate);
+            fastest = fastest.max(fr.mu * f_n * inv_mass / fr.slip_velocity);
+        }
         // explicit force: 8× inside the stability limits; implicit: one radian of the fastest rate
-        let limit = if self.settings.coupling == super::Coupling::Implicit {
-            1.0
-        } else {
-            0.25
-        };
+        let limit = if implicit { 1.0 } else { 0.25 };
         let steps = (fastest * period / limit).ceil();
         if steps.is_finite() {
             (steps as usize).clamp(lo, hi)

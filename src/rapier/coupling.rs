@@ -14,7 +14,7 @@
 //! integrates the links by semi-implicit Euler, `v' = v + h M⁻¹(τ − h(q, v))`, `q' = q + h v'`, whose
 //! velocity `v` is the mean over the step just taken (a leapfrog half step behind `q`). The motor side
 //! is stepped the same way, `ω' = ω + h (τ_act − τ_J) / B`, `θ' = θ + h ω'` (eq 3). The step's joint
-//! torque is taken at the step's end of the unknown velocity changes `x = v' − v`, `y = ω' − ω`:
+//! torque depends on the unknown velocity changes of the step, `x = v' − v`, `y = ω' − ω`:
 //!
 //! `τ_J = K(θ − q) + β h K (y − x) + D(ω + y/2 − v − x/2) = τ₀ + c (y − x)`,
 //! `τ₀ = K(θ − q) + D(ω − v)`, `c = β h K + D/2`, `β = 1/4`:
@@ -22,7 +22,8 @@
 //! the spring at Newmark's average-acceleration point (for the undamped spring the step's map has
 //! determinant 1 and is stable at every `h`: no numerical damping), the damping at the synchronous
 //! velocities `v + x/2`, `ω + y/2`. The joint friction is linearised the same way,
-//! `τ_f(v + x/2) ≈ τ_f(v) + τ_f'(v) x/2`. The motor row is diagonal, `(B + h c) y = h(τ_act − τ₀ + c x)`;
+//! `τ_f(v + x/2) ≈ τ_f(v) + τ_f'(v) x/2`, with `τ_f'` taken as `max(τ_f', 0)` in the matrix so that it
+//! stays positive definite (a negative slope, e.g. of a sigmoid with `φ1 < 0`, stays explicit). The motor row is diagonal, `(B + h c) y = h(τ_act − τ₀ + c x)`;
 //! eliminating it leaves one symmetric positive-definite system for the links,
 //!
 //! `(M(q) + h diag(c (1 − s) + τ_f'/2)) x = h (τ₀ + s (τ_act − τ₀) − τ_f(v) − h(q, v))`,
@@ -32,18 +33,22 @@
 //! Rapier is given the resulting `τ_J − τ_f` as an ordinary torque, so its contact impulses act on top;
 //! after its step the motor row is solved again with the velocity change Rapier actually produced (the
 //! links keep the torque of the predicted change: paying them the difference in the next step was
-//! tried and agreed worse with the simulator, 0.21 against 0.065 °/s on `panda_type01`), and
+//! tried and agreed worse with the simulator, on 2026-12-21 with Rapier's rigid contact, the gross q̇⁺
+//! of `panda_type01` 0.21 against 0.065 °/s from the simulator's at most per joint), and
 //! the sensor low-pass `τ̇_m = ω_c (K(θ − q) − τ_m)` is integrated exactly for a spring torque linear
 //! over the step. One pipeline step per physics period suffices in free flight.
 //!
 //! **Hunt–Crossley contact in the implicit coupling.** The normal force of eq (6) is taken into the same
 //! solve by backward Euler (L-stable: the contact is stiff and strongly damped, `d_c / k_c` = 1000 s/m):
 //! with `w = Jᵀ n` (the contact point's linear Jacobian along the plate normal), `δ̇ = −wᵀ v`,
-//! `f_N ≈ f₀ + h k (δ̇ − wᵀ x) − c wᵀ x` with `k = ∂f_N/∂δ`, `c = ∂f_N/∂δ̇` at the step's start
+//! `f_N ≈ f₀ + h k (δ̇ − wᵀ x) − d wᵀ x` with `k = ∂f_N/∂δ`, `d = ∂f_N/∂δ̇` at the step's start
 //! ([`HuntCrossley::force_and_derivatives`](crate::contact::HuntCrossley::force_and_derivatives)), which
-//! adds `h (h k + c) w wᵀ` to the matrix and `h w (f₀ + h k δ̇)` to the right side. The force applied at
-//! the contact point is that `f_N` of the predicted `x` (not below 0); the tangential Coulomb force stays
-//! explicit. The sub-steps of a contact period then follow accuracy, not stability
+//! adds `h (h k + d) w wᵀ` to the matrix and `h w (f₀ + h k δ̇)` to the right side. The force applied at
+//! the contact point is that `f_N` of the predicted `x` (not below 0). The tangential regularised
+//! Coulomb force stays explicit, at the step's slip (taking it into the solve, linearised in the slip
+//! with `f_N` held at its predicted start value, was tried: the gross q̇⁺ of `panda_type01` moved to
+//! 0.29 °/s from the simulator's on joint 6, against 0.043 explicit). The sub-steps of a contact period
+//! then follow accuracy and the friction's explicit rate, not the normal force's stability
 //! (`RapierWorld::contact_substeps_for_period`).
 
 use super::RapierWorld;
@@ -53,7 +58,7 @@ use crate::convert::to_glam_vec;
 use crate::dynamics;
 use crate::dynamics::{cholesky, crba::crba_after_kinematics, rnea::rnea_after_kinematics};
 use crate::model::JointKind;
-use nalgebra::DVector;
+use nalgebra::{DVector, Vector3};
 
 /// `β` of the implicit coupling's spring: Newmark's average acceleration (unconditionally stable).
 const BETA: f64 = 0.25;
@@ -70,7 +75,7 @@ pub(super) struct CouplingWorkspace {
     /// Link state at the start of the physics period (the ante-impact state of a contact start).
     pub(super) q_start: DVector<f64>,
     pub(super) qd_start: DVector<f64>,
-    /// Link state at the start of the pipeline step, then the mid-step average.
+    /// Link state at the start of the pipeline step, then (explicit couplings) the mid-step average.
     pub(super) q_mid: DVector<f64>,
     pub(super) qd_mid: DVector<f64>,
     /// Joint torques τ_J.
@@ -125,15 +130,16 @@ impl RapierWorld {
             &self.q,
         );
         // the implicit coupling takes the Hunt–Crossley force into its solve
-        let mut implicit_normal_force = None;
+        let mut contact = None;
+        let mut implicit_force = None;
         if let Some(h) = implicit {
-            let contact = if hc {
+            contact = if hc {
                 self.contact_geometry_with(true)
                     .filter(|c| c.penetration > 0.0)
             } else {
                 None
             };
-            implicit_normal_force = self.implicit_joint_torques(h, contact.as_ref());
+            implicit_force = self.implicit_joint_torques(h, contact.as_ref());
         } else {
             let qd = &self.coupling.qd_sync;
             let tau = &mut self.coupling.tau;
@@ -179,16 +185,23 @@ impl RapierWorld {
         if !hc {
             return 0.0;
         }
-        let Some(c) = self.contact_geometry_with(true) else {
-            return 0.0;
+        let (c, f_n, f) = match (contact, implicit_force) {
+            (Some(c), Some((f_n, f))) => (c, f_n, f),
+            _ if implicit.is_some() => return 0.0,
+            _ => {
+                let Some(c) = self.contact_geometry_with(true) else {
+                    return 0.0;
+                };
+                if c.penetration <= 0.0 {
+                    return 0.0;
+                }
+                let vn = c.normal_velocity();
+                let f_n = self.env.contact_law.normal_force(c.penetration, -vn);
+                let f =
+                    c.normal * f_n + self.env.friction.force(f_n, &(c.velocity - c.normal * vn));
+                (c, f_n, f)
+            }
         };
-        if c.penetration <= 0.0 {
-            return 0.0;
-        }
-        let vn = c.normal_velocity();
-        let f_n = implicit_normal_force
-            .unwrap_or_else(|| self.env.contact_law.normal_force(c.penetration, -vn));
-        let f = c.normal * f_n + self.env.friction.force(f_n, &(c.velocity - c.normal * vn));
         let ph = &mut self.physics;
         super::set_in_rapier_call(true);
         ph.bodies[ph.links[c.body]].add_force_at_point(
@@ -203,13 +216,14 @@ impl RapierWorld {
     /// The implicit coupling's link torques `τ_J − τ_f` for a step `h` into `coupling.tau`, with the
     /// predicted velocity change in `coupling.dv` and `τ₀` in `coupling.tau0` (module doc). Forward
     /// kinematics must be current at `self.q`. With a Hunt–Crossley `contact` (its point Jacobian in
-    /// `ws.jac`), the normal force is taken in the same solve by backward Euler (module doc) and
-    /// returned, to be applied at the contact point.
+    /// `ws.jac`), the normal force is taken in the same solve by backward Euler (module doc), the
+    /// tangential force explicitly, and both are returned as `(f_N, force)` \[N\] (world frame), to be
+    /// applied at the contact point.
     fn implicit_joint_torques(
         &mut self,
         h: f64,
         contact: Option<&EndEffectorContact>,
-    ) -> Option<f64> {
+    ) -> Option<(f64, Vector3<f64>)> {
         let model = &self.robot.model;
         let data = &mut self.ws.data;
         crba_after_kinematics(model, data);
@@ -233,43 +247,52 @@ impl RapierWorld {
             w.damping[i] = c * (1.0 - s) + g;
             data.chol[(i, i)] += h * w.damping[i];
         }
-        // the contact's normal row: w = Jᵀ n, f ≈ f₀ + h k δ̇ − (h k + c) wᵀ x (backward Euler)
-        let normal = contact.map(|c| {
+        // the contact's normal row w = Jᵀ n: f_N ≈ f₀ + h k δ̇ − (h k + d) wᵀ x (backward Euler)
+        let n = w.dv.len();
+        let normal_terms = contact.map(|c| {
             let jac = &self.ws.jac;
-            let law = &self.env.contact_law;
-            for j in 0..w.dv.len() {
+            for j in 0..n {
                 w.normal_row[j] =
                     jac[(0, j)] * c.normal.x + jac[(1, j)] * c.normal.y + jac[(2, j)] * c.normal.z;
             }
-            let (delta, delta_dot) = (c.penetration, -c.normal_velocity());
-            let (f0, k, d) = law.force_and_derivatives(delta, delta_dot);
-            let base = f0 + h * k * delta_dot;
+            let vn = c.normal_velocity();
+            let (f0, k, d) = self
+                .env
+                .contact_law
+                .force_and_derivatives(c.penetration, -vn);
+            let base = f0 - h * k * vn;
             let gain = h * k + d;
-            for (j, wj) in w.normal_row.iter().enumerate() {
+            for j in 0..n {
+                let wj = w.normal_row[j];
                 w.dv[j] += h * wj * base;
-                for (l, wl) in w.normal_row.iter().enumerate() {
-                    data.chol[(j, l)] += h * gain * wj * wl;
+                for l in 0..n {
+                    data.chol[(j, l)] += h * gain * wj * w.normal_row[l];
                 }
             }
-            (base, gain)
+            (c, base, gain)
         });
         if cholesky::factor_in_place(&mut data.chol) {
             cholesky::solve_in_place(&data.chol, &mut w.dv);
         } else {
-            // not positive definite (cannot happen for a valid model): the explicit torques
+            // not positive definite (cannot happen for a valid model): no velocity-change terms
             w.dv.fill(0.0);
         }
         for i in 0..w.tau.len() {
             w.tau[i] -= w.damping[i] * w.dv[i];
         }
-        normal.map(|(base, gain)| {
+        normal_terms.map(|(c, base, gain)| {
             let wx: f64 = w
                 .normal_row
                 .iter()
                 .zip(w.dv.iter())
                 .map(|(a, b)| a * b)
                 .sum();
-            (base - gain * wx).max(0.0)
+            let f_n = (base - gain * wx).max(0.0);
+            // the regularised Coulomb force stays explicit, at the step's slip (its rate μ f_N / v_s
+            // is in the contact sub-step count)
+            let vn = c.normal_velocity();
+            let f_t = self.env.friction.force(f_n, &(c.velocity - c.normal * vn));
+            (f_n, c.normal * f_n + f_t)
         })
     }
 

@@ -14,13 +14,17 @@
 //!   the 300 Hz sensor low-pass — exactly the functions the simulator uses. Rapier's default joint
 //!   damping (0.1) is removed. Why torques and not Rapier's force-based motors retargeted to `(θ, θ̇)`:
 //!   the motor is an implicit PD whose force is not observable before the solve, while eq (3) needs the
-//!   joint torque the link feels; explicit torques keep both sides consistent, and the energy test
-//!   (`tests/rapier.rs`) shows the explicit coupling is stable and conservative at 4 kHz (`coupling.rs`).
+//!   joint torque the link feels. The default coupling computes those torques implicitly itself
+//!   (Newmark spring, trapezoidal damping, links and motors in one solve: one pipeline step per 250 µs
+//!   period); the explicit couplings apply the torques of the step's start, 4 times per period
+//!   (`coupling.rs`; the energy test in `tests/rapier.rs` checks both).
 //! * Contact: Rapier's own solver (rigid, inelastic, Coulomb μ) or the exponentially-extended
 //!   Hunt–Crossley law (6) applied as a force with Rapier's contact for that pair dropped by a
 //!   [`PhysicsHooks`](rapier3d_f64::pipeline::PhysicsHooks) filter; the latter is stepped in sub-steps of
-//!   12.5 µs near contact and, in contact, in as many sub-steps as the contact's linearised stiffness and
-//!   damping need for explicit stability with an 8× margin, at most 20 per period (`contact.rs`).
+//!   12.5 µs in the period before contact and, in contact, in as many sub-steps as the contact's
+//!   linearised stiffness and damping need, at most 20 per period: for explicit stability with an 8×
+//!   margin with the explicit couplings, one radian of the fastest rate per step with the implicit one,
+//!   whose solve holds the normal force (`contact.rs`).
 //! * Rates: the torque loop, the controller (the scenario's `control_hz`) and the recorder (`record_hz`)
 //!   fall on physics periods by the simulator's [`RateSchedule`](crate::sim::schedule::RateSchedule);
 //!   the divergence bound is the scenario's `max_speed`. [`RapierWorld::step`] returns the same
