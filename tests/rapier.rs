@@ -214,6 +214,23 @@ fn rapier_report(mode: ContactMode) -> (impact_map::rapier::ImpactReport, usize)
     (r, w.contact_starts())
 }
 
+/// `panda_type01` run through the flexible-joint simulator (Hunt–Crossley contact), and its summary.
+fn type01_simulator_summary() -> (impact_map::sim::Scenario, impact_map::sim::ImpactSummary) {
+    let sc = assets::embedded_scenario("panda_type01").unwrap();
+    let mut sim = sc.simulator().unwrap();
+    sim.run(sc.duration).unwrap();
+    let s = summarize(&sim, sc.environment.friction.mu).unwrap();
+    (sc, s)
+}
+
+/// `|a − b|` per joint [°/s] of two velocities [rad/s].
+fn abs_diff_deg(a: &[f64], b: &[f64]) -> Vec<f64> {
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs().to_degrees())
+        .collect()
+}
+
 /// The gross q̇⁺ of a Hunt–Crossley impact in Rapier against the simulator's (issue 13: within 0.4 °/s per
 /// joint), with the default implicit coupling and with the explicit one. Measured: 0.043 °/s (implicit,
 /// the contact force in its solve, one step per radian of the contact's fastest rate; contact start
@@ -221,10 +238,7 @@ fn rapier_report(mode: ContactMode) -> (impact_map::rapier::ImpactReport, usize)
 /// start within two 250 µs periods for the implicit coupling.
 #[test]
 fn hunt_crossley_in_rapier_matches_the_simulator_per_joint() {
-    let sc = assets::embedded_scenario("panda_type01").unwrap();
-    let mut sim = sc.simulator().unwrap();
-    sim.run(sc.duration).unwrap();
-    let s = summarize(&sim, sc.environment.friction.mu).unwrap();
+    let (sc, s) = type01_simulator_summary();
     for (base, bound, start_bound) in [
         (RapierSettings::default(), 0.13, 0.5e-3),
         // the explicit coupling's coarser free motion (test above) shifts the slow approach (3.3 cm/s
@@ -243,12 +257,7 @@ fn hunt_crossley_in_rapier_matches_the_simulator_per_joint() {
         let reports = w.take_reports();
         assert_eq!(reports.len(), 1, "{:?}", base.coupling);
         let r = &reports[0];
-        let d: Vec<f64> = r
-            .simulated_qdot_plus
-            .iter()
-            .zip(&s.gross_qdot_plus)
-            .map(|(a, b)| (a - b).abs().to_degrees())
-            .collect();
+        let d = abs_diff_deg(&r.simulated_qdot_plus, &s.gross_qdot_plus);
         println!(
             "{:?}: HC gross qdot+ Rapier vs simulator [deg/s]: {d:.3?}; contact time {:.5} vs {:.5}",
             base.coupling, r.time, s.contact_time
@@ -271,16 +280,8 @@ fn hunt_crossley_in_rapier_matches_the_simulator_per_joint() {
 #[test]
 fn rigid_contact_start_is_the_step_of_the_speculative_impulse() {
     let (r, _) = rapier_report(ContactMode::Rapier);
-    let sc = assets::embedded_scenario("panda_type01").unwrap();
-    let mut sim = sc.simulator().unwrap();
-    sim.run(sc.duration).unwrap();
-    let s = summarize(&sim, sc.environment.friction.mu).unwrap();
-    let d: Vec<f64> = r
-        .qdot_minus
-        .iter()
-        .zip(&s.qdot_minus)
-        .map(|(a, b)| (a - b).abs().to_degrees())
-        .collect();
+    let (_, s) = type01_simulator_summary();
+    let d = abs_diff_deg(&r.qdot_minus, &s.qdot_minus);
     println!(
         "rigid contact: qdot- Rapier vs simulator [deg/s] {d:.3?}; start {:.5} vs {:.5}",
         r.time, s.contact_time

@@ -41,53 +41,16 @@ fn main() -> AppExit {
             .world()
             .settings()
             .physics_hz;
-    let start = std::time::Instant::now();
-    for _ in 0..frames {
-        app.update();
-    }
-    let secs = start.elapsed().as_secs_f64();
-    let steps = app
-        .world()
-        .get::<ImpactMapStatus>(robot)
-        .expect("status")
-        .physics_steps;
-    eprintln!(
-        "physics alone: {frames} frames in {secs:.3} s = {:.0} frames/s, {:.0} physics steps/s ({:.2}x real time)",
-        frames as f64 / secs,
-        steps as f64 / secs,
-        duration / secs
-    );
+    timed_pass(&mut app, robot, frames, period, "physics alone");
     let first = app
         .world()
         .get::<ImpactHistory>(robot)
         .and_then(|h| h.0.first().cloned());
-    // the same run again after a restart: the memory the first run touched is the allocator's now, as
-    // in a scene that keeps running (the first run pays the page faults of its fresh memory)
+    // the same run again after a restart, as in a scene that keeps running
     app.world_mut()
         .write_message(bevy_impact_map::RestartWorld::default());
     app.update();
-    let before = app
-        .world()
-        .get::<ImpactMapStatus>(robot)
-        .expect("status")
-        .physics_steps;
-    let start = std::time::Instant::now();
-    for _ in 0..frames {
-        app.update();
-    }
-    let secs = start.elapsed().as_secs_f64();
-    let steps = app
-        .world()
-        .get::<ImpactMapStatus>(robot)
-        .expect("status")
-        .physics_steps
-        - before;
-    eprintln!(
-        "again after a restart: {frames} frames in {secs:.3} s = {:.0} frames/s, {:.0} physics steps/s ({:.2}x real time)",
-        frames as f64 / secs,
-        steps as f64 / secs,
-        steps as f64 * period / secs
-    );
+    timed_pass(&mut app, robot, frames, period, "again after a restart");
     match first {
         Some(report) => {
             println!(
@@ -101,4 +64,28 @@ fn main() -> AppExit {
             AppExit::error()
         }
     }
+}
+
+/// Run `frames` app updates and print their rate, the physics steps they ran and the simulated time
+/// per wall-clock second (`period` is the physics period [s]) to stderr.
+fn timed_pass(app: &mut App, robot: Entity, frames: usize, period: f64, label: &str) {
+    let steps = |app: &App| {
+        app.world()
+            .get::<ImpactMapStatus>(robot)
+            .expect("status")
+            .physics_steps
+    };
+    let before = steps(app);
+    let start = std::time::Instant::now();
+    for _ in 0..frames {
+        app.update();
+    }
+    let secs = start.elapsed().as_secs_f64();
+    let ran = steps(app) - before;
+    eprintln!(
+        "{label}: {frames} frames in {secs:.3} s = {:.0} frames/s, {:.0} physics steps/s ({:.2}x real time)",
+        frames as f64 / secs,
+        ran as f64 / secs,
+        ran as f64 * period / secs
+    );
 }

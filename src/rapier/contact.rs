@@ -44,6 +44,14 @@ impl RapierWorld {
     pub(super) fn contact_geometry_with(&mut self, sync: bool) -> Option<EndEffectorContact> {
         let model = &self.robot.model;
         dynamics::kinematics::forward_kinematics_unchecked(model, &mut self.ws.data, &self.q);
+        self.contact_geometry_after_kinematics(sync)
+    }
+
+    /// [`RapierWorld::contact_geometry_with`] on the kinematics already in `ws.data` (current at `q`).
+    pub(super) fn contact_geometry_after_kinematics(
+        &mut self,
+        sync: bool,
+    ) -> Option<EndEffectorContact> {
         end_effector_contact(
             &self.robot,
             &self.env.plate,
@@ -97,12 +105,9 @@ impl RapierWorld {
             return hi;
         }
         let jac = &self.ws.jac;
-        let n = model.nv();
         // nᵀ J M⁻¹ Jᵀ n = |L⁻¹ Jᵀ n|² with M = L Lᵀ (data.qddot as scratch: no allocation)
         let w = &mut data.qddot;
-        for j in 0..n {
-            w[j] = jac[(0, j)] * c.normal.x + jac[(1, j)] * c.normal.y + jac[(2, j)] * c.normal.z;
-        }
+        normal_row(jac, &c.normal, w.as_mut_slice());
         crate::dynamics::cholesky::forward_substitute(&data.chol, w.as_mut_slice());
         let inv_mass = w.norm_squared();
         if !(inv_mass.is_finite() && inv_mass > 0.0) || depth <= 0.0 {
@@ -212,5 +217,13 @@ impl RapierWorld {
                         .any(|c| c.dist <= 0.0 || c.data.impulse > 0.0)
                 })
             })
+    }
+}
+
+/// The contact normal's joint row `Jᵀ n` [m] into `out`, from the point Jacobian `jac` (6 × n, linear
+/// rows first, as `end_effector_contact` writes it).
+pub(super) fn normal_row(jac: &nalgebra::DMatrix<f64>, normal: &Vector3<f64>, out: &mut [f64]) {
+    for (j, o) in out.iter_mut().enumerate() {
+        *o = jac[(0, j)] * normal.x + jac[(1, j)] * normal.y + jac[(2, j)] * normal.z;
     }
 }

@@ -23,8 +23,9 @@
 //! determinant 1 and is stable at every `h`: no numerical damping), the damping at the synchronous
 //! velocities `v + x/2`, `ω + y/2`. The joint friction is linearised the same way,
 //! `τ_f(v + x/2) ≈ τ_f(v) + τ_f'(v) x/2`, with `τ_f'` taken as `max(τ_f', 0)` in the matrix so that it
-//! stays positive definite (a negative slope, e.g. of a sigmoid with `φ1 < 0`, stays explicit). The motor row is diagonal, `(B + h c) y = h(τ_act − τ₀ + c x)`;
-//! eliminating it leaves one symmetric positive-definite system for the links,
+//! stays positive definite (a negative slope, e.g. of a sigmoid with `φ1 < 0`, stays explicit). The
+//! motor row is diagonal, `(B + h c) y = h(τ_act − τ₀ + c x)`; eliminating it leaves one symmetric
+//! positive-definite system for the links,
 //!
 //! `(M(q) + h diag(c (1 − s) + τ_f'/2)) x = h (τ₀ + s (τ_act − τ₀) − τ_f(v) − h(q, v))`,
 //! `s = h c / (B + h c)`,
@@ -52,7 +53,8 @@
 //! (`RapierWorld::contact_substeps_for_period`).
 
 use super::RapierWorld;
-use crate::actuation::{ActuatorState, link_torque, motor_derivatives};
+use super::contact::normal_row;
+use crate::actuation::{ActuatorState, JointActuator, link_torque, motor_derivatives};
 use crate::contact::EndEffectorContact;
 use crate::convert::to_glam_vec;
 use crate::dynamics;
@@ -62,6 +64,12 @@ use nalgebra::{DVector, Vector3};
 
 /// `β` of the implicit coupling's spring: Newmark's average acceleration (unconditionally stable).
 const BETA: f64 = 0.25;
+
+/// The implicit coupling's `c = β h K + D/2` of joint actuator `a` for a step `h` [N·m·s/rad]: how the
+/// step's joint torque follows the relative velocity change `y − x` (module doc).
+fn implicit_gain(a: &JointActuator, h: f64) -> f64 {
+    BETA * h * a.stiffness + 0.5 * a.damping
+}
 
 /// Buffers of the coupling (allocated once).
 #[derive(Clone, Debug)]
@@ -134,7 +142,7 @@ impl RapierWorld {
         let mut implicit_force = None;
         if let Some(h) = implicit {
             contact = if hc {
-                self.contact_geometry_with(true)
+                self.contact_geometry_after_kinematics(true)
                     .filter(|c| c.penetration > 0.0)
             } else {
                 None
@@ -189,7 +197,7 @@ impl RapierWorld {
             (Some(c), Some((f_n, f))) => (c, f_n, f),
             _ if implicit.is_some() => return 0.0,
             _ => {
-                let Some(c) = self.contact_geometry_with(true) else {
+                let Some(c) = self.contact_geometry_after_kinematics(true) else {
                     return 0.0;
                 };
                 if c.penetration <= 0.0 {
@@ -234,7 +242,7 @@ impl RapierWorld {
         data.chol.copy_from(&data.mass_matrix);
         for (i, a) in self.robot.actuators.joints.iter().enumerate() {
             let (v, omega) = (self.qd[i], self.act.theta_dot[i]);
-            let c = BETA * h * a.stiffness + 0.5 * a.damping;
+            let c = implicit_gain(a, h);
             let s = h * c / (a.motor_inertia + h * c);
             let tau0 = a.spring_torque(self.act.theta[i], self.q[i]) + a.damping * (omega - v);
             let (f0, g) = friction.map_or((0.0, 0.0), |f| {
@@ -250,11 +258,7 @@ impl RapierWorld {
         // the contact's normal row w = Jᵀ n: f_N ≈ f₀ + h k δ̇ − (h k + d) wᵀ x (backward Euler)
         let n = w.dv.len();
         let normal_terms = contact.map(|c| {
-            let jac = &self.ws.jac;
-            for j in 0..n {
-                w.normal_row[j] =
-                    jac[(0, j)] * c.normal.x + jac[(1, j)] * c.normal.y + jac[(2, j)] * c.normal.z;
-            }
+            normal_row(&self.ws.jac, &c.normal, w.normal_row.as_mut_slice());
             let vn = c.normal_velocity();
             let (f0, k, d) = self
                 .env
@@ -281,13 +285,7 @@ impl RapierWorld {
             w.tau[i] -= w.damping[i] * w.dv[i];
         }
         normal_terms.map(|(c, base, gain)| {
-            let wx: f64 = w
-                .normal_row
-                .iter()
-                .zip(w.dv.iter())
-                .map(|(a, b)| a * b)
-                .sum();
-            let f_n = (base - gain * wx).max(0.0);
+            let f_n = (base - gain * w.normal_row.dot(&w.dv)).max(0.0);
             // the regularised Coulomb force stays explicit, at the step's slip (its rate μ f_N / v_s
             // is in the contact sub-step count)
             let vn = c.normal_velocity();
@@ -304,7 +302,7 @@ impl RapierWorld {
         let w = &self.coupling;
         let s = &mut self.act;
         for (i, a) in self.robot.actuators.joints.iter().enumerate() {
-            let c = BETA * h * a.stiffness + 0.5 * a.damping;
+            let c = implicit_gain(a, h);
             let x = self.qd[i] - w.qd_prev[i];
             let y = h * (s.tau_act[i] - w.tau0[i] + c * x) / (a.motor_inertia + h * c);
             let spring_start = a.spring_torque(s.theta[i], w.q_mid[i]);
