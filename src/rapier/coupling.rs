@@ -71,6 +71,18 @@ fn implicit_gain(a: &JointActuator, h: f64) -> f64 {
     BETA * h * a.stiffness + 0.5 * a.damping
 }
 
+/// The sensor low-pass `τ̇_m = ω_c (τ_s(t) − τ_m)` over one step for a spring torque rising linearly
+/// from `start` to `end` [N·m], integrated exactly: `τ_m(h) = end + α (τ_m − start) − (end − start)
+/// (1 − α) / (ω_c h)` with `α = e^(−ω_c h)`; `wc_h = ω_c h` (0: the filter holds).
+fn low_pass_over_ramp(tau_m: f64, start: f64, end: f64, wc_h: f64) -> f64 {
+    if wc_h > 1e-9 {
+        let alpha = (-wc_h).exp();
+        end + alpha * (tau_m - start) - (end - start) * (1.0 - alpha) / wc_h
+    } else {
+        tau_m
+    }
+}
+
 /// Buffers of the coupling (allocated once).
 #[derive(Clone, Debug)]
 pub(super) struct CouplingWorkspace {
@@ -309,15 +321,9 @@ impl RapierWorld {
             s.theta_dot[i] += y;
             s.theta[i] += h * s.theta_dot[i];
             let spring_end = a.spring_torque(s.theta[i], self.q[i]);
-            // τ_m over the step for τ_s(t) = τ_a + (τ_b − τ_a) t / h: exact, with α = e^(−ω_c h)
             let wc_h = a.sensor_rate(1.0, 0.0) * h;
-            s.tau_measured[i] = if wc_h > 1e-9 {
-                let alpha = (-wc_h).exp();
-                spring_end + alpha * (s.tau_measured[i] - spring_start)
-                    - (spring_end - spring_start) * (1.0 - alpha) / wc_h
-            } else {
-                s.tau_measured[i]
-            };
+            s.tau_measured[i] =
+                low_pass_over_ramp(s.tau_measured[i], spring_start, spring_end, wc_h);
         }
     }
 
@@ -359,5 +365,36 @@ impl RapierWorld {
             x.axpy(h / 3.0, &k[2][i], 1.0);
             x.axpy(h / 6.0, &k[3][i], 1.0);
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::low_pass_over_ramp;
+
+    /// The exact low-pass step against RK4 with 10 000 sub-steps of the same ODE, for slow, matched and
+    /// fast filters (ω_c h = 0.05, 1, 20), and the limits: a constant input is approached as
+    /// `e^(−ω_c h)`, and ω_c = 0 holds the state.
+    #[test]
+    fn the_low_pass_step_is_exact_for_a_linear_ramp() {
+        for wc_h in [0.05, 1.0, 20.0] {
+            let (tau_m, a, b) = (3.0, -2.0, 5.0);
+            let f = |t: f64, y: f64| wc_h * (a + (b - a) * t - y);
+            let (mut y, n) = (tau_m, 10_000);
+            let dt = 1.0 / n as f64;
+            for k in 0..n {
+                let t = k as f64 * dt;
+                let k1 = f(t, y);
+                let k2 = f(t + dt / 2.0, y + dt / 2.0 * k1);
+                let k3 = f(t + dt / 2.0, y + dt / 2.0 * k2);
+                let k4 = f(t + dt, y + dt * k3);
+                y += dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+            }
+            let exact = low_pass_over_ramp(tau_m, a, b, wc_h);
+            assert!((exact - y).abs() < 1e-10, "ω_c h = {wc_h}: {exact} vs {y}");
+            let constant = low_pass_over_ramp(tau_m, a, a, wc_h);
+            assert!((constant - (a + (tau_m - a) * (-wc_h).exp())).abs() < 1e-12);
+        }
+        assert_eq!(low_pass_over_ramp(3.0, -2.0, 5.0, 0.0), 3.0);
     }
 }
