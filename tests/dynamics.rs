@@ -389,6 +389,36 @@ fn wrong_lengths_and_nan_are_errors() {
     ));
 }
 
+/// The unrolled factor checks the pivots' sign per column and their finiteness once, at the end
+/// (one classification instead of one per column): an infinite or NaN entry anywhere in the lower
+/// triangle, the part the factor reads, must still be refused, at every size (unrolled n ≤ 8 and
+/// dynamic n > 8) and every position.
+#[test]
+fn cholesky_refuses_a_non_finite_entry_anywhere_in_the_lower_triangle() {
+    use impact_map::dynamics::cholesky;
+    for n in 1..=10 {
+        let a = DMatrix::<f64>::identity(n, n) * 2.0 + DMatrix::from_element(n, n, 0.1);
+        let mut ok = a.clone();
+        assert!(cholesky::factor_in_place(&mut ok), "n = {n}");
+        for bad in [f64::INFINITY, f64::NEG_INFINITY, f64::NAN, 1e300] {
+            for c in 0..n {
+                for r in c..n {
+                    let mut m = a.clone();
+                    m[(r, c)] = bad;
+                    m[(c, r)] = bad;
+                    let accepted = cholesky::factor_in_place(&mut m);
+                    if bad == 1e300 && r != c {
+                        // finite but far from positive definite: refused by a pivot's sign
+                        assert!(!accepted, "n = {n}, ({r}, {c}) = {bad}");
+                    } else if bad != 1e300 {
+                        assert!(!accepted, "n = {n}, ({r}, {c}) = {bad}");
+                    }
+                }
+            }
+        }
+    }
+}
+
 #[test]
 fn hand_written_cholesky_matches_nalgebra() {
     use impact_map::dynamics::cholesky;

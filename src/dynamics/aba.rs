@@ -14,6 +14,7 @@
 use super::{Data, InputError, check_vector, kinematics::forward_kinematics_unchecked};
 use crate::model::Model;
 use crate::spatial::{Force, Motion, SpatialInertia};
+use multiversion::multiversion;
 use nalgebra::{DVector, Matrix3, Matrix6, Vector3, Vector6};
 
 fn skew(v: &Vector3<f64>) -> Matrix3<f64> {
@@ -85,6 +86,7 @@ pub fn aba<'a>(
 }
 
 /// ABA on the kinematics already in `data` (a forward-kinematics call at the same `q`).
+#[multiversion(targets("x86_64+avx+avx2"))]
 pub(crate) fn aba_after_kinematics(
     model: &Model,
     data: &mut Data,

@@ -8,6 +8,7 @@
 //! unrolled and no bounds checks; larger `n` take the same loops on dynamic sizes. Checked against
 //! nalgebra in the tests, for every size from 1 to 14.
 
+use multiversion::multiversion;
 use nalgebra::{DMatrix, DVector};
 
 /// Call `$f::<N>($args)` for the matrix size `$n` when `$n ≤ 8`, else `$dynamic($args, $n)`.
@@ -29,6 +30,7 @@ macro_rules! by_size {
 
 /// Overwrite the lower triangle of the SPD matrix `a` with `L` (`A = L Lᵀ`); the strict upper triangle
 /// is left untouched. Returns `false` (and leaves `a` partly overwritten) if a pivot is not positive.
+#[multiversion(targets("x86_64+avx+avx2"))]
 pub fn factor_in_place(a: &mut DMatrix<f64>) -> bool {
     let n = a.nrows();
     debug_assert_eq!(n, a.ncols());
@@ -36,6 +38,7 @@ pub fn factor_in_place(a: &mut DMatrix<f64>) -> bool {
 }
 
 /// Solve `L z = b` in place (forward substitution) with the factor from [`factor_in_place`].
+#[multiversion(targets("x86_64+avx+avx2"))]
 pub fn forward_substitute(l: &DMatrix<f64>, b: &mut [f64]) {
     let n = l.nrows();
     assert_eq!(b.len(), n, "forward_substitute: b has the factor's size");
@@ -43,6 +46,7 @@ pub fn forward_substitute(l: &DMatrix<f64>, b: &mut [f64]) {
 }
 
 /// Solve `Lᵀ x = z` in place (back substitution).
+#[multiversion(targets("x86_64+avx+avx2"))]
 pub fn backward_substitute(l: &DMatrix<f64>, b: &mut [f64]) {
     let n = l.nrows();
     assert_eq!(b.len(), n, "backward_substitute: b has the factor's size");
@@ -66,14 +70,17 @@ fn columns<const N: usize>(s: &[f64]) -> &[[f64; N]; N] {
 fn factor_fixed<const N: usize>(s: &mut [f64]) -> bool {
     let (cols, _) = s.as_chunks_mut::<N>();
     let c: &mut [[f64; N]; N] = cols.try_into().expect("an N × N matrix");
+    let mut pivots = 0.0;
     for j in 0..N {
         let mut d = c[j][j];
         for col in &c[..j] {
             d -= col[j] * col[j];
         }
-        if !(d > 0.0 && d.is_finite()) {
+        // NaN fails here too; an infinite pivot is caught by the sum below
+        if d.is_nan() || d <= 0.0 {
             return false;
         }
+        pivots += d;
         let d = d.sqrt();
         c[j][j] = d;
         let inv = 1.0 / d;
@@ -85,7 +92,10 @@ fn factor_fixed<const N: usize>(s: &mut [f64]) -> bool {
             c[j][i] = v * inv;
         }
     }
-    true
+    // every entry below the diagonal enters a later pivot (`d -= L_ij²`), so a non-finite entry shows
+    // as a NaN or non-positive pivot; only an infinite pivot itself is left, which this sum catches
+    // (one classification instead of one per column)
+    pivots < f64::INFINITY
 }
 
 #[inline(always)]

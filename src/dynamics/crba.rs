@@ -7,6 +7,7 @@
 
 use super::{Data, InputError, check_vector, kinematics::forward_kinematics_unchecked};
 use crate::model::Model;
+use multiversion::multiversion;
 use nalgebra::{DMatrix, DVector};
 
 /// Compute `M(q)` [kg·m², symmetric positive definite] into `data.mass_matrix` (runs forward
@@ -23,6 +24,7 @@ pub fn crba<'a>(
 }
 
 /// CRBA on the body poses already in `data` (from a forward-kinematics call at the same `q`).
+#[multiversion(targets("x86_64+avx+avx2"))]
 pub(crate) fn crba_after_kinematics(model: &Model, data: &mut Data) {
     let n = model.nv();
     data.composite.copy_from_slice(&data.inertia_world);

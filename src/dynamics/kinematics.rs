@@ -11,6 +11,7 @@ use super::{
     spatial::{Motion, SpatialInertia},
 };
 use crate::model::{JointKind, Model};
+use multiversion::multiversion;
 use nalgebra::{DVector, IsometryMatrix3, Matrix3, Rotation3, Translation3, Vector3};
 
 /// Compute the world pose of every body, the joints' world motion subspaces and the bodies'
@@ -34,10 +35,16 @@ pub fn forward_kinematics_placements(
     q: &DVector<f64>,
 ) -> Result<(), InputError> {
     check_vector(model, "q", q)?;
-    kinematics_pass::<false>(model, data, q);
+    placements_unchecked(model, data, q);
     Ok(())
 }
 
+#[multiversion(targets("x86_64+avx+avx2"))]
+fn placements_unchecked(model: &Model, data: &mut Data, q: &DVector<f64>) {
+    kinematics_pass::<false>(model, data, q);
+}
+
+#[multiversion(targets("x86_64+avx+avx2"))]
 pub(crate) fn forward_kinematics_unchecked(model: &Model, data: &mut Data, q: &DVector<f64>) {
     kinematics_pass::<true>(model, data, q);
 }
@@ -103,22 +110,31 @@ fn kinematics_pass<const FULL: bool>(model: &Model, data: &mut Data, q: &DVector
         );
         if FULL {
             data.motion_subspace[i] = s;
-            let b = &model.bodies[i];
-            let c = rot * b.com + pos;
-            data.inertia_world[i] =
-                SpatialInertia::from_com(b.mass, &c, &rotate_symmetric(&rot, &b.inertia));
+            data.inertia_world[i] = world_inertia(&rot, &pos, &model.bodies[i]);
         }
     }
 }
 
-/// `R I Rᵀ` for a symmetric `I`: the six distinct entries only.
+/// The spatial inertia of body `b` at world pose `(r, p)`, about the world origin: with the world
+/// centre of mass `c = r c_b + p`, `I_O = r I_c rᵀ + m (|c|² 1 − c cᵀ)` (the
+/// [`SpatialInertia::from_com`] parallel-axis form), both terms built on their six distinct entries
+/// (symmetric).
 #[inline(always)]
-fn rotate_symmetric(r: &Matrix3<f64>, i: &Matrix3<f64>) -> Matrix3<f64> {
-    let a = r * i;
-    let e =
-        |p: usize, q: usize| a[(p, 0)] * r[(q, 0)] + a[(p, 1)] * r[(q, 1)] + a[(p, 2)] * r[(q, 2)];
-    let (xx, yy, zz, xy, xz, yz) = (e(0, 0), e(1, 1), e(2, 2), e(0, 1), e(0, 2), e(1, 2));
-    Matrix3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz)
+fn world_inertia(r: &Matrix3<f64>, p: &Vector3<f64>, b: &crate::model::Body) -> SpatialInertia {
+    let c = r * b.com + p;
+    let h = c * b.mass;
+    let a = r * b.inertia;
+    let e = |i: usize, j: usize| {
+        a[(i, 0)] * r[(j, 0)] + a[(i, 1)] * r[(j, 1)] + a[(i, 2)] * r[(j, 2)] - h[i] * c[j]
+    };
+    let s = h.dot(&c);
+    let (xx, yy, zz) = (e(0, 0) + s, e(1, 1) + s, e(2, 2) + s);
+    let (xy, xz, yz) = (e(0, 1), e(0, 2), e(1, 2));
+    SpatialInertia {
+        mass: b.mass,
+        h,
+        i_o: Matrix3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz),
+    }
 }
 
 /// World pose of frame `frame` (a URDF link) from the body poses of the last

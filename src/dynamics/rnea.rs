@@ -10,6 +10,7 @@ use super::{
     Data, InputError, check_vector, kinematics::forward_kinematics_unchecked, spatial::Motion,
 };
 use crate::model::Model;
+use multiversion::multiversion;
 use nalgebra::{DVector, Vector3};
 
 /// Inverse dynamics `τ = M(q) q̈ + h(q, q̇)` [N·m] into `data.tau` (runs forward kinematics first).
@@ -58,6 +59,7 @@ pub fn gravity_torques<'a>(
 
 /// RNEA on the kinematics already in `data`. `qddot = None` means zero; `with_gravity = false` drops
 /// the gravity term (gives the velocity-product terms alone).
+#[multiversion(targets("x86_64+avx+avx2"))]
 pub(crate) fn rnea_after_kinematics(
     model: &Model,
     data: &mut Data,

@@ -27,10 +27,12 @@ use crate::dynamics::{
     kinematics::forward_kinematics_unchecked, point_linear_jacobian,
 };
 use crate::model::Model;
+use multiversion::multiversion;
 use nalgebra::{DMatrix, DVector, Matrix2, Matrix3, Vector2, Vector3};
 
 /// Predict the post-impact velocity at `(q, q̇⁻)` for one contact, eqs (9)–(16); the result is
 /// written into `data.prediction` and returned. Allocation-free.
+#[multiversion(targets("x86_64+avx+avx2"))]
 pub fn predict<'a>(
     model: &Model,
     data: &'a mut PredictorData,
