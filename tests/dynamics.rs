@@ -407,15 +407,17 @@ fn cholesky_refuses_a_non_finite_entry_anywhere_in_the_lower_triangle() {
                     m[(r, c)] = bad;
                     m[(c, r)] = bad;
                     let accepted = cholesky::factor_in_place(&mut m);
-                    if bad == 1e300 && r != c {
-                        // finite but far from positive definite: refused by a pivot's sign
-                        assert!(!accepted, "n = {n}, ({r}, {c}) = {bad}");
-                    } else if bad != 1e300 {
+                    // 1e300 on the diagonal keeps the matrix positive definite; off it, a pivot's sign
+                    // refuses it
+                    if !(bad == 1e300 && r == c) {
                         assert!(!accepted, "n = {n}, ({r}, {c}) = {bad}");
                     }
                 }
             }
         }
+        // huge but finite pivots are accepted (their sum would overflow; the square roots' does not)
+        let mut huge = DMatrix::<f64>::identity(n, n) * 1e308;
+        assert!(cholesky::factor_in_place(&mut huge), "n = {n}: diag(1e308)");
     }
 }
 

@@ -4,14 +4,16 @@
 //! default 64 Hz, which the plugin's clock turns into 62.5 physics periods on average) and prints the
 //! rates to stderr: `ROUNDS` rounds, each one pass (a `RestartWorld`, then the scenario's duration) of
 //! the app with Bevy's multi-threaded executor (the default), one of the same app with every schedule on
-//! the single-threaded executor, and one of the bare `RapierWorld` with the plugin's settings, in turn,
-//! so that the three see the same machine state; medians and ranges of the simulated time per second.
+//! the single-threaded executor, and one of the bare `RapierWorld` with the plugin's settings, in an
+//! order that rotates from round to round, so that the three see the same machine state; medians and
+//! ranges of the simulated time per second. The restart's own update also steps one frame of physics,
+//! untimed, so the bare world too steps one frame's periods untimed before its timed window.
 //! Run: `cargo run --release -p bevy_impact_map --no-default-features --example headless_report`
 //! (the headless configuration: no window, no GPU; a few minutes to build in release instead of 18)
 //!
 //! The single-threaded executor is the configuration for an app that only simulates: on this project's
-//! 2-core virtual machine the multi-threaded executor's thread wake-ups (a `futex` system call per task
-//! handed to a sleeping worker) cost more than the app's systems (README, section Performance).
+//! 2-core virtual machine the multi-threaded executor's hand-offs to worker threads (`futex` wake-ups)
+//! cost more than all of the app's systems but the physics step (README, section Performance).
 
 use bevy::ecs::schedule::{Schedules, SingleThreadedExecutor};
 use bevy::prelude::*;
@@ -56,18 +58,29 @@ fn main() -> AppExit {
     single_threaded(&mut single);
     let single_robot = robot_entity(&mut single);
     let (mut rate_multi, mut rate_single, mut rate_bare) = (vec![], vec![], vec![]);
-    for _ in 0..ROUNDS {
-        rate_multi.push(timed_pass(&mut multi, robot, frames, period));
-        rate_single.push(timed_pass(&mut single, single_robot, frames, period));
-        let mut bare =
-            RapierWorld::from_scenario(&scenario, settings).expect("the plugin built it");
-        bare.set_recording(false); // as the plugin's worlds
-        let steps = (scenario.duration / period).round() as usize;
-        let start = std::time::Instant::now();
-        for _ in 0..steps {
-            bare.step().expect("the plugin ran it");
+    // the periods of one app frame, and of the timed frames
+    let frame_steps = (1.0 / (fixed_hz * period)).round() as usize;
+    let steps = frames * frame_steps;
+    for round in 0..ROUNDS {
+        for k in 0..3 {
+            match (round + k) % 3 {
+                0 => rate_multi.push(timed_pass(&mut multi, robot, frames, period)),
+                1 => rate_single.push(timed_pass(&mut single, single_robot, frames, period)),
+                _ => {
+                    let mut bare = RapierWorld::from_scenario(&scenario, settings)
+                        .expect("the plugin built it");
+                    bare.set_recording(false); // as the plugin's worlds
+                    for _ in 0..frame_steps {
+                        bare.step().expect("the plugin ran it");
+                    }
+                    let start = std::time::Instant::now();
+                    for _ in 0..steps {
+                        bare.step().expect("the plugin ran it");
+                    }
+                    rate_bare.push(steps as f64 * period / start.elapsed().as_secs_f64());
+                }
+            }
         }
-        rate_bare.push(steps as f64 * period / start.elapsed().as_secs_f64());
     }
     eprintln!(
         "simulated time per second over {ROUNDS} rounds of {} s of {} (median, min–max):",

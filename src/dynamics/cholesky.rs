@@ -38,15 +38,17 @@ pub fn factor_in_place(a: &mut DMatrix<f64>) -> bool {
 }
 
 /// Solve `L z = b` in place (forward substitution) with the factor from [`factor_in_place`].
-#[multiversion(targets("x86_64+avx+avx2"))]
+/// Always inlined, so it is compiled with its caller's target features (the AVX2 copies of `predict` and
+/// [`solve_in_place`]) without a dispatch of its own.
+#[inline(always)]
 pub fn forward_substitute(l: &DMatrix<f64>, b: &mut [f64]) {
     let n = l.nrows();
     assert_eq!(b.len(), n, "forward_substitute: b has the factor's size");
     by_size!(n, forward_fixed, forward_dynamic, l.as_slice(), b)
 }
 
-/// Solve `Lᵀ x = z` in place (back substitution).
-#[multiversion(targets("x86_64+avx+avx2"))]
+/// Solve `Lᵀ x = z` in place (back substitution); always inlined like [`forward_substitute`].
+#[inline(always)]
 pub fn backward_substitute(l: &DMatrix<f64>, b: &mut [f64]) {
     let n = l.nrows();
     assert_eq!(b.len(), n, "backward_substitute: b has the factor's size");
@@ -54,6 +56,7 @@ pub fn backward_substitute(l: &DMatrix<f64>, b: &mut [f64]) {
 }
 
 /// Solve `A x = b` in place given the factor of `A`.
+#[multiversion(targets("x86_64+avx+avx2"))]
 pub fn solve_in_place(l: &DMatrix<f64>, b: &mut DVector<f64>) {
     forward_substitute(l, b.as_mut_slice());
     backward_substitute(l, b.as_mut_slice());
@@ -80,8 +83,9 @@ fn factor_fixed<const N: usize>(s: &mut [f64]) -> bool {
         if d.is_nan() || d <= 0.0 {
             return false;
         }
-        pivots += d;
         let d = d.sqrt();
+        // the square roots: at most 1.34e154 each, so a sum of finite ones cannot overflow
+        pivots += d;
         c[j][j] = d;
         let inv = 1.0 / d;
         for i in (j + 1)..N {
@@ -93,7 +97,8 @@ fn factor_fixed<const N: usize>(s: &mut [f64]) -> bool {
         }
     }
     // every entry below the diagonal enters a later pivot (`d -= L_ij²`), so a non-finite entry shows
-    // as a NaN or non-positive pivot; only an infinite pivot itself is left, which this sum catches
+    // as a NaN or non-positive pivot; only an infinite pivot itself is left, which this sum of the pivots'
+    // square roots catches
     // (one classification instead of one per column)
     pivots < f64::INFINITY
 }

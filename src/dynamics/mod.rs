@@ -14,6 +14,13 @@
 //! | [`forward_dynamics`](forward_dynamics()) | `q̈ = M⁻¹(τ − h)` by Cholesky |
 //! | [`aba`](aba()) | `q̈` by the articulated-body algorithm, O(n) (ch. 7) |
 //! | `energy` | [`kinetic_energy`], [`potential_energy`] |
+//!
+//! The hot kernels (the kinematics pass, CRBA, RNEA, ABA, the Cholesky factor and
+//! [`cholesky::solve_in_place`]) and the impact map's `predict` are compiled twice on x86-64, for the
+//! baseline and for AVX2, and the CPU's best is chosen at run time (the `multiversion` crate: one atomic
+//! load and an indirect call per call; other targets get the baseline). No FMA is enabled and Rust never
+//! contracts a multiply and an add on its own, so both copies do the same IEEE operations in the same order
+//! and give the same bits.
 
 pub(crate) mod aba;
 pub mod cholesky;
