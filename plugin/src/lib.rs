@@ -34,7 +34,7 @@
 //! window, no GPU). An app that only simulates runs faster with every schedule on Bevy's
 //! `SingleThreadedExecutor` (`Schedules::iter_mut`, `Schedule::set_executor`; the example
 //! `headless_report` does it): on a 2-core virtual machine the multi-threaded executor's hand-offs to
-//! worker threads cost about 0.5 ms per update, and the physics ran at 0.6–0.7 of the single-threaded
+//! worker threads cost about 0.5 ms per update, and the physics ran at 0.54–0.72 of the single-threaded
 //! rate (README, section Performance). The cargo feature `render` adds the module `render`: URDF-primitive meshes for the links and
 //! the plate, contact gizmos, the HUD comparing each velocity jump with the refined predictor, an orbit
 //! camera, the teaching-scene keys and a screenshot helper (examples `panda_plate` and `planar_rrr`).
