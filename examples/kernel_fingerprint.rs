@@ -77,8 +77,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let m = dynamics::crba(model, &mut data, &q)?.clone();
         h.add(m.iter().copied());
         h.add(data.body_pose.iter().flat_map(|p| {
-            let (r, t) = (p.rotation.matrix(), p.translation.vector);
-            r.iter().chain(t.iter()).copied().collect::<Vec<_>>()
+            p.rotation
+                .matrix()
+                .iter()
+                .chain(p.translation.vector.iter())
+                .copied()
         }));
         let mut l = m.clone();
         if cholesky::factor_in_place(&mut l) {

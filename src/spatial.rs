@@ -114,6 +114,34 @@ impl SpatialInertia {
         }
     }
 
+    /// A body of mass `m` with centre of mass `com` and barycentric inertia `i_com` (symmetric) given in
+    /// a frame at pose `(r, p)`: the result is [`SpatialInertia::from_com`] of the centre
+    /// `c = r com + p` and the rotated inertia `r i_com rᵀ`, i.e. `I_O = r I_c rᵀ + m (|c|² 1 − c cᵀ)`,
+    /// built on the six distinct entries in one pass (the kinematics' per-body world inertia).
+    #[inline(always)]
+    pub fn from_com_at_pose(
+        mass: f64,
+        com: &Vector3<f64>,
+        i_com: &Matrix3<f64>,
+        r: &Matrix3<f64>,
+        p: &Vector3<f64>,
+    ) -> Self {
+        let c = r * com + p;
+        let h = c * mass;
+        let a = r * i_com;
+        let e = |i: usize, j: usize| {
+            a[(i, 0)] * r[(j, 0)] + a[(i, 1)] * r[(j, 1)] + a[(i, 2)] * r[(j, 2)] - h[i] * c[j]
+        };
+        let s = h.dot(&c);
+        let (xx, yy, zz) = (e(0, 0) + s, e(1, 1) + s, e(2, 2) + s);
+        let (xy, xz, yz) = (e(0, 1), e(0, 2), e(1, 2));
+        Self {
+            mass,
+            h,
+            i_o: Matrix3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz),
+        }
+    }
+
     /// Apply to a motion: momentum `(H_O, L) = (I_O ω + h × v_O, m v_O + ω × h)`
     /// (Featherstone eq 2.63 with the world origin as reference point).
     #[inline]

@@ -45,6 +45,46 @@ fn crba_equals_rnea_columns() {
 }
 
 /// The placements-only pass gives the same body poses as the full forward kinematics.
+/// The kinematics' world inertia, `SpatialInertia::from_com_at_pose` (six entries in one pass), against
+/// `from_com` of the rotated barycentric inertia `R I Rᵀ` (full matrix products) for every Panda body at
+/// random poses: the same `m`, `h` and `I_O` to rounding, and a symmetric `I_O`.
+#[test]
+fn world_inertia_in_one_pass_equals_from_com_of_the_rotated_inertia() {
+    use impact_map::spatial::SpatialInertia;
+    let mut rng = Rng(11);
+    let robot = assets::panda().unwrap();
+    for b in robot.model.bodies() {
+        for _ in 0..20 {
+            let axis = nalgebra::Unit::new_normalize(Vector3::new(
+                rng.range(-1.0, 1.0),
+                rng.range(-1.0, 1.0),
+                rng.range(-1.0, 1.0) + 0.1,
+            ));
+            let r = *nalgebra::Rotation3::from_axis_angle(&axis, rng.range(-3.0, 3.0)).matrix();
+            let p = Vector3::new(
+                rng.range(-1.0, 1.0),
+                rng.range(-1.0, 1.0),
+                rng.range(0.0, 1.0),
+            );
+            let fast = SpatialInertia::from_com_at_pose(b.mass, &b.com, &b.inertia, &r, &p);
+            let reference = SpatialInertia::from_com(
+                b.mass,
+                &(r * b.com + p),
+                &(r * b.inertia * r.transpose()),
+            );
+            assert_eq!(fast.mass, reference.mass);
+            assert!((fast.h - reference.h).norm() < 1e-15);
+            let scale = reference.i_o.norm();
+            assert!(
+                (fast.i_o - reference.i_o).norm() < 1e-14 * scale,
+                "{}",
+                b.mass
+            );
+            assert_eq!(fast.i_o, fast.i_o.transpose());
+        }
+    }
+}
+
 #[test]
 fn placements_only_kinematics_equals_the_full_pass() {
     let mut rng = Rng(3);

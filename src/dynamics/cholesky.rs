@@ -97,9 +97,8 @@ fn factor_fixed<const N: usize>(s: &mut [f64]) -> bool {
         }
     }
     // every entry below the diagonal enters a later pivot (`d -= L_ij²`), so a non-finite entry shows
-    // as a NaN or non-positive pivot; only an infinite pivot itself is left, which this sum of the pivots'
-    // square roots catches
-    // (one classification instead of one per column)
+    // as a NaN or non-positive pivot; only an infinite pivot itself is left, which this sum of the
+    // pivots' square roots catches (one classification instead of one per column)
     pivots < f64::INFINITY
 }
 

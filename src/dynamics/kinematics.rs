@@ -110,30 +110,10 @@ fn kinematics_pass<const FULL: bool>(model: &Model, data: &mut Data, q: &DVector
         );
         if FULL {
             data.motion_subspace[i] = s;
-            data.inertia_world[i] = world_inertia(&rot, &pos, &model.bodies[i]);
+            let b = &model.bodies[i];
+            data.inertia_world[i] =
+                SpatialInertia::from_com_at_pose(b.mass, &b.com, &b.inertia, &rot, &pos);
         }
-    }
-}
-
-/// The spatial inertia of body `b` at world pose `(r, p)`, about the world origin: with the world
-/// centre of mass `c = r c_b + p`, `I_O = r I_c rᵀ + m (|c|² 1 − c cᵀ)` (the
-/// [`SpatialInertia::from_com`] parallel-axis form), both terms built on their six distinct entries
-/// (symmetric).
-#[inline(always)]
-fn world_inertia(r: &Matrix3<f64>, p: &Vector3<f64>, b: &crate::model::Body) -> SpatialInertia {
-    let c = r * b.com + p;
-    let h = c * b.mass;
-    let a = r * b.inertia;
-    let e = |i: usize, j: usize| {
-        a[(i, 0)] * r[(j, 0)] + a[(i, 1)] * r[(j, 1)] + a[(i, 2)] * r[(j, 2)] - h[i] * c[j]
-    };
-    let s = h.dot(&c);
-    let (xx, yy, zz) = (e(0, 0) + s, e(1, 1) + s, e(2, 2) + s);
-    let (xy, xz, yz) = (e(0, 1), e(0, 2), e(1, 2));
-    SpatialInertia {
-        mass: b.mass,
-        h,
-        i_o: Matrix3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz),
     }
 }
 
