@@ -3,7 +3,7 @@
 //! joint accelerates as the rigid model (8) with `M + B_θ` predicts.
 
 use impact_map::actuation::{
-    ActuatorParams, ActuatorState, JointActuator, link_torque, motor_derivatives,
+    ActuatorParams, ActuatorState, JointActuator, joint_stage, link_torque, motor_derivatives,
     torque_loop_update,
 };
 use nalgebra::DVector;
@@ -146,4 +146,51 @@ fn driven_link_accelerates_with_link_plus_apparent_inertia() {
         (a - a_theta).abs() < 0.004 * a_theta, // measured 4.450 vs 4.444 (0.13 %)
         "a = {a}, expected {a_theta} (b_rho would give {a_rho})"
     );
+}
+
+/// The simulator's fused stage kernel gives the bits of the two reference functions it replaces, on
+/// the Panda's seven actuators at scattered states.
+#[test]
+fn joint_stage_equals_link_torque_and_motor_derivatives_bit_for_bit() {
+    let robot = impact_map::assets::embedded_robot("panda.toml").unwrap();
+    let p = &robot.actuators;
+    let n = p.joints.len();
+    let mut seed = 0x9e37_79b9_7f4a_7c15_u64;
+    let mut draw = |scale: f64| {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        scale * ((seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0)
+    };
+    for _ in 0..200 {
+        let mut v = |s: f64| DVector::from_fn(n, |_, _| draw(s));
+        let (q, qd) = (v(2.0), v(3.0));
+        let st = ActuatorState {
+            theta: v(2.0),
+            theta_dot: v(3.0),
+            tau_measured: v(50.0),
+            tau_act: v(50.0),
+        };
+        let (mut thdd, mut tmd, mut tj) = (v(0.0), v(0.0), v(0.0));
+        motor_derivatives(p, &q, &qd, &st, &mut thdd, &mut tmd);
+        link_torque(p, &q, &qd, &st, &mut tj);
+        let (mut tj2, mut thdd2, mut tmd2) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+        joint_stage(
+            p,
+            q.as_slice(),
+            qd.as_slice(),
+            st.theta.as_slice(),
+            st.theta_dot.as_slice(),
+            st.tau_measured.as_slice(),
+            st.tau_act.as_slice(),
+            &mut tj2,
+            &mut thdd2,
+            &mut tmd2,
+        );
+        for i in 0..n {
+            assert_eq!(tj[i].to_bits(), tj2[i].to_bits(), "tau_J, joint {i}");
+            assert_eq!(thdd[i].to_bits(), thdd2[i].to_bits(), "theta_ddot, joint {i}");
+            assert_eq!(tmd[i].to_bits(), tmd2[i].to_bits(), "tau_m_dot, joint {i}");
+        }
+    }
 }

@@ -69,6 +69,42 @@ pub fn link_torque(
     }
 }
 
+/// One derivative evaluation of the joints, eqs (1)–(3) and the sensor low-pass, for the simulator's
+/// stages: [`link_torque`] and [`motor_derivatives`] in one pass over slices (the same operations in the
+/// same order, so the same bits; `tests/actuation.rs` checks it). All slices have one entry per joint:
+/// link positions `q` \[rad\] and velocities `qdot` [rad/s], motor positions `theta` \[rad\] and
+/// velocities `theta_dot` [rad/s], measured torques `tau_measured` and held actuation torques `tau_act`
+/// [N·m]. Writes the link-side joint torque `τ_J = k (θ − q) + d (θ̇ − q̇)` [N·m] into `tau_joint`, `θ̈ =
+/// (τ_act − τ_J) / b_ρ` [rad/s²] into `theta_ddot` and `τ̇_m = ω_c (τ − τ_m)` [N·m/s] into
+/// `tau_measured_dot`.
+#[allow(clippy::too_many_arguments)]
+#[inline]
+pub fn joint_stage(
+    params: &ActuatorParams,
+    q: &[f64],
+    qdot: &[f64],
+    theta: &[f64],
+    theta_dot: &[f64],
+    tau_measured: &[f64],
+    tau_act: &[f64],
+    tau_joint: &mut [f64],
+    theta_ddot: &mut [f64],
+    tau_measured_dot: &mut [f64],
+) {
+    let n = params.joints.len();
+    let (q, qdot, theta, theta_dot) = (&q[..n], &qdot[..n], &theta[..n], &theta_dot[..n]);
+    let (tau_measured, tau_act) = (&tau_measured[..n], &tau_act[..n]);
+    let (tau_joint, theta_ddot, tau_measured_dot) =
+        (&mut tau_joint[..n], &mut theta_ddot[..n], &mut tau_measured_dot[..n]);
+    for (i, a) in params.joints.iter().enumerate() {
+        let tau = a.spring_torque(theta[i], q[i]);
+        let tau_j = tau + a.damping * (theta_dot[i] - qdot[i]);
+        tau_joint[i] = tau_j;
+        theta_ddot[i] = (tau_act[i] - tau_j) / a.motor_inertia;
+        tau_measured_dot[i] = a.sensor_rate(tau, tau_measured[i]);
+    }
+}
+
 /// The low-level torque loop, eq (4b): `τ_act = u + k_T (u − τ_m) − k_S τ̇_m` with the filtered
 /// torque and its rate `τ̇_m = ω_c (τ − τ_m)`; writes `s.tau_act` (to be held until the next update).
 pub fn torque_loop_update(

@@ -56,10 +56,17 @@ pub fn backward_substitute(l: &DMatrix<f64>, b: &mut [f64]) {
 }
 
 /// Solve `A x = b` in place given the factor of `A`.
-#[multiversion(targets("x86_64+avx+avx2"))]
+#[inline]
 pub fn solve_in_place(l: &DMatrix<f64>, b: &mut DVector<f64>) {
-    forward_substitute(l, b.as_mut_slice());
-    backward_substitute(l, b.as_mut_slice());
+    solve_slice_in_place(l, b.as_mut_slice());
+}
+
+/// [`solve_in_place`] on a slice of `n` entries (the simulator solves into a block of its state
+/// derivative).
+#[multiversion(targets("x86_64+avx+avx2"))]
+pub fn solve_slice_in_place(l: &DMatrix<f64>, b: &mut [f64]) {
+    forward_substitute(l, b);
+    backward_substitute(l, b);
 }
 
 /// The column-major `N × N` slice as `N` columns.

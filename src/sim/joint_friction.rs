@@ -254,9 +254,113 @@ impl JointFriction {
     }
 }
 
+/// A validated [`JointFriction`] laid out joint by joint for the simulator's stages: each joint's
+/// terms and the sigmoid's constant part in one row, so a stage reads one row per joint without index
+/// checks or `Option`s. [`FrictionTable::torque`] does the operations of
+/// [`JointFriction::torque_with_offset`] in the same order: the same bits.
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) struct FrictionTable {
+    rows: Vec<FrictionRow>,
+    /// `ω_s` \[rad/s\].
+    coulomb_speed: f64,
+}
+
+/// One joint's friction terms (a term that is off has its flag false).
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct FrictionRow {
+    /// `Some(f_v)` \[N·m·s/rad\].
+    viscous: Option<f64>,
+    /// `Some(f_c)` \[N·m\].
+    coulomb: Option<f64>,
+    /// `Some((φ1, φ2, φ3, φ1 σ(φ2 φ3)))`.
+    sigmoid: Option<(f64, f64, f64, f64)>,
+}
+
+impl FrictionTable {
+    /// The table of `f` for `n` joints (`f` validated for `n`: [`JointFriction::validate`]).
+    pub(crate) fn new(f: &JointFriction, n: usize) -> Self {
+        let rows = (0..n)
+            .map(|j| FrictionRow {
+                viscous: f.viscous.get(j).copied(),
+                coulomb: f.coulomb.get(j).copied(),
+                sigmoid: f
+                    .sigmoid
+                    .as_ref()
+                    .map(|s| (s.phi1[j], s.phi2[j], s.phi3[j], s.offset(j))),
+            })
+            .collect();
+        Self {
+            rows,
+            coulomb_speed: f.coulomb_speed,
+        }
+    }
+
+    /// Subtract each joint's friction at `qdot` [rad/s] from `tau` [N·m] (eq 2's `τ_J − τ_f`).
+    #[inline]
+    pub(crate) fn subtract(&self, qdot: &[f64], tau: &mut [f64]) {
+        for ((t, qd), row) in tau.iter_mut().zip(qdot).zip(&self.rows) {
+            *t -= row.torque(*qd, self.coulomb_speed);
+        }
+    }
+}
+
+impl FrictionRow {
+    #[inline]
+    fn torque(&self, qdot: f64, coulomb_speed: f64) -> f64 {
+        let mut t = 0.0;
+        if let Some(fv) = self.viscous {
+            t += fv * qdot;
+        }
+        if let Some(fc) = self.coulomb {
+            t += fc * (qdot / coulomb_speed).tanh();
+        }
+        if let Some((phi1, phi2, phi3, offset)) = self.sigmoid {
+            t += phi1 * sigmoid(phi2 * (qdot + phi3)) - offset;
+        }
+        t
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The simulator's table gives the bits of `torque`, with every combination of terms.
+    #[test]
+    fn friction_table_equals_torque_bit_for_bit() {
+        let full = JointFriction {
+            viscous: vec![0.3, 0.0, 1.5, 0.02, 0.1, 0.7, 0.05],
+            coulomb: vec![0.8, 0.1, 0.0, 2.0, 0.4, 0.3, 0.9],
+            coulomb_speed: 0.02,
+            sigmoid: Some(SigmoidFriction::gaz2019_panda()),
+        };
+        let mut cases = vec![full.clone()];
+        for mask in 0..7u8 {
+            let mut f = full.clone();
+            if mask & 1 == 0 {
+                f.viscous.clear();
+            }
+            if mask & 2 == 0 {
+                f.coulomb.clear();
+            }
+            if mask & 4 == 0 {
+                f.sigmoid = None;
+            }
+            cases.push(f);
+        }
+        for f in &cases {
+            let table = FrictionTable::new(f, 7);
+            for k in 0..400 {
+                let qd: Vec<f64> = (0..7).map(|j| (k as f64 - 200.0) * 0.013 + j as f64 * 1e-3).collect();
+                let mut tau = vec![1.25; 7];
+                table.subtract(&qd, &mut tau);
+                for j in 0..7 {
+                    let want = 1.25 - f.torque(j, qd[j]);
+                    assert_eq!(tau[j].to_bits(), want.to_bits(), "joint {j}, q̇ {}", qd[j]);
+                }
+            }
+        }
+    }
 
     /// `slope` against a central difference of `torque`, every term on.
     #[test]

@@ -178,6 +178,15 @@ pub fn check_state(
     max_speed: f64,
     channels: &[(&'static str, &[f64], bool)],
 ) -> Result<(), SimError> {
+    // the common case in one branch-free pass: `|v| <= bound` fails for NaN, and for ±inf with the
+    // largest finite bound; only a failure walks the channels again to name the value
+    let all_fine = channels.iter().all(|&(_, values, is_speed)| {
+        let bound = if is_speed { max_speed } else { f64::MAX };
+        values.iter().fold(true, |ok, v| ok & (v.abs() <= bound))
+    });
+    if all_fine {
+        return Ok(());
+    }
     for &(name, values, is_speed) in channels {
         for (j, v) in values.iter().enumerate() {
             if !v.is_finite() {
@@ -226,5 +235,22 @@ mod tests {
         assert!(e.to_string().contains("qdot[1]"), "{e}");
         let e = check_state(0.1, 100.0, &[("q", &q, false)]).unwrap_err();
         assert!(e.to_string().contains("q[1] is not finite"), "{e}");
+    }
+
+    /// The one-pass check and the naming walk agree at the edges: a speed of exactly the bound and the
+    /// largest finite position pass; ±inf and NaN anywhere fail and are named.
+    #[test]
+    fn check_state_fast_path_agrees_at_the_edges() {
+        let ok = [0.0, -100.0, 100.0];
+        let big = [f64::MAX, -f64::MAX];
+        assert!(check_state(0.0, 100.0, &[("q", &big, false), ("qdot", &ok, true)]).is_ok());
+        for bad in [f64::INFINITY, f64::NEG_INFINITY, f64::NAN] {
+            let v = [0.0, 0.0, bad];
+            let e = check_state(0.0, 100.0, &[("q", &ok, false), ("theta", &v, false)]).unwrap_err();
+            assert!(e.to_string().contains("theta[2]"), "{e}");
+        }
+        let fast = [0.0, 100.000_000_000_1];
+        let e = check_state(0.0, 100.0, &[("qdot", &fast, true)]).unwrap_err();
+        assert!(e.to_string().contains("qdot[1]"), "{e}");
     }
 }

@@ -3,7 +3,7 @@
 use super::schedule::{self, BaseStepper, RateSchedule, check_link_and_motor};
 use super::{Environment, ForwardDynamics, SimError, SimSettings, Stop};
 use super::{Recording, Sample};
-use crate::actuation::{ActuatorState, link_torque, motor_derivatives, torque_loop_update};
+use crate::actuation::{ActuatorState, torque_loop_update};
 use crate::contact::{Plate, end_effector_contact, sphere_centre};
 use crate::control::Controller;
 use crate::dynamics::{self, Data, cholesky};
@@ -23,8 +23,6 @@ struct Workspace {
     sub_qd: DVector<f64>,
     prev_qd: DVector<f64>,
     tau: DVector<f64>,
-    thdd: DVector<f64>,
-    tmd: DVector<f64>,
     k: [DVector<f64>; 4],
     y0: DVector<f64>,
     ytmp: DVector<f64>,
@@ -92,17 +90,18 @@ fn frozen_contact(
     frozen: &Frozen,
     plate: &Plate,
     radius: f64,
-    q: &DVector<f64>,
-    qd: &DVector<f64>,
+    q: &[f64],
+    qd: &[f64],
     margin: f64,
 ) -> Option<FrozenContact> {
     let mut centre = frozen.centre?;
     let (mut v, mut w) = (Vector3::zeros(), Vector3::zeros());
-    let jac = &frozen.jac;
-    for j in 0..q.len() {
+    // the 6 × n Jacobian is column-major: column j is its 6 entries from 6 j
+    let (cols, _) = frozen.jac.as_slice().as_chunks::<6>();
+    for (j, c) in cols.iter().enumerate().take(q.len()) {
         let (lin, ang) = (
-            Vector3::new(jac[(0, j)], jac[(1, j)], jac[(2, j)]),
-            Vector3::new(jac[(3, j)], jac[(4, j)], jac[(5, j)]),
+            Vector3::new(c[0], c[1], c[2]),
+            Vector3::new(c[3], c[4], c[5]),
         );
         centre += lin * (q[j] - frozen.q[j]);
         v += lin * qd[j];
@@ -166,6 +165,14 @@ fn axpy(y: &mut [f64], a: f64, x: &[f64]) {
     }
 }
 
+/// `dst ← src + a x` in one pass (the bits of a copy followed by [`axpy`]).
+#[inline]
+fn copy_axpy(dst: &mut [f64], src: &[f64], a: f64, x: &[f64]) {
+    for ((d, s), x) in dst.iter_mut().zip(src).zip(x) {
+        *d = s + a * x;
+    }
+}
+
 /// Contact quantities of one derivative evaluation.
 #[derive(Clone, Copy, Debug, Default)]
 struct ContactEval {
@@ -199,8 +206,8 @@ pub struct Simulator {
     h_contact: f64,
     ws: Workspace,
     recording: Recording,
-    /// The joint friction's constant terms ([`JointFriction::sigmoid_offset`](super::JointFriction::sigmoid_offset)), computed once.
-    friction_offsets: Vec<f64>,
+    /// The joint friction laid out per joint for the stages (None: off).
+    friction: Option<super::joint_friction::FrictionTable>,
 }
 
 impl Simulator {
@@ -243,8 +250,6 @@ impl Simulator {
             sub_qd: DVector::zeros(n),
             prev_qd: DVector::zeros(n),
             tau: DVector::zeros(n),
-            thdd: DVector::zeros(n),
-            tmd: DVector::zeros(n),
             k: std::array::from_fn(|_| DVector::zeros(PARTS * n)),
             y0: DVector::zeros(PARTS * n),
             ytmp: DVector::zeros(PARTS * n),
@@ -261,13 +266,10 @@ impl Simulator {
                 qd_start: DVector::zeros(n),
             },
         };
-        let friction_offsets = (0..n)
-            .map(|i| {
-                env.joint_friction
-                    .as_ref()
-                    .map_or(0.0, |f| f.sigmoid_offset(i))
-            })
-            .collect();
+        let friction = env
+            .joint_friction
+            .as_ref()
+            .map(|f| super::joint_friction::FrictionTable::new(f, n));
         let mut sim = Self {
             env,
             settings,
@@ -287,7 +289,7 @@ impl Simulator {
             h_contact: settings.dt / settings.contact_substeps as f64,
             ws,
             recording: Recording::new(n),
-            friction_offsets,
+            friction,
             robot,
         };
         sim.load_actuator_state();
@@ -516,7 +518,14 @@ impl Simulator {
         let ws = &mut self.ws;
         if ws.frozen.valid {
             let r = self.robot.contact.radius;
-            return frozen_contact(&ws.frozen, &self.env.plate, r, &ws.q, &ws.qd, 0.05)
+            return frozen_contact(
+                &ws.frozen,
+                &self.env.plate,
+                r,
+                ws.q.as_slice(),
+                ws.qd.as_slice(),
+                0.05,
+            )
                 .map_or(-1.0, |c| c.penetration);
         }
         dynamics::kinematics::forward_kinematics_unchecked(&self.robot.model, &mut ws.data, &ws.q);
@@ -548,7 +557,14 @@ impl Simulator {
                 normal,
                 velocity: v,
                 ..
-            }) = frozen_contact(&ws.frozen, &self.env.plate, r, &ws.q, &ws.qd, 0.05)
+            }) = frozen_contact(
+                &ws.frozen,
+                &self.env.plate,
+                r,
+                ws.q.as_slice(),
+                ws.qd.as_slice(),
+                0.05,
+            )
             else {
                 self.gap = None;
                 return ContactEval {
@@ -661,12 +677,19 @@ impl Simulator {
         let mut stages = || -> Result<(), SimError> {
             self.derivative(&y0, &mut kd[0], true)?;
             for (s, row) in pair.a.iter().enumerate() {
-                copy(&mut yt, &y0);
+                // yt = y0 + h Σ_j a_j k_j, the first nonzero term fused with the copy
+                let mut first = true;
                 for (j, a) in row.iter().enumerate() {
                     if *a != 0.0 {
-                        axpy(yt.as_mut_slice(), h * a, kd[j].as_slice());
+                        if first {
+                            copy_axpy(yt.as_mut_slice(), y0.as_slice(), h * a, kd[j].as_slice());
+                            first = false;
+                        } else {
+                            axpy(yt.as_mut_slice(), h * a, kd[j].as_slice());
+                        }
                     }
                 }
+                debug_assert!(!first, "every stage row has a nonzero coefficient");
                 let (_, rest) = kd.split_at_mut(s + 1);
                 self.derivative(&yt, &mut rest[0], true)?;
             }
@@ -686,9 +709,14 @@ impl Simulator {
             }
             const SCALE: [f64; PARTS] = [1e-3, 1.0, 1e-3, 1.0, 10.0];
             let mut sum = 0.0;
-            for (i, e) in err.iter().enumerate() {
-                let sc = tol * SCALE[i / n] + tol * y0[i].abs().max(yt[i].abs());
-                sum += (e / sc).powi(2);
+            // block by block over slices (the same terms in the same order as one loop over i)
+            let (e, a, b) = (err.as_slice(), y0.as_slice(), yt.as_slice());
+            for (p, scale) in SCALE.iter().enumerate() {
+                let (r, abs_tol) = (p * n..(p + 1) * n, tol * scale);
+                for ((e, a), b) in e[r.clone()].iter().zip(&a[r.clone()]).zip(&b[r]) {
+                    let sc = abs_tol + tol * a.abs().max(b.abs());
+                    sum += (e / sc).powi(2);
+                }
             }
             norm = (sum / err.len() as f64).sqrt();
             if !norm.is_finite() {
@@ -709,14 +737,11 @@ impl Simulator {
         copy(&mut y0, &self.y);
         let mut stages = || -> Result<(), SimError> {
             self.derivative(&y0, &mut k[0], contact)?;
-            copy(&mut yt, &y0);
-            axpy(yt.as_mut_slice(), h / 2.0, k[0].as_slice());
+            copy_axpy(yt.as_mut_slice(), y0.as_slice(), h / 2.0, k[0].as_slice());
             self.derivative(&yt, &mut k[1], contact)?;
-            copy(&mut yt, &y0);
-            axpy(yt.as_mut_slice(), h / 2.0, k[1].as_slice());
+            copy_axpy(yt.as_mut_slice(), y0.as_slice(), h / 2.0, k[1].as_slice());
             self.derivative(&yt, &mut k[2], contact)?;
-            copy(&mut yt, &y0);
-            axpy(yt.as_mut_slice(), h, k[2].as_slice());
+            copy_axpy(yt.as_mut_slice(), y0.as_slice(), h, k[2].as_slice());
             self.derivative(&yt, &mut k[3], contact)
         };
         let result = stages();
@@ -733,6 +758,7 @@ impl Simulator {
     }
 
     /// `dy = f(y)` for the held `τ_act`; the contact force only if `contact` (the sphere may touch).
+    /// Reads the blocks of `y` and writes those of `dy` in place (no copies through the workspace).
     fn derivative(
         &mut self,
         y: &DVector<f64>,
@@ -742,14 +768,32 @@ impl Simulator {
         let model = &self.robot.model;
         let n = model.nv();
         let ws = &mut self.ws;
-        ws.load(y, n);
-        copy(&mut ws.act.tau_act, &self.tau_act);
-        // link-side joint torque τ + D K⁻¹ τ̇ (eq 2)
-        link_torque(&self.robot.actuators, &ws.q, &ws.qd, &ws.act, &mut ws.tau);
-        if let Some(f) = &self.env.joint_friction {
-            for i in 0..n {
-                ws.tau[i] -= f.torque_with_offset(i, ws.qd[i], self.friction_offsets[i]);
-            }
+        let (q, rest) = y.as_slice().split_at(n);
+        let (qd, rest) = rest.split_at(n);
+        let (theta, rest) = rest.split_at(n);
+        let (theta_dot, tau_m) = rest.split_at(n);
+        let (dq, rest) = dy.as_mut_slice().split_at_mut(n);
+        let (dqd, rest) = rest.split_at_mut(n);
+        let (dtheta, rest) = rest.split_at_mut(n);
+        let (dtheta_dot, dtau_m) = rest.split_at_mut(n);
+        dq.copy_from_slice(qd);
+        dtheta.copy_from_slice(theta_dot);
+        // link-side joint torque τ + D K⁻¹ τ̇ (eq 2), the motor side (eq 3) and the sensor filter
+        let tau = ws.tau.as_mut_slice();
+        crate::actuation::joint_stage(
+            &self.robot.actuators,
+            q,
+            qd,
+            theta,
+            theta_dot,
+            tau_m,
+            self.tau_act.as_slice(),
+            tau,
+            dtheta_dot,
+            dtau_m,
+        );
+        if let Some(f) = &self.friction {
+            f.subtract(qd, tau);
         }
         if self.settings.forward_dynamics == ForwardDynamics::FrozenMidpoint {
             // the multirate scheme: contact at the linearised sphere centre, q̈ with the frozen
@@ -763,25 +807,23 @@ impl Simulator {
                     normal,
                     velocity: v,
                     lever,
-                }) = frozen_contact(fz, &self.env.plate, r, &ws.q, &ws.qd, 0.0)
+                }) = frozen_contact(fz, &self.env.plate, r, q, qd, 0.0)
                 && pen > 0.0
             {
                 let f = contact_force(&self.env, pen, &normal, &v);
                 let m = lever.cross(&f);
-                let jac = &fz.jac;
-                for j in 0..n {
-                    ws.tau[j] += jac[(0, j)] * f.x
-                        + jac[(1, j)] * f.y
-                        + jac[(2, j)] * f.z
-                        + jac[(3, j)] * m.x
-                        + jac[(4, j)] * m.y
-                        + jac[(5, j)] * m.z;
+                let (cols, _) = fz.jac.as_slice().as_chunks::<6>();
+                for (t, c) in tau.iter_mut().zip(cols) {
+                    *t += c[0] * f.x + c[1] * f.y + c[2] * f.z + c[3] * m.x + c[4] * m.y + c[5] * m.z;
                 }
             }
-            copy(&mut ws.data.qddot, &ws.tau);
-            ws.data.qddot -= &fz.bias;
-            cholesky::solve_in_place(&ws.data.chol, &mut ws.data.qddot);
+            for ((a, t), b) in dqd.iter_mut().zip(&*tau).zip(fz.bias.as_slice()) {
+                *a = t - b;
+            }
+            cholesky::solve_slice_in_place(&ws.data.chol, dqd);
         } else {
+            ws.q.as_mut_slice().copy_from_slice(q);
+            ws.qd.as_mut_slice().copy_from_slice(qd);
             // contact: τ_ext = Jᵀ (f_N n + f_t), eq (6)
             dynamics::kinematics::forward_kinematics_unchecked(model, &mut ws.data, &ws.q);
             if contact
@@ -825,20 +867,8 @@ impl Simulator {
                 }
                 cholesky::solve_in_place(&ws.data.chol, &mut ws.data.qddot);
             }
+            dqd.copy_from_slice(ws.data.qddot.as_slice());
         }
-        motor_derivatives(
-            &self.robot.actuators,
-            &ws.q,
-            &ws.qd,
-            &ws.act,
-            &mut ws.thdd,
-            &mut ws.tmd,
-        );
-        block_mut(dy, n, Part::Q).copy_from_slice(ws.qd.as_slice());
-        block_mut(dy, n, Part::Qdot).copy_from_slice(ws.data.qddot.as_slice());
-        block_mut(dy, n, Part::Theta).copy_from_slice(ws.act.theta_dot.as_slice());
-        block_mut(dy, n, Part::ThetaDot).copy_from_slice(ws.thdd.as_slice());
-        block_mut(dy, n, Part::TauMeasured).copy_from_slice(ws.tmd.as_slice());
         Ok(())
     }
 
