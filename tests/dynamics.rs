@@ -100,6 +100,29 @@ fn placements_only_kinematics_equals_the_full_pass() {
     }
 }
 
+/// `gravity_torques` (the weights at the centres of mass, no inertia tensors) against RNEA with
+/// `q̇ = q̈ = 0`: the same operations on the terms that remain, so the same values (`==`, which lets a
+/// zero's sign differ); and it leaves the poses and motion subspaces of the full pass.
+#[test]
+fn gravity_torques_equal_rnea_at_rest() {
+    let mut rng = Rng(11);
+    for robot in robots() {
+        let model = &robot.model;
+        let (mut a, mut b) = (Data::new(model), Data::new(model));
+        let zero = DVector::zeros(model.nv());
+        for _ in 0..50 {
+            let q = rng.q(model);
+            let want = dynamics::rnea(model, &mut a, &q, &zero, &zero).unwrap().clone();
+            let got = dynamics::gravity_torques(model, &mut b, &q).unwrap();
+            for j in 0..model.nv() {
+                assert!(got[j] == want[j], "joint {j}: {} against {}", got[j], want[j]);
+            }
+            assert_eq!(a.body_pose, b.body_pose);
+            assert_eq!(a.motion_subspace, b.motion_subspace);
+        }
+    }
+}
+
 /// ABA (O(n), no mass matrix) against CRBA + RNEA + Cholesky, at random states and torques.
 #[test]
 fn aba_equals_crba_cholesky_forward_dynamics() {

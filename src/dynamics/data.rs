@@ -32,8 +32,6 @@ pub struct Data {
     pub jacobian: DMatrix<f64>,
     /// Cholesky factor workspace.
     pub(crate) chol: DMatrix<f64>,
-    /// Zero vector of length n.
-    pub(crate) zeros: DVector<f64>,
     /// Articulated-body buffers.
     pub(crate) aba: super::aba::AbaBuffers,
 }
@@ -55,7 +53,6 @@ impl Data {
             qddot: DVector::zeros(n),
             jacobian: DMatrix::zeros(6, n),
             chol: DMatrix::zeros(n, n),
-            zeros: DVector::zeros(n),
             aba: super::aba::AbaBuffers::new(n),
         }
     }

@@ -41,17 +41,29 @@ pub fn forward_kinematics_placements(
 
 #[multiversion(targets("x86_64+avx+avx2"))]
 fn placements_unchecked(model: &Model, data: &mut Data, q: &DVector<f64>) {
-    kinematics_pass::<false>(model, data, q);
+    kinematics_pass::<false, false>(model, data, q);
+}
+
+/// The body poses and the joints' world motion subspaces, without the world inertias (what
+/// [`gravity_torques`](super::gravity_torques) and the Jacobians need); `data.inertia_world` is left
+/// stale.
+#[multiversion(targets("x86_64+avx+avx2"))]
+pub(crate) fn poses_and_subspaces_unchecked(model: &Model, data: &mut Data, q: &DVector<f64>) {
+    kinematics_pass::<true, false>(model, data, q);
 }
 
 #[multiversion(targets("x86_64+avx+avx2"))]
 pub(crate) fn forward_kinematics_unchecked(model: &Model, data: &mut Data, q: &DVector<f64>) {
-    kinematics_pass::<true>(model, data, q);
+    kinematics_pass::<true, true>(model, data, q);
 }
 
-/// One outward pass; `FULL` adds the motion subspaces and world inertias.
+/// One outward pass; `MOTION` adds the motion subspaces, `INERTIA` the world inertias.
 #[inline(always)]
-fn kinematics_pass<const FULL: bool>(model: &Model, data: &mut Data, q: &DVector<f64>) {
+fn kinematics_pass<const MOTION: bool, const INERTIA: bool>(
+    model: &Model,
+    data: &mut Data,
+    q: &DVector<f64>,
+) {
     for (i, joint) in model.joints.iter().enumerate() {
         let (pr, pp) = match joint.parent {
             Some(p) => (
@@ -108,8 +120,10 @@ fn kinematics_pass<const FULL: bool>(model: &Model, data: &mut Data, q: &DVector
             Translation3::from(pos),
             Rotation3::from_matrix_unchecked(rot),
         );
-        if FULL {
+        if MOTION {
             data.motion_subspace[i] = s;
+        }
+        if INERTIA {
             let b = &model.bodies[i];
             data.inertia_world[i] =
                 SpatialInertia::from_com_at_pose(b.mass, &b.com, &b.inertia, &rot, &pos);

@@ -10,13 +10,14 @@
 //! | [`kinematics`] | forward kinematics of all bodies and frames (full, or placements only) |
 //! | [`jacobian`] | frame and point Jacobians (world-aligned axes at the point) |
 //! | [`crba`](crba()) | composite-rigid-body mass matrix `M(q)` (Featherstone ch. 6) |
-//! | [`rnea`](rnea()) | recursive Newton–Euler inverse dynamics, bias `h(q, q̇)`, gravity `g(q)` (ch. 5) |
+//! | [`rnea`](rnea()) | recursive Newton–Euler inverse dynamics, bias `h(q, q̇)` (ch. 5) |
+//! | `gravity` | [`gravity_torques`] `g(q)`: RNEA's gravity terms alone (weights at the centres of mass) |
 //! | [`forward_dynamics`](forward_dynamics()) | `q̈ = M⁻¹(τ − h)` by Cholesky |
 //! | [`aba`](aba()) | `q̈` by the articulated-body algorithm, O(n) (ch. 7) |
 //! | `energy` | [`kinetic_energy`], [`potential_energy`] |
 //!
-//! The hot kernels (the kinematics pass, CRBA, RNEA, ABA, the Cholesky factor and
-//! [`cholesky::solve_in_place`]) and the impact map's `predict` are compiled twice on x86-64, for the
+//! The hot kernels (the kinematics passes, CRBA, RNEA, the gravity torques, ABA, the Cholesky factor
+//! and [`cholesky::solve_slice_in_place`]) and the impact map's `predict` are compiled twice on x86-64, for the
 //! baseline and for AVX2, and the CPU's best is chosen at run time (the `multiversion` crate: one atomic
 //! load and an indirect call per call; other targets get the baseline). No FMA is enabled and Rust never
 //! contracts a multiply and an add on its own, so both copies do the same IEEE operations in the same order
@@ -28,6 +29,7 @@ pub(crate) mod crba;
 mod data;
 mod energy;
 mod forward_dynamics;
+mod gravity;
 pub mod jacobian;
 pub mod kinematics;
 pub(crate) mod rnea;
@@ -42,7 +44,8 @@ pub use jacobian::{
     frame_bias_acceleration, frame_jacobian, point_jacobian, point_linear_jacobian,
 };
 pub use kinematics::{forward_kinematics, forward_kinematics_placements, frame_pose};
-pub use rnea::{bias_forces, gravity_torques, rnea};
+pub use gravity::gravity_torques;
+pub use rnea::{bias_forces, rnea};
 
 use crate::model::Model;
 use nalgebra::DVector;

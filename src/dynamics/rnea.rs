@@ -43,20 +43,6 @@ pub fn bias_forces<'a>(
     Ok(&data.tau)
 }
 
-/// Gravity torques `g(q)` [N·m] (RNEA with `q̇ = q̈ = 0`).
-pub fn gravity_torques<'a>(
-    model: &Model,
-    data: &'a mut Data,
-    q: &DVector<f64>,
-) -> Result<&'a DVector<f64>, InputError> {
-    check_vector(model, "q", q)?;
-    forward_kinematics_unchecked(model, data, q);
-    let zeros = std::mem::take(&mut data.zeros);
-    rnea_after_kinematics(model, data, &zeros, None, true);
-    data.zeros = zeros;
-    Ok(&data.tau)
-}
-
 /// RNEA on the kinematics already in `data`. `qddot = None` means zero; `with_gravity = false` drops
 /// the gravity term (gives the velocity-product terms alone).
 #[multiversion(targets("x86_64+avx+avx2"))]
