@@ -157,19 +157,83 @@ fn copy(dst: &mut DVector<f64>, src: &DVector<f64>) {
     dst.as_mut_slice().copy_from_slice(src.as_slice());
 }
 
-/// `y ← y + a x` (the same rounding as nalgebra's `y.axpy(a, x, 1.0)`).
-#[inline]
-fn axpy(y: &mut [f64], a: f64, x: &[f64]) {
-    for (y, x) in y.iter_mut().zip(x) {
-        *y += a * x;
+/// `y ← (((s + a₀ x₀) + a₁ x₁) + …)` in one pass over `y` for up to 4 terms, `s` = `src` or (None)
+/// `y` itself: the bits of a copy and one `y += a x` per term in turn (each entry sees the same
+/// additions in the same order). Zipped slices, so the loops have no index checks.
+fn axpy_n(y: &mut [f64], src: Option<&[f64]>, a: &[f64], x: &[&[f64]]) {
+    let m = y.len();
+    let s = src.map(|s| &s[..m]);
+    match (a, x, s) {
+        (&[a0], &[x0], Some(s)) => {
+            for ((y, s), x0) in y.iter_mut().zip(s).zip(x0) {
+                *y = s + a0 * x0;
+            }
+        }
+        (&[a0], &[x0], None) => {
+            for (y, x0) in y.iter_mut().zip(x0) {
+                *y += a0 * x0;
+            }
+        }
+        (&[a0, a1], &[x0, x1], Some(s)) => {
+            for ((y, s), (x0, x1)) in y.iter_mut().zip(s).zip(x0.iter().zip(x1)) {
+                *y = s + a0 * x0 + a1 * x1;
+            }
+        }
+        (&[a0, a1], &[x0, x1], None) => {
+            for (y, (x0, x1)) in y.iter_mut().zip(x0.iter().zip(x1)) {
+                *y = *y + a0 * x0 + a1 * x1;
+            }
+        }
+        (&[a0, a1, a2], &[x0, x1, x2], Some(s)) => {
+            for ((y, s), ((x0, x1), x2)) in y.iter_mut().zip(s).zip(x0.iter().zip(x1).zip(x2)) {
+                *y = s + a0 * x0 + a1 * x1 + a2 * x2;
+            }
+        }
+        (&[a0, a1, a2], &[x0, x1, x2], None) => {
+            for (y, ((x0, x1), x2)) in y.iter_mut().zip(x0.iter().zip(x1).zip(x2)) {
+                *y = *y + a0 * x0 + a1 * x1 + a2 * x2;
+            }
+        }
+        (&[a0, a1, a2, a3], &[x0, x1, x2, x3], Some(s)) => {
+            let xs = x0.iter().zip(x1).zip(x2.iter().zip(x3));
+            for ((y, s), ((x0, x1), (x2, x3))) in y.iter_mut().zip(s).zip(xs) {
+                *y = s + a0 * x0 + a1 * x1 + a2 * x2 + a3 * x3;
+            }
+        }
+        (&[a0, a1, a2, a3], &[x0, x1, x2, x3], None) => {
+            let xs = x0.iter().zip(x1).zip(x2.iter().zip(x3));
+            for (y, ((x0, x1), (x2, x3))) in y.iter_mut().zip(xs) {
+                *y = *y + a0 * x0 + a1 * x1 + a2 * x2 + a3 * x3;
+            }
+        }
+        _ => unreachable!("axpy_n takes 1 to 4 terms, as many coefficients as vectors"),
     }
 }
 
-/// `dst ← src + a x` in one pass (the bits of a copy followed by [`axpy`]).
-#[inline]
-fn copy_axpy(dst: &mut [f64], src: &[f64], a: f64, x: &[f64]) {
-    for ((d, s), x) in dst.iter_mut().zip(src).zip(x) {
-        *d = s + a * x;
+/// `y ← s + h Σ_t c_t x_t` over the nonzero `c_t` of `coeffs` (in order; `s` = `src` or, None, `y`),
+/// in passes of up to 4 terms (one pass for the Bogacki–Shampine rows): the bits of a copy and `y +=
+/// a x` term by term.
+fn axpy_terms(y: &mut [f64], src: Option<&[f64]>, h: f64, coeffs: &[f64], xs: &[DVector<f64>]) {
+    let mut a = [0.0; 7];
+    let mut x: [&[f64]; 7] = [&[]; 7];
+    let mut m = 0;
+    for (c, k) in coeffs.iter().zip(xs) {
+        if *c != 0.0 {
+            a[m] = h * c;
+            x[m] = k.as_slice();
+            m += 1;
+        }
+    }
+    let mut src = src;
+    let mut done = 0;
+    while done < m {
+        let take = (m - done).min(4);
+        axpy_n(y, src, &a[done..done + take], &x[done..done + take]);
+        src = None;
+        done += take;
+    }
+    if let (0, Some(src)) = (m, src) {
+        y.copy_from_slice(src);
     }
 }
 
@@ -677,19 +741,8 @@ impl Simulator {
         let mut stages = || -> Result<(), SimError> {
             self.derivative(&y0, &mut kd[0], true)?;
             for (s, row) in pair.a.iter().enumerate() {
-                // yt = y0 + h Σ_j a_j k_j, the first nonzero term fused with the copy
-                let mut first = true;
-                for (j, a) in row.iter().enumerate() {
-                    if *a != 0.0 {
-                        if first {
-                            copy_axpy(yt.as_mut_slice(), y0.as_slice(), h * a, kd[j].as_slice());
-                            first = false;
-                        } else {
-                            axpy(yt.as_mut_slice(), h * a, kd[j].as_slice());
-                        }
-                    }
-                }
-                debug_assert!(!first, "every stage row has a nonzero coefficient");
+                // yt = y0 + h Σ_j a_j k_j
+                axpy_terms(yt.as_mut_slice(), Some(y0.as_slice()), h, row, &kd[..row.len()]);
                 let (_, rest) = kd.split_at_mut(s + 1);
                 self.derivative(&yt, &mut rest[0], true)?;
             }
@@ -702,11 +755,7 @@ impl Simulator {
             let n = self.robot.model.nv();
             let err = &mut self.ws.err;
             err.fill(0.0);
-            for (j, e) in pair.e.iter().enumerate() {
-                if *e != 0.0 {
-                    axpy(err.as_mut_slice(), h * e, kd[j].as_slice());
-                }
-            }
+            axpy_terms(err.as_mut_slice(), None, h, pair.e, &kd[..pair.e.len()]);
             const SCALE: [f64; PARTS] = [1e-3, 1.0, 1e-3, 1.0, 10.0];
             let mut sum = 0.0;
             // block by block over slices (the same terms in the same order as one loop over i)
@@ -737,19 +786,21 @@ impl Simulator {
         copy(&mut y0, &self.y);
         let mut stages = || -> Result<(), SimError> {
             self.derivative(&y0, &mut k[0], contact)?;
-            copy_axpy(yt.as_mut_slice(), y0.as_slice(), h / 2.0, k[0].as_slice());
+            axpy_n(yt.as_mut_slice(), Some(y0.as_slice()), &[h / 2.0], &[k[0].as_slice()]);
             self.derivative(&yt, &mut k[1], contact)?;
-            copy_axpy(yt.as_mut_slice(), y0.as_slice(), h / 2.0, k[1].as_slice());
+            axpy_n(yt.as_mut_slice(), Some(y0.as_slice()), &[h / 2.0], &[k[1].as_slice()]);
             self.derivative(&yt, &mut k[2], contact)?;
-            copy_axpy(yt.as_mut_slice(), y0.as_slice(), h, k[2].as_slice());
+            axpy_n(yt.as_mut_slice(), Some(y0.as_slice()), &[h], &[k[2].as_slice()]);
             self.derivative(&yt, &mut k[3], contact)
         };
         let result = stages();
         if result.is_ok() {
-            axpy(self.y.as_mut_slice(), h / 6.0, k[0].as_slice());
-            axpy(self.y.as_mut_slice(), h / 3.0, k[1].as_slice());
-            axpy(self.y.as_mut_slice(), h / 3.0, k[2].as_slice());
-            axpy(self.y.as_mut_slice(), h / 6.0, k[3].as_slice());
+            axpy_n(
+                self.y.as_mut_slice(),
+                None,
+                &[h / 6.0, h / 3.0, h / 3.0, h / 6.0],
+                &[k[0].as_slice(), k[1].as_slice(), k[2].as_slice(), k[3].as_slice()],
+            );
         }
         self.ws.k = k;
         self.ws.y0 = y0;
