@@ -520,6 +520,16 @@ fn hand_written_cholesky_matches_nalgebra() {
             err < 1e-12 * (1.0 + reference.abs().max()),
             "n = {n}: {err:e}"
         );
+        // the simulator's solve with the pivots' reciprocals: the same solution to rounding
+        let mut inv = vec![0.0; n];
+        cholesky::diagonal_reciprocals(&l, &mut inv);
+        let mut y = b.clone();
+        cholesky::solve_slice_with_reciprocals(&l, &inv, y.as_mut_slice());
+        let err = (&y - &reference).abs().max();
+        assert!(
+            err < 1e-12 * (1.0 + reference.abs().max()),
+            "reciprocals, n = {n}: {err:e}"
+        );
         // a matrix with a negative pivot at the last position is refused at every size
         let mut bad = DMatrix::<f64>::identity(n, n);
         bad[(n - 1, n - 1)] = -1.0;

@@ -69,6 +69,70 @@ pub fn solve_slice_in_place(l: &DMatrix<f64>, b: &mut [f64]) {
     backward_substitute(l, b);
 }
 
+/// The reciprocals of the factor's diagonal, `inv[i] = 1 / L_ii`, for
+/// [`solve_slice_with_reciprocals`].
+pub fn diagonal_reciprocals(l: &DMatrix<f64>, inv: &mut [f64]) {
+    let n = l.nrows();
+    assert_eq!(inv.len(), n, "diagonal_reciprocals: inv has the factor's size");
+    for (i, r) in inv.iter_mut().enumerate() {
+        *r = 1.0 / l[(i, i)];
+    }
+}
+
+/// [`solve_slice_in_place`] with each division by a pivot `L_ii` replaced by a multiplication by its
+/// reciprocal `inv[i]` ([`diagonal_reciprocals`]), for a factor that is solved with many times (the
+/// simulator's frozen `M(q_m)`: 4 to 6 solves per factor). A division's latency sits on the
+/// substitutions' dependency chain, a multiplication's is a fraction of it. `v · (1/L_ii)` rounds twice
+/// where `v / L_ii` rounds once, so the result differs from [`solve_slice_in_place`]'s in the last bits
+/// (checked in `tests/dynamics.rs`).
+#[multiversion(targets("x86_64+avx+avx2"))]
+pub fn solve_slice_with_reciprocals(l: &DMatrix<f64>, inv: &[f64], b: &mut [f64]) {
+    let n = l.nrows();
+    assert!(
+        b.len() == n && inv.len() == n,
+        "solve_slice_with_reciprocals: b and inv have the factor's size"
+    );
+    by_size!(n, solve_recip_fixed, solve_recip_dynamic, l.as_slice(), inv, b)
+}
+
+#[inline(always)]
+fn solve_recip_fixed<const N: usize>(s: &[f64], inv: &[f64], b: &mut [f64]) {
+    let c = columns::<N>(s);
+    let b: &mut [f64; N] = b.try_into().expect("b of length N");
+    let inv: &[f64; N] = inv.try_into().expect("inv of length N");
+    for i in 0..N {
+        let mut v = b[i];
+        for k in 0..i {
+            v -= c[k][i] * b[k];
+        }
+        b[i] = v * inv[i];
+    }
+    for i in (0..N).rev() {
+        let mut v = b[i];
+        for k in (i + 1)..N {
+            v -= c[i][k] * b[k];
+        }
+        b[i] = v * inv[i];
+    }
+}
+
+fn solve_recip_dynamic(s: &[f64], inv: &[f64], b: &mut [f64], n: usize) {
+    for i in 0..n {
+        let mut v = b[i];
+        for k in 0..i {
+            v -= s[k * n + i] * b[k];
+        }
+        b[i] = v * inv[i];
+    }
+    for i in (0..n).rev() {
+        let mut v = b[i];
+        for k in (i + 1)..n {
+            v -= s[i * n + k] * b[k];
+        }
+        b[i] = v * inv[i];
+    }
+}
+
 /// The column-major `N × N` slice as `N` columns.
 #[inline(always)]
 fn columns<const N: usize>(s: &[f64]) -> &[[f64; N]; N] {

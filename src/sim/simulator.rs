@@ -55,6 +55,9 @@ struct Frozen {
     accel: DVector<f64>,
     /// Link velocity at the start of the current base step [rad/s], n.
     qd_start: DVector<f64>,
+    /// Reciprocals of the diagonal of the Cholesky factor of `M(q_m)` [1/(kg^½·m)], n: the stages'
+    /// solves multiply instead of dividing ([`cholesky::solve_slice_with_reciprocals`]).
+    inv_diag: Vec<f64>,
 }
 
 /// A sphere–plate contact of the multirate scheme.
@@ -328,6 +331,7 @@ impl Simulator {
                 jac: DMatrix::zeros(6, n),
                 accel: DVector::zeros(n),
                 qd_start: DVector::zeros(n),
+                inv_diag: vec![0.0; n],
             },
         };
         let friction = env
@@ -551,6 +555,7 @@ impl Simulator {
             fz.valid = false;
             return Err(SimError::MassMatrix { time: t });
         }
+        cholesky::diagonal_reciprocals(&ws.data.chol, &mut fz.inv_diag);
 
         fz.centre = sphere_centre(&self.robot, &ws.data).map(|(c, body)| {
             dynamics::point_jacobian(model, &ws.data, Some(body), &c, &mut fz.jac);
@@ -871,7 +876,7 @@ impl Simulator {
             for ((a, t), b) in dqd.iter_mut().zip(&*tau).zip(fz.bias.as_slice()) {
                 *a = t - b;
             }
-            cholesky::solve_slice_in_place(&ws.data.chol, dqd);
+            cholesky::solve_slice_with_reciprocals(&ws.data.chol, &fz.inv_diag, dqd);
         } else {
             ws.q.as_mut_slice().copy_from_slice(q);
             ws.qd.as_mut_slice().copy_from_slice(qd);
