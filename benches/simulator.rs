@@ -1,6 +1,8 @@
-//! Criterion benchmarks of the flexible-joint simulator on the Panda (`panda_type01`), three schemes side
+//! Criterion benchmarks of the flexible-joint simulator on the Panda (`panda_type01`), four schemes side
 //! by side: `multirate` (the default: RK4 at the 250 µs torque-loop period in free flight,
-//! error-controlled Dormand–Prince steps in contact, the link dynamics frozen at each step's midpoint),
+//! error-controlled Bogacki–Shampine steps in contact, the link dynamics frozen at the midpoint of each
+//! window of 4 base steps), `multirate_1` (the same with one base step per window, the default until
+//! 2026-12-21),
 //! `torque_loop` (the same steps with ABA at every stage, `SimSettings::exact_stages`) and `classic`
 //! (50 µs everywhere, 4 RK4 sub-steps of 12.5 µs in contact, CRBA + Cholesky at every stage).
 //! Run: `cargo bench --bench simulator`.
@@ -17,6 +19,13 @@ use impact_map::sim::{SimSettings, Stop};
 fn bench(c: &mut Criterion) {
     for (name, settings) in [
         ("multirate", SimSettings::default()),
+        (
+            "multirate_1",
+            SimSettings {
+                frozen_steps: 1,
+                ..SimSettings::default()
+            },
+        ),
         ("torque_loop", SimSettings::exact_stages()),
         ("classic", SimSettings::classic()),
     ] {

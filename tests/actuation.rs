@@ -189,7 +189,11 @@ fn joint_stage_equals_link_torque_and_motor_derivatives_bit_for_bit() {
         );
         for i in 0..n {
             assert_eq!(tj[i].to_bits(), tj2[i].to_bits(), "tau_J, joint {i}");
-            assert_eq!(thdd[i].to_bits(), thdd2[i].to_bits(), "theta_ddot, joint {i}");
+            assert_eq!(
+                thdd[i].to_bits(),
+                thdd2[i].to_bits(),
+                "theta_ddot, joint {i}"
+            );
             assert_eq!(tmd[i].to_bits(), tmd2[i].to_bits(), "tau_m_dot, joint {i}");
         }
     }

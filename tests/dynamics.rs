@@ -112,10 +112,17 @@ fn gravity_torques_equal_rnea_at_rest() {
         let zero = DVector::zeros(model.nv());
         for _ in 0..50 {
             let q = rng.q(model);
-            let want = dynamics::rnea(model, &mut a, &q, &zero, &zero).unwrap().clone();
+            let want = dynamics::rnea(model, &mut a, &q, &zero, &zero)
+                .unwrap()
+                .clone();
             let got = dynamics::gravity_torques(model, &mut b, &q).unwrap();
             for j in 0..model.nv() {
-                assert!(got[j] == want[j], "joint {j}: {} against {}", got[j], want[j]);
+                assert!(
+                    got[j] == want[j],
+                    "joint {j}: {} against {}",
+                    got[j],
+                    want[j]
+                );
             }
             assert_eq!(a.body_pose, b.body_pose);
             assert_eq!(a.motion_subspace, b.motion_subspace);

@@ -101,13 +101,20 @@ fn gross_theta_error(settings: SimSettings) -> (DVector<f64>, f64) {
 #[test]
 fn halving_the_step_changes_the_gross_velocity_by_a_few_millionths_of_the_jump() {
     // measured on planar_rrr_30deg: 8.1e-8 (classic), 1.4e-5 (torque loop with exact stages, adaptive
-    // in contact; halving dt also halves the contact-start resolution) and 6.2e-6 (the multirate
-    // default) of the jump (README); before the contact start was located to the sub-step it was
-    // 4.1e-5 (classic)
+    // in contact; halving dt also halves the contact-start resolution), 2.74e-5 (the multirate
+    // default, the slow terms once per 4 base steps) and 6.2e-6 (multirate, once per base step) of the
+    // jump (README); before the contact start was located to the sub-step it was 4.1e-5 (classic)
     for (base, bound) in [
         (SimSettings::classic(), 3e-7),
         (SimSettings::exact_stages(), 4.5e-5),
-        (SimSettings::default(), 2e-5),
+        (SimSettings::default(), 8e-5),
+        (
+            SimSettings {
+                frozen_steps: 1,
+                ..SimSettings::default()
+            },
+            2e-5,
+        ),
     ] {
         let half = SimSettings {
             dt: base.dt / 2.0,
@@ -117,8 +124,8 @@ fn halving_the_step_changes_the_gross_velocity_by_a_few_millionths_of_the_jump()
         let (g2, _) = gross_theta_error(half);
         let change = (&g1 - &g2).norm() / jump;
         println!(
-            "dt {} s: step halving changes the gross velocity by {change:.2e} of the jump",
-            base.dt
+            "dt {} s, {:?}, frozen_steps {}: step halving changes the gross velocity by {change:.2e} of the jump",
+            base.dt, base.forward_dynamics, base.frozen_steps
         );
         assert!(change < bound, "{change}");
     }
@@ -141,10 +148,12 @@ fn gross_with(name: &str, settings: SimSettings) -> (DVector<f64>, DVector<f64>,
 /// The torque-loop schemes are converged: against fixed RK4 steps 4× finer with the link dynamics exact
 /// at every stage (62.5 µs, 3.1 µs in contact, ABA) the gross q̇⁺ moves by less than 0.5 % of the jump
 /// and the contact start by less than 0.1 ms, for the multirate default (the link dynamics frozen at
-/// each step's midpoint, Bogacki–Shampine in contact) and for the exact-stage scheme (ABA at every
-/// stage, Dormand–Prince in contact); and both agree with the classic scheme (50 µs, RK4 sub-steps of
-/// 12.5 µs) as closely. Measured (README): multirate 0.0003 %, 0.0028 %, 0.0008 % of the jump; exact
-/// stages 0.113 %, 0.008 %, 0.002 % (panda_type01, panda_type05, planar_rrr_30deg).
+/// the midpoint of each window of 4 base steps, Bogacki–Shampine in contact), for the same with one
+/// base step per window (the default until 2026-12-21) and for the exact-stage scheme (ABA at every
+/// stage, Dormand–Prince in contact); and all agree with the classic scheme (50 µs, RK4 sub-steps of
+/// 12.5 µs) as closely. Measured (README): multirate 0.0028 %, 0.0481 %, 0.0047 % of the jump (one
+/// step per window 0.0003 %, 0.0028 %, 0.0008 %); exact stages 0.113 %, 0.008 %, 0.002 %
+/// (panda_type01, panda_type05, planar_rrr_30deg); the contact start within 2.1 µs.
 #[test]
 fn torque_loop_scheme_converges_against_four_times_finer_steps() {
     for name in ["panda_type01", "panda_type05", "planar_rrr_30deg"] {
@@ -161,6 +170,13 @@ fn torque_loop_scheme_converges_against_four_times_finer_steps() {
         let jump = (&g_ref - &qm_ref).norm();
         for (scheme, settings) in [
             ("multirate", SimSettings::default()),
+            (
+                "multirate, 1 step per freeze",
+                SimSettings {
+                    frozen_steps: 1,
+                    ..SimSettings::default()
+                },
+            ),
             ("exact stages", exact),
         ] {
             let (g, _, t) = gross_with(name, settings);
@@ -184,10 +200,12 @@ fn torque_loop_scheme_converges_against_four_times_finer_steps() {
 }
 
 /// The multirate scheme converges at least at second order in free flight (its link dynamics are
-/// frozen at each step's midpoint, O(dt³) per step): `panda_type01`'s push and coast for 0.28 s against
-/// a plate far away, at 250 µs and 125 µs, against the exact-stage scheme at 62.5 µs (RK4 with ABA at
-/// every stage). Measured: 3.4e-8 rad at 250 µs (exact stages: 2.8e-8), 2.8e-9 at 125 µs, a ratio of
-/// 0.082 (second order would give 0.25; the RK4 part of the error still shows).
+/// frozen at the midpoint of each window of `frozen_steps` base steps, O(window³) per window):
+/// `panda_type01`'s push and coast for 0.28 s against a plate far away, at 250 µs and 125 µs, against
+/// the exact-stage scheme at 62.5 µs (RK4 with ABA at every stage). Measured: the default (windows of 4
+/// base steps) 1.53e-7 rad at 250 µs, 3.69e-8 at 125 µs, a ratio of 0.240 (second order: 0.25); one
+/// base step per window (the default until 2026-12-21) 3.4e-8 rad, 2.8e-9, 0.082 (the RK4 part of the
+/// error still shows); the exact-stage scheme 2.8e-8.
 #[test]
 fn multirate_scheme_converges_at_second_order_at_least_in_free_flight() {
     let mut sc = assets::embedded_scenario("panda_type01").unwrap();
@@ -204,21 +222,31 @@ fn multirate_scheme_converges_at_second_order_at_least_in_free_flight() {
         dt: exact.dt / 4.0,
         ..exact
     });
-    let base = SimSettings::default();
-    let e1 = (q_after(base) - &reference).abs().max();
-    let e2 = (q_after(SimSettings {
-        dt: base.dt / 2.0,
-        ..base
-    }) - &reference)
-        .abs()
-        .max();
     let e_exact = (q_after(exact) - &reference).abs().max();
-    println!(
-        "free flight 0.28 s: multirate error {e1:.3e} rad (250 us), {e2:.3e} (125 us), ratio {:.3}; exact stages {e_exact:.3e}",
-        e2 / e1
-    );
-    assert!(e1 > 0.0 && e2 / e1 < 0.3, "ratio {}", e2 / e1);
-    assert!(e1 < 1e-7, "{e1}");
+    // (frozen steps, bound at 250 us: about 3x the measured error, bound on the halving ratio)
+    for (frozen_steps, bound, ratio_bound) in [(4, 4.5e-7, 0.3), (1, 1e-7, 0.3)] {
+        let base = SimSettings {
+            frozen_steps,
+            ..SimSettings::default()
+        };
+        let e1 = (q_after(base) - &reference).abs().max();
+        let e2 = (q_after(SimSettings {
+            dt: base.dt / 2.0,
+            ..base
+        }) - &reference)
+            .abs()
+            .max();
+        println!(
+            "free flight 0.28 s, frozen_steps {frozen_steps}: multirate error {e1:.3e} rad (250 us), {e2:.3e} (125 us), ratio {:.3}; exact stages {e_exact:.3e}",
+            e2 / e1
+        );
+        assert!(
+            e1 > 0.0 && e2 / e1 < ratio_bound,
+            "frozen_steps {frozen_steps}: ratio {}",
+            e2 / e1
+        );
+        assert!(e1 < bound, "frozen_steps {frozen_steps}: {e1}");
+    }
 }
 
 #[test]
@@ -336,12 +364,20 @@ fn stiff_spring_limit_approaches_the_rigid_model() {
 /// order, so its drift is larger).
 #[test]
 fn undamped_passive_sea_arm_conserves_energy() {
-    // measured 6.5e-12 J (classic), 1.5e-8 J (exact stages) and 1.26e-5 J (multirate, the default)
+    // measured 6.0e-12 J (classic), 1.5e-8 J (exact stages), 1.92e-4 J (multirate, the default: the
+    // slow terms once per 4 base steps; 3.5e-5 of |E0|) and 1.26e-5 J (multirate, once per base step)
     // over 1 s (README)
     for (settings, bound) in [
         (SimSettings::classic(), 2e-11),
         (SimSettings::exact_stages(), 4.5e-8),
-        (SimSettings::default(), 4e-5),
+        (SimSettings::default(), 6e-4),
+        (
+            SimSettings {
+                frozen_steps: 1,
+                ..SimSettings::default()
+            },
+            4e-5,
+        ),
     ] {
         passive_sea_energy_drift(settings, bound);
     }
@@ -386,8 +422,8 @@ fn passive_sea_energy_drift(settings: SimSettings, bound: f64) {
         swing = swing.max((sim.q() - &q0).norm());
     }
     println!(
-        "undamped SEA arm, dt {} s: max |dE| = {max_drift:.3e} J over 1 s (E0 = {e0:.3} J), swing {swing:.3} rad",
-        settings.dt
+        "undamped SEA arm, dt {} s, {:?}, frozen_steps {}: max |dE| = {max_drift:.3e} J over 1 s (E0 = {e0:.3} J), swing {swing:.3} rad",
+        settings.dt, settings.forward_dynamics, settings.frozen_steps
     );
     assert!(swing > 0.5, "the arm falls and swings");
     assert!(max_drift < bound, "drift {max_drift} J");

@@ -91,8 +91,8 @@ impl PyScenario {
     }
 
     /// The simulator settings (dt, contact_substeps, control_hz, record_hz, max_speed,
-    /// contact_tolerance, max_steps, contact_method, forward_dynamics), as `simulate(**settings)`
-    /// takes them.
+    /// contact_tolerance, max_steps, contact_method, forward_dynamics, frozen_steps), as
+    /// `simulate(**settings)` takes them.
     #[getter]
     fn settings(&self, py: Python<'_>) -> PyResult<Py<PyAny>> {
         to_py(py, &self.scenario.settings)

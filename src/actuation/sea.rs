@@ -94,8 +94,11 @@ pub fn joint_stage(
     let n = params.joints.len();
     let (q, qdot, theta, theta_dot) = (&q[..n], &qdot[..n], &theta[..n], &theta_dot[..n]);
     let (tau_measured, tau_act) = (&tau_measured[..n], &tau_act[..n]);
-    let (tau_joint, theta_ddot, tau_measured_dot) =
-        (&mut tau_joint[..n], &mut theta_ddot[..n], &mut tau_measured_dot[..n]);
+    let (tau_joint, theta_ddot, tau_measured_dot) = (
+        &mut tau_joint[..n],
+        &mut theta_ddot[..n],
+        &mut tau_measured_dot[..n],
+    );
     for (i, a) in params.joints.iter().enumerate() {
         let tau = a.spring_torque(theta[i], q[i]);
         let tau_j = tau + a.damping * (theta_dot[i] - qdot[i]);

@@ -73,7 +73,11 @@ pub fn solve_slice_in_place(l: &DMatrix<f64>, b: &mut [f64]) {
 /// [`solve_slice_with_reciprocals`].
 pub fn diagonal_reciprocals(l: &DMatrix<f64>, inv: &mut [f64]) {
     let n = l.nrows();
-    assert_eq!(inv.len(), n, "diagonal_reciprocals: inv has the factor's size");
+    assert_eq!(
+        inv.len(),
+        n,
+        "diagonal_reciprocals: inv has the factor's size"
+    );
     for (i, r) in inv.iter_mut().enumerate() {
         *r = 1.0 / l[(i, i)];
     }
@@ -92,7 +96,14 @@ pub fn solve_slice_with_reciprocals(l: &DMatrix<f64>, inv: &[f64], b: &mut [f64]
         b.len() == n && inv.len() == n,
         "solve_slice_with_reciprocals: b and inv have the factor's size"
     );
-    by_size!(n, solve_recip_fixed, solve_recip_dynamic, l.as_slice(), inv, b)
+    by_size!(
+        n,
+        solve_recip_fixed,
+        solve_recip_dynamic,
+        l.as_slice(),
+        inv,
+        b
+    )
 }
 
 #[inline(always)]

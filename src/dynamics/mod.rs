@@ -40,11 +40,11 @@ pub use crba::crba;
 pub use data::Data;
 pub use energy::{kinetic_energy, potential_energy};
 pub use forward_dynamics::forward_dynamics;
+pub use gravity::gravity_torques;
 pub use jacobian::{
     frame_bias_acceleration, frame_jacobian, point_jacobian, point_linear_jacobian,
 };
 pub use kinematics::{forward_kinematics, forward_kinematics_placements, frame_pose};
-pub use gravity::gravity_torques;
 pub use rnea::{bias_forces, rnea};
 
 use crate::model::Model;

@@ -351,7 +351,9 @@ mod tests {
         for f in &cases {
             let table = FrictionTable::new(f, 7);
             for k in 0..400 {
-                let qd: Vec<f64> = (0..7).map(|j| (k as f64 - 200.0) * 0.013 + j as f64 * 1e-3).collect();
+                let qd: Vec<f64> = (0..7)
+                    .map(|j| (k as f64 - 200.0) * 0.013 + j as f64 * 1e-3)
+                    .collect();
                 let mut tau = vec![1.25; 7];
                 table.subtract(&qd, &mut tau);
                 for j in 0..7 {

@@ -246,7 +246,8 @@ mod tests {
         assert!(check_state(0.0, 100.0, &[("q", &big, false), ("qdot", &ok, true)]).is_ok());
         for bad in [f64::INFINITY, f64::NEG_INFINITY, f64::NAN] {
             let v = [0.0, 0.0, bad];
-            let e = check_state(0.0, 100.0, &[("q", &ok, false), ("theta", &v, false)]).unwrap_err();
+            let e =
+                check_state(0.0, 100.0, &[("q", &ok, false), ("theta", &v, false)]).unwrap_err();
             assert!(e.to_string().contains("theta[2]"), "{e}");
         }
         let fast = [0.0, 100.000_000_000_1];

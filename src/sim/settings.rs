@@ -9,9 +9,10 @@ use crate::dynamics::InputError;
 pub use super::joint_friction::{JointFriction, JointFrictionError, SigmoidFriction};
 
 /// Integration and sampling settings. `Default`: the torque-loop scheme, RK4 at the torque-loop period
-/// (dt 2.5e-4 s, one step per eq (4b) update) in free flight and error-controlled Dormand–Prince 5(4)
-/// steps while in or about to be in contact (the contact start located to 12.5 µs), with the multirate
-/// link dynamics ([`ForwardDynamics::FrozenMidpoint`]); 1 kHz control and recording, divergence bound
+/// (dt 2.5e-4 s, one step per eq (4b) update) in free flight and error-controlled Bogacki–Shampine
+/// 3(2) steps while in or about to be in contact (the contact start located to 12.5 µs), with the
+/// multirate link dynamics ([`ForwardDynamics::FrozenMidpoint`], the slow terms once per 4 base
+/// steps); 1 kHz control and recording, divergence bound
 /// 100 rad/s. [`SimSettings::exact_stages`] is the same with ABA at every stage (the default until
 /// 2026-12-16), [`SimSettings::classic`] the earliest scheme (dt 5e-5 s, 4 RK4 sub-steps of 12.5 µs in
 /// contact, CRBA + Cholesky at every stage); both are kept for comparison.
@@ -49,6 +50,10 @@ pub struct SimSettings {
     /// CRBA + RNEA + Cholesky at every stage). ABA and CRBA give the same `q̈` to 1e-10
     /// (`tests/dynamics.rs`).
     pub forward_dynamics: ForwardDynamics,
+    /// Base steps per evaluation of the multirate scheme's slow terms ([`ForwardDynamics::FrozenMidpoint`]:
+    /// `M`, its factor, the bias and the sphere centre's Jacobian, at the predicted midpoint of a window
+    /// of this many base steps) \[-\], 1..=64. Default 1.
+    pub frozen_steps: usize,
 }
 
 /// The embedded Runge–Kutta pair of the error-controlled contact steps ([`SimSettings::contact_tolerance`]).
@@ -77,21 +82,22 @@ impl ContactMethod {
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum ForwardDynamics {
-    /// The multirate scheme (the default): the slow terms once per base step, the fast ones at every
-    /// stage. At the start of each base step of `dt` the configuration-dependent terms are evaluated at
-    /// the step's predicted midpoint `q_m = q + q̇ dt/2 + a dt²/8`, `q̇_m = q̇ + a dt/2` (`a`: the mean
-    /// link acceleration of the previous base step): `M(q_m)` by CRBA and its Cholesky factor, the bias
+    /// The multirate scheme (the default): the slow terms once per window of
+    /// [`SimSettings::frozen_steps`] base steps (`T = frozen_steps · dt`; default 4, i.e. 1 ms), the fast
+    /// ones at every stage. At the start of each window the configuration-dependent terms are evaluated
+    /// at its predicted midpoint `q_m = q + q̇ T/2 + a T²/8`, `q̇_m = q̇ + a T/2` (`a`: the mean link
+    /// acceleration over the previous window): `M(q_m)` by CRBA and its Cholesky factor, the bias
     /// `h(q_m, q̇_m)` (Coriolis, centrifugal and gravity) by RNEA, and the sphere centre `c_m` with its
     /// 6 × n Jacobian `J_m`. Every stage of the step then evaluates the joint springs and motors (eqs
     /// 1–4) and the joint friction exactly at its own state, and the contact (eq 6) at the linearised
     /// sphere centre `c = c_m + J_m,lin (q − q_m)` (velocity and force mapped by `J_m`), and solves
     /// with the frozen factor. The recorded penetration and normal force and the contact events use
-    /// the same linearisation, about the midpoint of the step just taken. The embedded error estimate in
+    /// the same linearisation, about the midpoint of the current window. The embedded error estimate in
     /// contact does not see the freezing error: the convergence test bounds it. Freezing the slow terms at the
-    /// midpoint errs by O(dt³) per step, so the scheme is second order in `dt` for the link dynamics
-    /// (`tests/simulator.rs` checks it against 4× finer steps of the exact scheme); the stiff parts
-    /// (springs, sensor filter, contact) keep the order of the integrator. One CRBA + RNEA + Cholesky
-    /// per base step instead of one ABA per stage.
+    /// midpoint errs by O(T³) per window, so the scheme is second order in `T` for the link dynamics
+    /// (`tests/simulator.rs` checks it against 4× finer steps of the exact scheme, with windows of 4
+    /// and of 1 base step); the stiff parts (springs, sensor filter, contact) keep the order of the
+    /// integrator. One CRBA + RNEA + Cholesky per window instead of one ABA per stage.
     #[default]
     FrozenMidpoint,
     /// The articulated-body algorithm at every stage, O(n) (Featherstone 2008, ch. 7).
@@ -112,6 +118,7 @@ impl Default for SimSettings {
             max_steps: DEFAULT_MAX_STEPS,
             contact_method: ContactMethod::BogackiShampine32,
             forward_dynamics: ForwardDynamics::FrozenMidpoint,
+            frozen_steps: 4,
         }
     }
 }
@@ -144,6 +151,8 @@ impl SimSettings {
 
 /// Default [`SimSettings::max_steps`].
 pub const DEFAULT_MAX_STEPS: u64 = 10_000_000;
+/// The largest [`SimSettings::frozen_steps`] [`SimSettings::validate`] accepts.
+pub const MAX_FROZEN_STEPS: usize = 64;
 /// The most contact sub-steps per base step [`SimSettings::validate`] accepts.
 pub const MAX_CONTACT_SUBSTEPS: usize = 10_000;
 
@@ -323,6 +332,13 @@ impl SimSettings {
                 setting: "contact_substeps",
                 value: self.contact_substeps as f64,
                 expected: "must be in 1..=10000",
+            });
+        }
+        if !(1..=MAX_FROZEN_STEPS).contains(&self.frozen_steps) {
+            return Err(SimError::BadSetting {
+                setting: "frozen_steps",
+                value: self.frozen_steps as f64,
+                expected: "must be in 1..=64",
             });
         }
         if self.max_steps == 0 {

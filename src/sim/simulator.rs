@@ -51,10 +51,12 @@ struct Frozen {
     /// Jacobian of the sphere centre at `q_m`, 6 × n (rows: linear x, y, z [m/rad], angular x, y, z
     /// [rad/rad]).
     jac: DMatrix<f64>,
-    /// Mean link acceleration over the last base step [rad/s²], n: the midpoint predictor's `a`.
+    /// Mean link acceleration since the last freeze [rad/s²], n: the midpoint predictor's `a`.
     accel: DVector<f64>,
-    /// Link velocity at the start of the current base step [rad/s], n.
+    /// Link velocity at the start of the current window [rad/s], n.
     qd_start: DVector<f64>,
+    /// Base steps taken since the freeze (the window is over at [`SimSettings::frozen_steps`]).
+    steps: usize,
     /// Reciprocals of the diagonal of the Cholesky factor of `M(q_m)` [1/(kg^½·m)], n: the stages'
     /// solves multiply instead of dividing ([`cholesky::solve_slice_with_reciprocals`]).
     inv_diag: Vec<f64>,
@@ -331,6 +333,7 @@ impl Simulator {
                 jac: DMatrix::zeros(6, n),
                 accel: DVector::zeros(n),
                 qd_start: DVector::zeros(n),
+                steps: 0,
                 inv_diag: vec![0.0; n],
             },
         };
@@ -456,7 +459,9 @@ impl Simulator {
         if due.record {
             self.record_sample();
         }
-        if self.settings.forward_dynamics == ForwardDynamics::FrozenMidpoint {
+        if self.settings.forward_dynamics == ForwardDynamics::FrozenMidpoint
+            && (!self.ws.frozen.valid || self.ws.frozen.steps == self.settings.frozen_steps)
+        {
             self.freeze(t)?;
         }
         // fine steps while in contact or about to touch (the gap closes within two base steps);
@@ -500,11 +505,18 @@ impl Simulator {
         self.load_actuator_state();
         self.check_state()?;
         if self.ws.frozen.valid {
-            // the mean link acceleration of this step, for the next step's midpoint
+            // the mean link acceleration since the freeze, for the next window's midpoint
             let ws = &mut self.ws;
-            let inv = 1.0 / self.settings.dt;
-            for i in 0..ws.q.len() {
-                ws.frozen.accel[i] = (ws.qd[i] - ws.frozen.qd_start[i]) * inv;
+            ws.frozen.steps += 1;
+            let inv = 1.0 / (ws.frozen.steps as f64 * self.settings.dt);
+            for ((a, qd), qd0) in ws
+                .frozen
+                .accel
+                .iter_mut()
+                .zip(ws.qd.iter())
+                .zip(ws.frozen.qd_start.iter())
+            {
+                *a = (qd - qd0) * inv;
             }
         }
         let ce = self.measure_contact();
@@ -529,14 +541,16 @@ impl Simulator {
         Ok(event)
     }
 
-    /// The slow terms of the multirate scheme for the base step starting at time `t` \[s\] from the
-    /// state in `ws.q`, `ws.qd`: `M(q_m)` factored, `h(q_m, q̇_m)`, the sphere centre and its Jacobian
+    /// The slow terms of the multirate scheme for the window of [`SimSettings::frozen_steps`] base
+    /// steps starting at time `t` \[s\] from the state in `ws.q`, `ws.qd`: `M(q_m)` factored, `h(q_m, q̇_m)`, the sphere centre and its Jacobian
     /// (see [`ForwardDynamics::FrozenMidpoint`]).
     fn freeze(&mut self, t: f64) -> Result<(), SimError> {
         let model = &self.robot.model;
-        let dt = self.settings.dt;
+        // the window of `frozen_steps` base steps the terms are frozen for
+        let dt = self.settings.frozen_steps as f64 * self.settings.dt;
         let ws = &mut self.ws;
         let fz = &mut ws.frozen;
+        fz.steps = 0;
         copy(&mut fz.qd_start, &ws.qd);
         for i in 0..ws.q.len() {
             let a = fz.accel[i];
@@ -595,7 +609,7 @@ impl Simulator {
                 ws.qd.as_slice(),
                 0.05,
             )
-                .map_or(-1.0, |c| c.penetration);
+            .map_or(-1.0, |c| c.penetration);
         }
         dynamics::kinematics::forward_kinematics_unchecked(&self.robot.model, &mut ws.data, &ws.q);
         let Some((centre, _)) = sphere_centre(&self.robot, &ws.data) else {
@@ -747,7 +761,13 @@ impl Simulator {
             self.derivative(&y0, &mut kd[0], true)?;
             for (s, row) in pair.a.iter().enumerate() {
                 // yt = y0 + h Σ_j a_j k_j
-                axpy_terms(yt.as_mut_slice(), Some(y0.as_slice()), h, row, &kd[..row.len()]);
+                axpy_terms(
+                    yt.as_mut_slice(),
+                    Some(y0.as_slice()),
+                    h,
+                    row,
+                    &kd[..row.len()],
+                );
                 let (_, rest) = kd.split_at_mut(s + 1);
                 self.derivative(&yt, &mut rest[0], true)?;
             }
@@ -791,11 +811,26 @@ impl Simulator {
         copy(&mut y0, &self.y);
         let mut stages = || -> Result<(), SimError> {
             self.derivative(&y0, &mut k[0], contact)?;
-            axpy_n(yt.as_mut_slice(), Some(y0.as_slice()), &[h / 2.0], &[k[0].as_slice()]);
+            axpy_n(
+                yt.as_mut_slice(),
+                Some(y0.as_slice()),
+                &[h / 2.0],
+                &[k[0].as_slice()],
+            );
             self.derivative(&yt, &mut k[1], contact)?;
-            axpy_n(yt.as_mut_slice(), Some(y0.as_slice()), &[h / 2.0], &[k[1].as_slice()]);
+            axpy_n(
+                yt.as_mut_slice(),
+                Some(y0.as_slice()),
+                &[h / 2.0],
+                &[k[1].as_slice()],
+            );
             self.derivative(&yt, &mut k[2], contact)?;
-            axpy_n(yt.as_mut_slice(), Some(y0.as_slice()), &[h], &[k[2].as_slice()]);
+            axpy_n(
+                yt.as_mut_slice(),
+                Some(y0.as_slice()),
+                &[h],
+                &[k[2].as_slice()],
+            );
             self.derivative(&yt, &mut k[3], contact)
         };
         let result = stages();
@@ -804,7 +839,12 @@ impl Simulator {
                 self.y.as_mut_slice(),
                 None,
                 &[h / 6.0, h / 3.0, h / 3.0, h / 6.0],
-                &[k[0].as_slice(), k[1].as_slice(), k[2].as_slice(), k[3].as_slice()],
+                &[
+                    k[0].as_slice(),
+                    k[1].as_slice(),
+                    k[2].as_slice(),
+                    k[3].as_slice(),
+                ],
             );
         }
         self.ws.k = k;
@@ -870,7 +910,8 @@ impl Simulator {
                 let m = lever.cross(&f);
                 let (cols, _) = fz.jac.as_slice().as_chunks::<6>();
                 for (t, c) in tau.iter_mut().zip(cols) {
-                    *t += c[0] * f.x + c[1] * f.y + c[2] * f.z + c[3] * m.x + c[4] * m.y + c[5] * m.z;
+                    *t +=
+                        c[0] * f.x + c[1] * f.y + c[2] * f.z + c[3] * m.x + c[4] * m.y + c[5] * m.z;
                 }
             }
             for ((a, t), b) in dqd.iter_mut().zip(&*tau).zip(fz.bias.as_slice()) {
