@@ -1,4 +1,5 @@
-//! How the flexible-joint simulator's cost grows (issue 13, item 6), default (torque-loop) scheme:
+//! How the flexible-joint simulator's cost grows (issue 13, item 6), default scheme (multirate, 1 ms
+//! windows):
 //!
 //! * `duration/panda_type01/D`: `panda_type01` run for D = 0.25, 1 and 4 s simulated (push, impact, then
 //!   on the plate): linear in D once the impact is past.

@@ -11,12 +11,13 @@
 //! ([`ContactMethod`], default Bogacki–Shampine 3(2); `contact_tolerance` 1e-7), the step in which the
 //! contact starts halved until it is at most `dt / contact_substeps` (12.5 µs), so the contact start
 //! (and `q̇⁻`) is located to 12.5 µs. The link accelerations ([`ForwardDynamics`]): by default the
-//! multirate scheme, `M(q)`, the bias and the contact kinematics once per base step at its predicted
-//! midpoint and everything fast (springs, motors, sensor, friction, contact) at every stage; or ABA or
+//! multirate scheme, `M(q)`, the bias and the contact kinematics once per window of
+//! [`SimSettings::frozen_steps`] base steps (default 4: 1 ms) at its predicted midpoint and everything
+//! fast (springs, motors, sensor, friction, contact) at every stage; or ABA or
 //! CRBA + Cholesky at every stage ([`SimSettings::exact_stages`], [`SimSettings::classic`]: 50 µs RK4
 //! with 4 fixed sub-steps in contact). The convergence test (`tests/simulator.rs`) checks every scheme
 //! against fixed RK4 steps 4× finer with exact stages: the gross post-impact velocity within 0.5 % of the
-//! jump and the contact start within 0.1 ms (measured: ≤ 0.003 % for the default). Holds (torque loop,
+//! jump and the contact start within 0.1 ms (measured: ≤ 0.05 % for the default). Holds (torque loop,
 //! controller, recorder) fall on base-step boundaries, so runs are deterministic (bit-identical).
 //!
 //! Stepping reports why it stopped ([`Stop`]): the end time was reached, or a contact started or ended.

@@ -33,8 +33,9 @@ struct Workspace {
     frozen: Frozen,
 }
 
-/// The slow terms of [`ForwardDynamics::FrozenMidpoint`], evaluated once per base step at the step's
-/// predicted midpoint; the Cholesky factor of `M(q_m)` lives in `Data::chol`.
+/// The slow terms of [`ForwardDynamics::FrozenMidpoint`], evaluated once per window of
+/// [`SimSettings::frozen_steps`] base steps at the window's predicted midpoint; the Cholesky factor of
+/// `M(q_m)` lives in `Data::chol`.
 #[derive(Clone, Debug)]
 struct Frozen {
     /// Whether the terms have been evaluated (false before the first step). During a base step they
