@@ -1,7 +1,8 @@
 //! A fingerprint of the dynamics kernels' and the predictor's output bits: an FNV-1a hash of `predict`'s
 //! `q̇⁺`, `M_θ` and `Λ_N` (μ = 0.3, the three inertia variants), CRBA's `M`, RNEA's `τ`, ABA's `q̈`, the
-//! Cholesky solve of `M x = τ` and the body poses, over 20 000 Panda states spread through the joint
-//! ranges (a fixed linear congruential sequence, no seed to choose).
+//! Cholesky solves of `M x = τ` (by division and by the pivots' reciprocals), the gravity torques, the
+//! body poses and the motion subspaces, over 20 000 Panda states spread through the joint ranges (a
+//! fixed linear congruential sequence, no seed to choose).
 //!
 //! The kernels are compiled twice on x86-64, for the baseline and for AVX2 (src/dynamics/mod.rs); the
 //! claim is that both copies give the same bits. `scripts/check_dispatch.sh` runs this example with the
@@ -88,7 +89,24 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             let mut x = tau.clone();
             cholesky::solve_in_place(&l, &mut x);
             h.add(x.iter().copied());
+            // the simulator's solve with the pivots' reciprocals
+            let mut inv = vec![0.0; n];
+            cholesky::diagonal_reciprocals(&l, &mut inv);
+            let mut y = tau.clone();
+            cholesky::solve_slice_with_reciprocals(&l, &inv, y.as_mut_slice());
+            h.add(y.iter().copied());
         }
+        // the gravity torques (their own kinematics pass: poses and motion subspaces)
+        h.add(
+            dynamics::gravity_torques(model, &mut data, &q)?
+                .iter()
+                .copied(),
+        );
+        h.add(
+            data.motion_subspace
+                .iter()
+                .flat_map(|s| s.ang.iter().chain(s.lin.iter()).copied()),
+        );
         // τ used as an acceleration too: any vector of the right size exercises RNEA
         h.add(
             dynamics::rnea(model, &mut data, &q, &qd, &tau)?
