@@ -38,8 +38,9 @@ struct Workspace {
 /// `M(q_m)` lives in `Data::chol`.
 #[derive(Clone, Debug)]
 struct Frozen {
-    /// Whether the terms have been evaluated (false before the first step). During a base step they
-    /// belong to it; after it, to the step just taken (its midpoint), until the next step re-freezes.
+    /// Whether the terms have been evaluated (false before the first step). They belong to the
+    /// current window (its predicted midpoint) until the base step that starts the next one
+    /// re-freezes.
     valid: bool,
     /// Predicted midpoint configuration `q_m` \[rad\], n.
     q: DVector<f64>,
@@ -543,8 +544,9 @@ impl Simulator {
     }
 
     /// The slow terms of the multirate scheme for the window of [`SimSettings::frozen_steps`] base
-    /// steps starting at time `t` \[s\] from the state in `ws.q`, `ws.qd`: `M(q_m)` factored, `h(q_m, q̇_m)`, the sphere centre and its Jacobian
-    /// (see [`ForwardDynamics::FrozenMidpoint`]).
+    /// steps starting at time `t` \[s\] from the state in `ws.q`, `ws.qd`: `M(q_m)` factored (and its
+    /// pivots' reciprocals), `h(q_m, q̇_m)`, the sphere centre and its Jacobian (see
+    /// [`ForwardDynamics::FrozenMidpoint`]).
     fn freeze(&mut self, t: f64) -> Result<(), SimError> {
         let model = &self.robot.model;
         // the window of `frozen_steps` base steps the terms are frozen for
