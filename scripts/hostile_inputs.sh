@@ -61,6 +61,8 @@ for name, key, val in [
     ("sc_max_speed_nan.toml", "max_speed", "nan"), ("sc_max_speed_0.toml", "max_speed", "0"),
     ("sc_dt_tiny.toml", "dt", "1e-12"), ("sc_substeps.toml", "contact_substeps", "100000000"),
     ("sc_duration.toml", "duration", "1e12"), ("sc_dt_neg.toml", "dt", "-1"),
+    ("sc_frozen_0.toml", "frozen_steps", "0"), ("sc_frozen_big.toml", "frozen_steps", "100000"),
+    ("sc_frozen_neg.toml", "frozen_steps", "-1"),
 ]:
     if re.search(r"^%s\s*=" % key, sc, flags=re.M):
         put(name, re.sub(r"^%s\s*=.*$" % key, "%s = %s" % (key, val), sc, count=1, flags=re.M))

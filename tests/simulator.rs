@@ -603,3 +603,17 @@ fn controller_on_b_rho_shifts_the_fitted_gross_velocity() {
     );
     assert!(shift > 0.1, "{shift}");
 }
+
+/// `frozen_steps` outside 1..=64 is refused before a run, naming the setting.
+#[test]
+fn frozen_steps_out_of_range_is_a_bad_setting() {
+    for bad in [0, 65, usize::MAX] {
+        let mut sc = assets::embedded_scenario("panda_type01").unwrap();
+        sc.settings.frozen_steps = bad;
+        let e = sc.simulator().err().expect("refused").to_string();
+        assert!(e.contains("frozen_steps"), "{bad}: {e}");
+    }
+    let mut sc = assets::embedded_scenario("panda_type01").unwrap();
+    sc.settings.frozen_steps = impact_map::sim::MAX_FROZEN_STEPS;
+    assert!(sc.simulator().is_ok());
+}
