@@ -36,7 +36,7 @@ impl VirtualForce {
         let model = &robot.model;
         u.copy_from(dynamics::gravity_torques(model, &mut self.data, q)?);
         if t < self.duration {
-            // kinematics is current after gravity_torques
+            // the poses and motion subspaces are current after gravity_torques
             let jac = dynamics::frame_jacobian(model, &mut self.data, robot.contact.frame);
             for j in 0..model.nv() {
                 u[j] += jac[(0, j)] * self.force.x
