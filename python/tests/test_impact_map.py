@@ -207,6 +207,19 @@ def test_simulate_recording_shapes_and_settings():
     assert sc.settings["record_hz"] != 500.0  # the override did not change the scenario
 
 
+def test_simulate_takes_the_multirate_window_by_name():
+    # SimSettings::frozen_steps: 4 base steps by default, 1 the scheme before 2026-12-21; both converged
+    # (tests/simulator.rs: 0.0047 % and 0.0008 % of the jump from the 4x finer reference on this scenario)
+    assert im.Scenario.load("planar_rrr_30deg").settings["frozen_steps"] == 4
+    a = im.simulate("planar_rrr_30deg")["summary"]
+    b = im.simulate("planar_rrr_30deg", frozen_steps=1)["summary"]
+    jump = np.linalg.norm(np.subtract(a["gross_qdot_plus"], a["qdot_minus"]))
+    change = np.linalg.norm(np.subtract(a["gross_qdot_plus"], b["gross_qdot_plus"])) / jump
+    assert 0.0 < change < 1e-3, change
+    with pytest.raises(ValueError, match="frozen_steps"):
+        im.simulate("planar_rrr_30deg", frozen_steps=0)
+
+
 def test_rigid_model_8_keeps_the_normal_velocity_zero():
     sim = im.simulate("planar_rrr_30deg", rigid="theta")
     assert abs(sim["impact"]["normal_velocity_plus"]) < 1e-12
