@@ -209,13 +209,14 @@ def test_simulate_recording_shapes_and_settings():
 
 def test_simulate_takes_the_multirate_window_by_name():
     # SimSettings::frozen_steps: 4 base steps by default, 1 the scheme before 2026-12-21; both converged
-    # (tests/simulator.rs: 0.0047 % and 0.0008 % of the jump from the 4x finer reference on this scenario)
+    # (tests/simulator.rs: 0.0047 % and 0.0008 % of the jump from the 4x finer reference on this scenario;
+    # between the two, 3.9e-5 of the jump)
     assert im.Scenario.load("planar_rrr_30deg").settings["frozen_steps"] == 4
     a = im.simulate("planar_rrr_30deg")["summary"]
     b = im.simulate("planar_rrr_30deg", frozen_steps=1)["summary"]
     jump = np.linalg.norm(np.subtract(a["gross_qdot_plus"], a["qdot_minus"]))
     change = np.linalg.norm(np.subtract(a["gross_qdot_plus"], b["gross_qdot_plus"])) / jump
-    assert 0.0 < change < 1e-3, change
+    assert 0.0 < change < 1.2e-4, change  # measured 3.9e-5 of the jump
     with pytest.raises(ValueError, match="frozen_steps"):
         im.simulate("planar_rrr_30deg", frozen_steps=0)
 
