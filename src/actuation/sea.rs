@@ -11,7 +11,7 @@
 //! With an ideal sensor and a continuous loop, (3) + (4b) reduce to (5): `b_θ θ̈ + τ_J = u`,
 //! `b_θ = b_ρ / (1 + k_T)`: the motor appears with the smaller inertia `b_θ`.
 
-use super::ActuatorParams;
+use super::{ActuatorParams, JointActuator};
 use nalgebra::DVector;
 
 /// The motor-side state of all joints.
@@ -56,6 +56,26 @@ impl ActuatorState {
     }
 }
 
+/// One joint's spring torque `τ = k (θ − q)` (eq 1) and link-side joint torque `τ_J = τ + d (θ̇ − q̇)`
+/// (eq 2) [N·m]: the one place the three functions below compute them.
+#[inline(always)]
+fn spring_and_joint_torque(
+    a: &JointActuator,
+    theta: f64,
+    q: f64,
+    theta_dot: f64,
+    qdot: f64,
+) -> (f64, f64) {
+    let tau = a.spring_torque(theta, q);
+    (tau, tau + a.damping * (theta_dot - qdot))
+}
+
+/// One joint's motor acceleration `θ̈ = (τ_act − τ_J) / b_ρ` (eq 3) [rad/s²].
+#[inline(always)]
+fn motor_acceleration(a: &JointActuator, tau_act: f64, tau_j: f64) -> f64 {
+    (tau_act - tau_j) / a.motor_inertia
+}
+
 /// Joint torque on the link side, `τ_J = k (θ − q) + d (θ̇ − q̇)` (eq 2's `τ + D K⁻¹ τ̇`) [N·m], into `out`.
 pub fn link_torque(
     params: &ActuatorParams,
@@ -65,13 +85,13 @@ pub fn link_torque(
     out: &mut DVector<f64>,
 ) {
     for (i, a) in params.joints.iter().enumerate() {
-        out[i] = a.spring_torque(s.theta[i], q[i]) + a.damping * (s.theta_dot[i] - qdot[i]);
+        out[i] = spring_and_joint_torque(a, s.theta[i], q[i], s.theta_dot[i], qdot[i]).1;
     }
 }
 
 /// One derivative evaluation of the joints, eqs (1)–(3) and the sensor low-pass, for the simulator's
-/// stages: [`link_torque`] and [`motor_derivatives`] in one pass over slices (the same operations in the
-/// same order, so the same bits; `tests/actuation.rs` checks it). All slices have one entry per joint:
+/// stages: [`link_torque`] and [`motor_derivatives`] in one pass over slices (the same per-joint
+/// functions, so the same bits; `tests/actuation.rs` checks the slicing against them). All slices have one entry per joint:
 /// link positions `q` \[rad\] and velocities `qdot` [rad/s], motor positions `theta` \[rad\] and
 /// velocities `theta_dot` [rad/s], measured torques `tau_measured` and held actuation torques `tau_act`
 /// [N·m]. Writes the link-side joint torque `τ_J = k (θ − q) + d (θ̇ − q̇)` [N·m] into `tau_joint`, `θ̈ =
@@ -100,10 +120,9 @@ pub fn joint_stage(
         &mut tau_measured_dot[..n],
     );
     for (i, a) in params.joints.iter().enumerate() {
-        let tau = a.spring_torque(theta[i], q[i]);
-        let tau_j = tau + a.damping * (theta_dot[i] - qdot[i]);
+        let (tau, tau_j) = spring_and_joint_torque(a, theta[i], q[i], theta_dot[i], qdot[i]);
         tau_joint[i] = tau_j;
-        theta_ddot[i] = (tau_act[i] - tau_j) / a.motor_inertia;
+        theta_ddot[i] = motor_acceleration(a, tau_act[i], tau_j);
         tau_measured_dot[i] = a.sensor_rate(tau, tau_measured[i]);
     }
 }
@@ -134,9 +153,8 @@ pub fn motor_derivatives(
     tau_measured_dot: &mut DVector<f64>,
 ) {
     for (i, a) in params.joints.iter().enumerate() {
-        let tau = a.spring_torque(s.theta[i], q[i]);
-        let tau_j = tau + a.damping * (s.theta_dot[i] - qdot[i]);
-        theta_ddot[i] = (s.tau_act[i] - tau_j) / a.motor_inertia;
+        let (tau, tau_j) = spring_and_joint_torque(a, s.theta[i], q[i], s.theta_dot[i], qdot[i]);
+        theta_ddot[i] = motor_acceleration(a, s.tau_act[i], tau_j);
         tau_measured_dot[i] = a.sensor_rate(tau, s.tau_measured[i]);
     }
 }

@@ -85,7 +85,7 @@ pub fn diagonal_reciprocals(l: &DMatrix<f64>, inv: &mut [f64]) {
 
 /// [`solve_slice_in_place`] with each division by a pivot `L_ii` replaced by a multiplication by its
 /// reciprocal `inv[i]` ([`diagonal_reciprocals`]), for a factor that is solved with many times (the
-/// simulator's frozen `M(q_m)`: 4 to 6 solves per factor). A division's latency sits on the
+/// simulator's frozen `M(q_m)`: 16 or more solves per factor with its 4-step windows). A division's latency sits on the
 /// substitutions' dependency chain, a multiplication's is a fraction of it. `v · (1/L_ii)` rounds twice
 /// where `v / L_ii` rounds once, so the result differs from [`solve_slice_in_place`]'s in the last bits
 /// (checked in `tests/dynamics.rs`).
@@ -108,40 +108,14 @@ pub fn solve_slice_with_reciprocals(l: &DMatrix<f64>, inv: &[f64], b: &mut [f64]
 
 #[inline(always)]
 fn solve_recip_fixed<const N: usize>(s: &[f64], inv: &[f64], b: &mut [f64]) {
-    let c = columns::<N>(s);
-    let b: &mut [f64; N] = b.try_into().expect("b of length N");
     let inv: &[f64; N] = inv.try_into().expect("inv of length N");
-    for i in 0..N {
-        let mut v = b[i];
-        for k in 0..i {
-            v -= c[k][i] * b[k];
-        }
-        b[i] = v * inv[i];
-    }
-    for i in (0..N).rev() {
-        let mut v = b[i];
-        for k in (i + 1)..N {
-            v -= c[i][k] * b[k];
-        }
-        b[i] = v * inv[i];
-    }
+    forward_pass::<N>(s, b, |i, v| v * inv[i]);
+    backward_pass::<N>(s, b, |i, v| v * inv[i]);
 }
 
 fn solve_recip_dynamic(s: &[f64], inv: &[f64], b: &mut [f64], n: usize) {
-    for i in 0..n {
-        let mut v = b[i];
-        for k in 0..i {
-            v -= s[k * n + i] * b[k];
-        }
-        b[i] = v * inv[i];
-    }
-    for i in (0..n).rev() {
-        let mut v = b[i];
-        for k in (i + 1)..n {
-            v -= s[i * n + k] * b[k];
-        }
-        b[i] = v * inv[i];
-    }
+    forward_pass_dynamic(s, b, n, |i, v| v * inv[i]);
+    backward_pass_dynamic(s, b, n, |i, v| v * inv[i]);
 }
 
 /// The column-major `N × N` slice as `N` columns.
@@ -184,8 +158,10 @@ fn factor_fixed<const N: usize>(s: &mut [f64]) -> bool {
     pivots < f64::INFINITY
 }
 
+/// `L z = b` in place over the `N × N` column-major factor `s`, `pivot(i, v)` the last step of row `i`
+/// (`v / L_ii`, or `v · (1/L_ii)`): the one forward substitution of both solves.
 #[inline(always)]
-fn forward_fixed<const N: usize>(s: &[f64], b: &mut [f64]) {
+fn forward_pass<const N: usize>(s: &[f64], b: &mut [f64], pivot: impl Fn(usize, f64) -> f64) {
     let c = columns::<N>(s);
     let b: &mut [f64; N] = b.try_into().expect("b of length N");
     for i in 0..N {
@@ -193,12 +169,13 @@ fn forward_fixed<const N: usize>(s: &[f64], b: &mut [f64]) {
         for k in 0..i {
             v -= c[k][i] * b[k];
         }
-        b[i] = v / c[i][i];
+        b[i] = pivot(i, v);
     }
 }
 
+/// `Lᵀ x = z` in place, like [`forward_pass`].
 #[inline(always)]
-fn backward_fixed<const N: usize>(s: &[f64], b: &mut [f64]) {
+fn backward_pass<const N: usize>(s: &[f64], b: &mut [f64], pivot: impl Fn(usize, f64) -> f64) {
     let c = columns::<N>(s);
     let b: &mut [f64; N] = b.try_into().expect("b of length N");
     for i in (0..N).rev() {
@@ -206,8 +183,18 @@ fn backward_fixed<const N: usize>(s: &[f64], b: &mut [f64]) {
         for k in (i + 1)..N {
             v -= c[i][k] * b[k];
         }
-        b[i] = v / c[i][i];
+        b[i] = pivot(i, v);
     }
+}
+
+#[inline(always)]
+fn forward_fixed<const N: usize>(s: &[f64], b: &mut [f64]) {
+    forward_pass::<N>(s, b, |i, v| v / s[i * (N + 1)]);
+}
+
+#[inline(always)]
+fn backward_fixed<const N: usize>(s: &[f64], b: &mut [f64]) {
+    backward_pass::<N>(s, b, |i, v| v / s[i * (N + 1)]);
 }
 
 fn factor_dynamic(s: &mut [f64], n: usize) -> bool {
@@ -234,22 +221,34 @@ fn factor_dynamic(s: &mut [f64], n: usize) -> bool {
     true
 }
 
-fn forward_dynamic(s: &[f64], b: &mut [f64], n: usize) {
+/// [`forward_pass`] on a dynamic size.
+#[inline(always)]
+fn forward_pass_dynamic(s: &[f64], b: &mut [f64], n: usize, pivot: impl Fn(usize, f64) -> f64) {
     for i in 0..n {
         let mut v = b[i];
         for k in 0..i {
             v -= s[k * n + i] * b[k];
         }
-        b[i] = v / s[i * n + i];
+        b[i] = pivot(i, v);
     }
 }
 
-fn backward_dynamic(s: &[f64], b: &mut [f64], n: usize) {
+/// [`backward_pass`] on a dynamic size.
+#[inline(always)]
+fn backward_pass_dynamic(s: &[f64], b: &mut [f64], n: usize, pivot: impl Fn(usize, f64) -> f64) {
     for i in (0..n).rev() {
         let mut v = b[i];
         for k in (i + 1)..n {
             v -= s[i * n + k] * b[k];
         }
-        b[i] = v / s[i * n + i];
+        b[i] = pivot(i, v);
     }
+}
+
+fn forward_dynamic(s: &[f64], b: &mut [f64], n: usize) {
+    forward_pass_dynamic(s, b, n, |i, v| v / s[i * n + i]);
+}
+
+fn backward_dynamic(s: &[f64], b: &mut [f64], n: usize) {
+    backward_pass_dynamic(s, b, n, |i, v| v / s[i * n + i]);
 }

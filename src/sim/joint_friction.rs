@@ -55,7 +55,7 @@ impl SigmoidFriction {
     /// [`SigmoidFriction::torque`] with its constant term `offset` ([`SigmoidFriction::offset`])
     /// computed once by the caller: the same value, one `exp` instead of two.
     pub fn torque_with_offset(&self, j: usize, qdot: f64, offset: f64) -> f64 {
-        self.phi1[j] * sigmoid(self.phi2[j] * (qdot + self.phi3[j])) - offset
+        sigmoid_term(self.phi1[j], self.phi2[j], self.phi3[j], offset, qdot)
     }
 
     /// `∂τ/∂q̇` of joint `j` at `qdot`: `φ1 φ2 σ (1 − σ)` with `σ = σ(φ2 (q̇ + φ3))` [N·m·s/rad].
@@ -63,6 +63,12 @@ impl SigmoidFriction {
         let s = sigmoid(self.phi2[j] * (qdot + self.phi3[j]));
         self.phi1[j] * self.phi2[j] * s * (1.0 - s)
     }
+}
+
+/// `φ1 σ(φ2 (q̇ + φ3)) − offset` [N·m]: the sigmoid model's torque with its constant part given.
+#[inline(always)]
+fn sigmoid_term(phi1: f64, phi2: f64, phi3: f64, offset: f64, qdot: f64) -> f64 {
+    phi1 * sigmoid(phi2 * (qdot + phi3)) - offset
 }
 
 /// The logistic function `1 / (1 + e^(−x))`.
@@ -223,17 +229,19 @@ impl JointFriction {
     /// [`JointFriction::torque`] with the sigmoid's constant part ([`JointFriction::sigmoid_offset`])
     /// computed once by the caller (the simulator's stages): the same value, one `exp` fewer.
     pub fn torque_with_offset(&self, j: usize, qdot: f64, sigmoid_offset: f64) -> f64 {
-        let mut t = 0.0;
-        if let Some(fv) = self.viscous.get(j) {
-            t += fv * qdot;
+        self.row(j, sigmoid_offset).torque(qdot, self.coulomb_speed)
+    }
+
+    /// Joint `j`'s terms as one row, the sigmoid's constant part given ([`FrictionTable`]'s rows).
+    fn row(&self, j: usize, sigmoid_offset: f64) -> FrictionRow {
+        FrictionRow {
+            viscous: self.viscous.get(j).copied(),
+            coulomb: self.coulomb.get(j).copied(),
+            sigmoid: self
+                .sigmoid
+                .as_ref()
+                .map(|s| (s.phi1[j], s.phi2[j], s.phi3[j], sigmoid_offset)),
         }
-        if let Some(fc) = self.coulomb.get(j) {
-            t += fc * (qdot / self.coulomb_speed).tanh();
-        }
-        if let Some(s) = &self.sigmoid {
-            t += s.torque_with_offset(j, qdot, sigmoid_offset);
-        }
-        t
     }
 
     /// `∂τ_f,j/∂q̇_j` at `qdot` [N·m·s/rad]: `f_v + (f_c/ω_s) sech²(q̇/ω_s) + φ1 φ2 σ (1 − σ)` (the
@@ -256,8 +264,8 @@ impl JointFriction {
 
 /// A validated [`JointFriction`] laid out joint by joint for the simulator's stages: each joint's
 /// terms and the sigmoid's constant part in one row, so a stage reads one row per joint without index
-/// checks or `Option`s. [`FrictionTable::torque`] does the operations of
-/// [`JointFriction::torque_with_offset`] in the same order: the same bits.
+/// checks and with the sigmoid's constant part computed once. [`JointFriction::torque_with_offset`]
+/// evaluates the same rows, so the two give the same bits.
 #[derive(Clone, Debug, PartialEq)]
 pub(crate) struct FrictionTable {
     rows: Vec<FrictionRow>,
@@ -265,7 +273,7 @@ pub(crate) struct FrictionTable {
     coulomb_speed: f64,
 }
 
-/// One joint's friction terms (a term that is off has its flag false).
+/// One joint's friction terms (`None`: the term is off), the one place their sum is computed.
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct FrictionRow {
     /// `Some(f_v)` \[N·m·s/rad\].
@@ -279,16 +287,7 @@ struct FrictionRow {
 impl FrictionTable {
     /// The table of `f` for `n` joints (`f` validated for `n`: [`JointFriction::validate`]).
     pub(crate) fn new(f: &JointFriction, n: usize) -> Self {
-        let rows = (0..n)
-            .map(|j| FrictionRow {
-                viscous: f.viscous.get(j).copied(),
-                coulomb: f.coulomb.get(j).copied(),
-                sigmoid: f
-                    .sigmoid
-                    .as_ref()
-                    .map(|s| (s.phi1[j], s.phi2[j], s.phi3[j], s.offset(j))),
-            })
-            .collect();
+        let rows = (0..n).map(|j| f.row(j, f.sigmoid_offset(j))).collect();
         Self {
             rows,
             coulomb_speed: f.coulomb_speed,
@@ -315,7 +314,7 @@ impl FrictionRow {
             t += fc * (qdot / coulomb_speed).tanh();
         }
         if let Some((phi1, phi2, phi3, offset)) = self.sigmoid {
-            t += phi1 * sigmoid(phi2 * (qdot + phi3)) - offset;
+            t += sigmoid_term(phi1, phi2, phi3, offset, qdot);
         }
         t
     }
@@ -325,7 +324,8 @@ impl FrictionRow {
 mod tests {
     use super::*;
 
-    /// The simulator's table gives the bits of `torque`, with every combination of terms.
+    /// The simulator's table gives the bits of `torque`, with every combination of terms (its rows and
+    /// their precomputed offsets in the joints' order).
     #[test]
     fn friction_table_equals_torque_bit_for_bit() {
         let full = JointFriction {

@@ -52,7 +52,8 @@ pub struct SimSettings {
     pub forward_dynamics: ForwardDynamics,
     /// Base steps per evaluation of the multirate scheme's slow terms ([`ForwardDynamics::FrozenMidpoint`]:
     /// `M`, its factor, the bias and the sphere centre's Jacobian, at the predicted midpoint of a window
-    /// of this many base steps) \[-\], 1..=64. Default 1.
+    /// of this many base steps) \[-\], 1..=64 ([`MAX_FROZEN_STEPS`]). Default 4 (1 ms; 1: the scheme until
+    /// 2026-12-21).
     pub frozen_steps: usize,
 }
 
@@ -300,8 +301,9 @@ pub enum SimError {
 }
 
 impl SimSettings {
-    /// Check the ranges: `dt` finite and > 0, `contact_substeps` ≥ 1, rates finite and > 0,
-    /// `max_speed` finite and > 0.
+    /// Check the ranges: `dt` finite and > 0, `contact_substeps` in 1..=10 000, rates finite and > 0,
+    /// `max_speed` finite and > 0, `contact_tolerance` in (0, 1), `frozen_steps` in 1..=64, `max_steps`
+    /// ≥ 1.
     pub fn validate(&self) -> Result<(), SimError> {
         let positive = |setting: &'static str, value: f64| {
             if value.is_finite() && value > 0.0 {
