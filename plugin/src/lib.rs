@@ -35,7 +35,9 @@
 //! `SingleThreadedExecutor` (`Schedules::iter_mut`, `Schedule::set_executor`; the example
 //! `headless_report` does it): on a 2-core virtual machine the multi-threaded executor's hand-offs to
 //! worker threads cost about 0.5 ms per update, and the physics ran at 0.54–0.72 of the single-threaded
-//! rate (README, section Performance). The cargo feature `render` adds the module `render`: URDF-primitive meshes for the links and
+//! rate. Most of that is work handed between the two CPUs: with the process pinned to one CPU
+//! (`taskset -c 0`) the multi-threaded app ran at 0.83–1.03 of the single-threaded rate in six runs
+//! (README, section Performance). The cargo feature `render` adds the module `render`: URDF-primitive meshes for the links and
 //! the plate, contact gizmos, the HUD comparing each velocity jump with the refined predictor, an orbit
 //! camera, the teaching-scene keys and a screenshot helper (examples `panda_plate` and `planar_rrr`).
 //!
