@@ -73,7 +73,8 @@ pub use clock::ImpactMapClock;
 pub use plate::{ImpactPlate, PlateContact};
 
 use bevy::asset::uuid_handle;
-use bevy::ecs::schedule::{InternedScheduleLabel, ScheduleLabel};
+use bevy::ecs::schedule::{InternedScheduleLabel, ScheduleConfigs, ScheduleLabel};
+use bevy::ecs::system::ScheduleSystem;
 use bevy::prelude::*;
 use impact_map::dynamics::Data;
 use impact_map::rapier::{RapierError, RapierSettings, RapierWorld};
@@ -462,10 +463,10 @@ impl Plugin for ImpactMapPlugin {
             .add_systems(Startup, systems::insert_default_assets)
             // worlds are built as soon as their assets are there, before the first run of the schedule
             // (and again in `Prepare`, for a schedule that runs before `PreUpdate`)
-            .add_systems(PreUpdate, systems::build_worlds)
+            .add_systems(PreUpdate, build_worlds())
             .add_systems(
                 schedule,
-                (systems::build_worlds, systems::prepare, plate::sync_plates)
+                (build_worlds(), systems::prepare, plate::sync_plates)
                     .chain()
                     .in_set(ImpactMapSystems::Prepare),
             )
@@ -488,6 +489,17 @@ impl Plugin for ImpactMapPlugin {
             );
         }
     }
+}
+
+/// `systems::build_worlds`, run only when there is something to build: an asset event of either kind
+/// (a reload) or a robot that needs a world (`systems::worlds_need_building`).
+fn build_worlds() -> ScheduleConfigs<ScheduleSystem> {
+    systems::build_worlds.run_if(
+        // both readers consumed every run (eager), so an event makes one run, not two
+        on_message::<AssetEvent<RobotAsset>>
+            .or_eager(on_message::<AssetEvent<ScenarioAsset>>)
+            .or_else(systems::worlds_need_building),
+    )
 }
 
 /// nalgebra f64 isometry → Bevy `Transform` (f32, component-wise: bevy's glam differs from rapier's).

@@ -110,6 +110,22 @@ fn load_failure(server: &AssetServer, id: impl Into<UntypedAssetId>) -> Option<S
     }
 }
 
+/// Run condition of [`build_worlds`]: a robot without a world (unless its build failed on these
+/// assets) or with a world built from other assets. With `on_message` for the assets' events it skips the
+/// system, and the executor's hand-off to a worker thread, in the frames with nothing to build (two per
+/// frame: `PreUpdate` and `Prepare`).
+pub(crate) fn worlds_need_building(
+    robots: Query<(&ImpactRobot, Option<&ImpactWorld>, Option<&BuildFailed>)>,
+) -> bool {
+    robots.iter().any(|(spec, world, failed)| {
+        let ids = (spec.robot.id(), spec.scenario.id());
+        match world {
+            Some(w) => w.built_from != ids,
+            None => failed.is_none_or(|f| f.0 != ids),
+        }
+    })
+}
+
 /// Build the world of every [`ImpactRobot`] whose assets have arrived, or changed (hot reload, or the
 /// component's handles replaced).
 #[allow(clippy::type_complexity)]
