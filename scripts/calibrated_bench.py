@@ -65,11 +65,10 @@ UNITS = {"ps": 1e-6, "ns": 1e-3, "µs": 1.0, "us": 1.0, "ms": 1e3, "s": 1e6}
 TIME = re.compile(r"time:\s*\[\S+ \S+ (\S+) (\S+) \S+ \S+\]")
 
 
-def build(tree, benches, target_dir):
-    """Build the bench targets of the package in `tree`; {bench name: executable}."""
+def cargo_executables(tree, target_dir, args):
+    """Run `cargo <args> --message-format=json` in `tree`; {target name: executable} of what it built."""
     out = subprocess.run(
-        ["cargo", "bench", "-p", "impact-map", "--no-run", "--message-format=json"]
-        + [a for b in sorted(benches) for a in ("--bench", b)],
+        ["cargo"] + args + ["--message-format=json"],
         cwd=tree, check=True, stdout=subprocess.PIPE, text=True,
         env={**os.environ, "CARGO_TARGET_DIR": target_dir}).stdout
     exe = {}
@@ -77,6 +76,13 @@ def build(tree, benches, target_dir):
         msg = json.loads(line)
         if msg.get("reason") == "compiler-artifact" and msg.get("executable"):
             exe[msg["target"]["name"]] = msg["executable"]
+    return exe
+
+
+def build(tree, benches, target_dir):
+    """Build the bench targets of the package in `tree`; {bench name: executable}."""
+    exe = cargo_executables(tree, target_dir, ["bench", "-p", "impact-map", "--no-run"]
+                            + [a for b in sorted(benches) for a in ("--bench", b)])
     missing = set(benches) - set(exe)
     if missing:
         sys.exit(f"calibrated_bench: no executable for {sorted(missing)} in {tree}")
@@ -86,19 +92,14 @@ def build(tree, benches, target_dir):
 def build_headless(tree, target_dir, tag):
     """Build the plugin's headless_report in `tree` (release, no default features); a copy of it
     (both builds write the same target/release/examples/headless_report)."""
-    out = subprocess.run(
-        ["cargo", "build", "--release", "-p", "bevy_impact_map", "--no-default-features",
-         "--example", "headless_report", "--message-format=json"],
-        cwd=tree, check=True, stdout=subprocess.PIPE, text=True,
-        env={**os.environ, "CARGO_TARGET_DIR": target_dir}).stdout
-    for line in out.splitlines():
-        msg = json.loads(line)
-        if msg.get("reason") == "compiler-artifact" and msg.get("executable") \
-                and msg["target"]["name"] == "headless_report":
-            copy = os.path.join(target_dir, "calibration", f"headless_report-{tag}")
-            shutil.copy2(msg["executable"], copy)
-            return copy
-    sys.exit(f"calibrated_bench: no headless_report in {tree}")
+    exe = cargo_executables(tree, target_dir, [
+        "build", "--release", "-p", "bevy_impact_map", "--no-default-features",
+        "--example", "headless_report"])
+    if "headless_report" not in exe:
+        sys.exit(f"calibrated_bench: no headless_report in {tree}")
+    copy = os.path.join(target_dir, "calibration", f"headless_report-{tag}")
+    shutil.copy2(exe["headless_report"], copy)
+    return copy
 
 
 def run_headless(binary, patterns):
@@ -136,6 +137,22 @@ def run_once(binary, filt, seconds):
     return float(m.group(1)) * UNITS[m.group(2)]
 
 
+def in_turn(r, pair):
+    """The two runs of round `r`: in order on even rounds, reversed on odd ones."""
+    return pair if r % 2 == 0 else pair[::-1]
+
+
+def row(label, old, new, ref, target, show, lower_is_better):
+    """One Markdown row: medians of both binaries and of the estimates `ref × new / old` per round."""
+    est = sorted(ref * y / x for x, y in zip(old, new))
+    med = statistics.median(est)
+    verdict = "met" if (med <= target if lower_is_better else med >= target) else "not met"
+    bound = "≤" if lower_is_better else "≥"
+    return (f"| {label} | {show(statistics.median(old))} | {show(statistics.median(new))} | "
+            f"**{show(med)}** ({show(est[0])}–{show(est[-1])}) | {show(ref)} | "
+            f"{bound} {show(target)}: {verdict} |")
+
+
 def fmt(us):
     return f"{us:.3f} µs" if us < 1 else (f"{us:.3g} µs" if us < 1e3 else f"{us / 1e3:.3g} ms")
 
@@ -165,34 +182,24 @@ def main():
     for r in range(a.rounds):
         if headless:
             pair = [(hl[0], [HEADLESS_REF[0]], hl_old), (hl[1], [p for _, p in HEADLESS_NOW], hl_new)]
-            for binary, patterns, into in (pair if r % 2 == 0 else pair[::-1]):
+            for binary, patterns, into in in_turn(r, pair):
                 into.append(run_headless(binary, patterns))
         for name, bench, f_old, f_new, _, _ in rows:
             pair = [(old[bench], f_old, 0), (new[bench], f_new, 1)]
-            for binary, filt, k in (pair if r % 2 == 0 else pair[::-1]):
+            for binary, filt, k in in_turn(r, pair):
                 got[name][k].append(run_once(binary, filt, a.measurement_time))
         print(f"round {r + 1}/{a.rounds} done", file=sys.stderr)
     print(f"| bench | {REFERENCE} now | current now | estimate in {REFERENCE}'s state "
           "(median, range) | reference figure | target |")
     print("|---|---|---|---|---|---|")
     for name, _, _, _, ref, target in rows:
-        o, n = got[name]
-        est = sorted(ref * y / x for x, y in zip(o, n))
-        verdict = "met" if statistics.median(est) <= target else "not met"
-        print(f"| `{name}` | {fmt(statistics.median(o))} | {fmt(statistics.median(n))} | "
-              f"**{fmt(statistics.median(est))}** ({fmt(est[0])}–{fmt(est[-1])}) | {fmt(ref)} | "
-              f"≤ {fmt(target)}: {verdict} |")
+        print(row(f"`{name}`", *got[name], ref, target, fmt, True))
     if headless:
         _, ref, target = HEADLESS_REF
-        o = [x[0] for x in hl_old]
+        probe = [x[0] for x in hl_old]  # the reference app's multi-threaded rate
         for k, (label, _) in enumerate(HEADLESS_NOW):
-            n = [x[k] for x in hl_new]
-            est = sorted(ref * y[k] / x for x, y in zip(o, hl_new))
-            verdict = "met" if statistics.median(est) >= target else "not met"
-            print(f"| `headless_report`, {label} | {statistics.median(o):.2f}× (multi-threaded) | "
-                  f"{statistics.median(n):.2f}× | **{statistics.median(est):.2f}×** "
-                  f"({est[0]:.2f}–{est[-1]:.2f}×) | {ref:g}× (multi-threaded) | ≥ {target:g}×: "
-                  f"{verdict} |")
+            print(row(f"`headless_report`, {label} (probe: {REFERENCE}'s multi-threaded)", probe,
+                      [x[k] for x in hl_new], ref, target, lambda v: f"{v:.2f}×", False))
     print(f"\n{a.rounds} rounds, the two binaries in turn (order alternating), "
           f"--measurement-time {a.measurement_time:g}")
 

@@ -110,19 +110,28 @@ fn load_failure(server: &AssetServer, id: impl Into<UntypedAssetId>) -> Option<S
     }
 }
 
-/// Run condition of [`build_worlds`]: a robot without a world (unless its build failed on these
-/// assets) or with a world built from other assets. With `on_message` for the assets' events it skips the
-/// system, and the executor's hand-off to a worker thread, in the frames with nothing to build (two per
-/// frame: `PreUpdate` and `Prepare`).
+/// Whether a robot with assets `ids` needs its world built: it has none, or one built from other assets
+/// (its handles replaced), or an asset of it changed (`changed`: a hot reload); not again after a build
+/// that failed on these same assets unless they change. The one rule of [`build_worlds`] and of its run
+/// condition [`worlds_need_building`].
+fn needs_build(
+    ids: (AssetId<RobotAsset>, AssetId<ScenarioAsset>),
+    world: Option<&ImpactWorld>,
+    failed: Option<&BuildFailed>,
+    changed: bool,
+) -> bool {
+    let stale = world.is_some_and(|w| w.built_from != ids);
+    (world.is_none() || changed || stale) && (changed || failed.is_none_or(|f| f.0 != ids))
+}
+
+/// Run condition of [`build_worlds`] without the asset events (`on_message` takes those): some robot
+/// [`needs_build`]. It skips the system, and the executor's hand-off to a worker thread, in the frames
+/// with nothing to build (two per frame: `PreUpdate` and `Prepare`).
 pub(crate) fn worlds_need_building(
     robots: Query<(&ImpactRobot, Option<&ImpactWorld>, Option<&BuildFailed>)>,
 ) -> bool {
     robots.iter().any(|(spec, world, failed)| {
-        let ids = (spec.robot.id(), spec.scenario.id());
-        match world {
-            Some(w) => w.built_from != ids,
-            None => failed.is_none_or(|f| f.0 != ids),
-        }
+        needs_build((spec.robot.id(), spec.scenario.id()), world, failed, false)
     })
 }
 
@@ -161,10 +170,7 @@ pub(crate) fn build_worlds(
     for (entity, spec, world, failed, mut status, mut history, mut trace) in &mut robots {
         let ids = (spec.robot.id(), spec.scenario.id());
         let changed = modified_robots.contains(&ids.0) || modified_scenarios.contains(&ids.1);
-        let stale = world.as_ref().is_some_and(|w| w.built_from != ids);
-        if !(world.is_none() || changed || stale)
-            || (failed.is_some_and(|f| f.0 == ids) && !changed)
-        {
+        if !needs_build(ids, world.as_deref(), failed, changed) {
             continue;
         }
         let Some(sc) = scenario_assets.get(ids.1) else {

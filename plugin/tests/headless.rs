@@ -694,3 +694,31 @@ fn a_reloaded_robot_file_rebuilds_the_robot_with_its_new_values() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Replacing a robot's scenario handle rebuilds its world from the new asset (the "built from other
+/// assets" case of the plugin's build rule, which `build_worlds`' run condition must see: regression
+/// guard for the run condition added on 2026-12-21), and a world with nothing to build is left alone.
+#[test]
+fn a_replaced_scenario_handle_rebuilds_the_world() {
+    let mut app = app_for("panda_type01");
+    let e = robot(&mut app);
+    for _ in 0..5 {
+        app.update();
+    }
+    assert_eq!(world(&mut app).scenario().name, "panda_type01");
+    // nothing to build: no rebuild (each build counts in `restarts`), the world keeps stepping
+    let before = status(&mut app);
+    app.update();
+    let after = status(&mut app);
+    assert_eq!(after.restarts, before.restarts);
+    assert!(after.physics_steps > before.physics_steps);
+    let sc = impact_map::assets::embedded_scenario("panda_type05").unwrap();
+    let handle = app
+        .world_mut()
+        .resource_mut::<Assets<bevy_impact_map::ScenarioAsset>>()
+        .add(bevy_impact_map::ScenarioAsset(sc));
+    app.world_mut().get_mut::<ImpactRobot>(e).unwrap().scenario = handle;
+    app.update();
+    assert_eq!(world(&mut app).scenario().name, "panda_type05");
+    assert_eq!(status(&mut app).restarts, after.restarts + 1);
+}
