@@ -126,19 +126,40 @@ impl SpatialInertia {
         r: &Matrix3<f64>,
         p: &Vector3<f64>,
     ) -> Self {
-        let c = r * com + p;
-        let h = c * mass;
-        let a = r * i_com;
-        let e = |i: usize, j: usize| {
-            a[(i, 0)] * r[(j, 0)] + a[(i, 1)] * r[(j, 1)] + a[(i, 2)] * r[(j, 2)] - h[i] * c[j]
+        // by columns padded to four lanes (the AVX2 copies run each column operation as one
+        // instruction; the lanes are independent, so the baseline copies give the same bits)
+        let col = |k: usize| [r[(0, k)], r[(1, k)], r[(2, k)], 0.0];
+        let rc = [col(0), col(1), col(2)];
+        // a = R I_c (column k: Σ_m R_m I_mk), then R I_c Rᵀ (column j: Σ_k a_k R_jk)
+        let lin = |v: [f64; 3], cols: &[[f64; 4]; 3]| -> [f64; 4] {
+            std::array::from_fn(|l| cols[0][l] * v[0] + cols[1][l] * v[1] + cols[2][l] * v[2])
         };
-        let s = h.dot(&c);
-        let (xx, yy, zz) = (e(0, 0) + s, e(1, 1) + s, e(2, 2) + s);
-        let (xy, xz, yz) = (e(0, 1), e(0, 2), e(1, 2));
+        let a = [
+            lin([i_com[(0, 0)], i_com[(1, 0)], i_com[(2, 0)]], &rc),
+            lin([i_com[(0, 1)], i_com[(1, 1)], i_com[(2, 1)]], &rc),
+            lin([i_com[(0, 2)], i_com[(1, 2)], i_com[(2, 2)]], &rc),
+        ];
+        let rot = [
+            lin([r[(0, 0)], r[(0, 1)], r[(0, 2)]], &a),
+            lin([r[(1, 0)], r[(1, 1)], r[(1, 2)]], &a),
+            lin([r[(2, 0)], r[(2, 1)], r[(2, 2)]], &a),
+        ];
+        let c0 = lin([com.x, com.y, com.z], &rc);
+        let c = [c0[0] + p.x, c0[1] + p.y, c0[2] + p.z, 0.0];
+        let h: [f64; 4] = std::array::from_fn(|l| c[l] * mass);
+        let s = h[0] * c[0] + h[1] * c[1] + h[2] * c[2];
+        // I_O = R I_c Rᵀ + (h·c) 1 − h cᵀ (parallel axes: m (|c|² 1 − c cᵀ))
+        let i_o: [[f64; 4]; 3] = std::array::from_fn(|j| {
+            std::array::from_fn(|l| rot[j][l] - h[l] * c[j] + if l == j { s } else { 0.0 })
+        });
         Self {
             mass,
-            h,
-            i_o: Matrix3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz),
+            h: Vector3::new(h[0], h[1], h[2]),
+            // symmetric by construction: the lower triangle (column j, lanes l ≥ j) mirrored
+            i_o: Matrix3::new(
+                i_o[0][0], i_o[0][1], i_o[0][2], i_o[0][1], i_o[1][1], i_o[1][2], i_o[0][2],
+                i_o[1][2], i_o[2][2],
+            ),
         }
     }
 

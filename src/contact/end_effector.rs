@@ -6,7 +6,7 @@
 //! the frame's −z axis: `c = p_frame − r · R_frame e_z` (world frame, m).
 
 use super::Plate;
-use crate::dynamics::{Data, frame_pose, point_jacobian};
+use crate::dynamics::{Data, frame_point, point_jacobian};
 use crate::model::Model;
 use crate::robot::Robot;
 use nalgebra::{DMatrix, DVector, Vector3};
@@ -41,8 +41,7 @@ pub fn sphere_centre_in_frame(radius: f64) -> Vector3<f64> {
 /// Centre (world frame, m) of a sphere of `radius` whose tip is the origin of `frame`, with the
 /// kinematics in `data` current.
 pub fn sphere_centre_at(model: &Model, data: &Data, frame: usize, radius: f64) -> Vector3<f64> {
-    let pose = frame_pose(model, data, frame);
-    pose.translation.vector + pose.rotation * sphere_centre_in_frame(radius)
+    frame_point(model, data, frame, &sphere_centre_in_frame(radius))
 }
 
 /// Centre of the end-effector sphere (world frame, m) and the body carrying it. The kinematics in

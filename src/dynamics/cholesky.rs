@@ -5,7 +5,9 @@
 //! nanoseconds, most of the impact map's budget; this one works on the column-major slice (Golub & Van
 //! Loan, *Matrix Computations*, Alg. 4.2.1) and allocates nothing. For `n ≤ 8` (every arm of this
 //! project: planar RRR, Panda) each routine runs a copy compiled for that size, with the loops fully
-//! unrolled and no bounds checks; larger `n` take the same loops on dynamic sizes. Checked against
+//! unrolled and no bounds checks (the factor in the outer-product, right-looking order, whose column
+//! updates run several lanes at a time, with the same bits as the dot-product order: checked in this
+//! file's tests); larger `n` take the dot-product loops on dynamic sizes. Checked against
 //! nalgebra in the tests, for every size from 1 to 14.
 
 use multiversion::multiversion;
@@ -125,16 +127,17 @@ fn columns<const N: usize>(s: &[f64]) -> &[[f64; N]; N] {
     cols.try_into().expect("an N × N matrix")
 }
 
+/// Right-looking (outer-product) form: column `j` is scaled by `1/L_jj`, then subtracted from the
+/// trailing columns, `A_ik -= L_ij L_kj` (k > j, i ≥ k): contiguous column updates the compiler runs
+/// several lanes at a time. Every entry receives the same subtractions in the same order (`j`
+/// ascending) as in the left-looking dot-product form, so the result has the same bits.
 #[inline(always)]
 fn factor_fixed<const N: usize>(s: &mut [f64]) -> bool {
     let (cols, _) = s.as_chunks_mut::<N>();
     let c: &mut [[f64; N]; N] = cols.try_into().expect("an N × N matrix");
     let mut pivots = 0.0;
     for j in 0..N {
-        let mut d = c[j][j];
-        for col in &c[..j] {
-            d -= col[j] * col[j];
-        }
+        let d = c[j][j];
         // NaN fails here too; an infinite pivot is caught by the sum below
         if d.is_nan() || d <= 0.0 {
             return false;
@@ -144,12 +147,16 @@ fn factor_fixed<const N: usize>(s: &mut [f64]) -> bool {
         pivots += d;
         c[j][j] = d;
         let inv = 1.0 / d;
-        for i in (j + 1)..N {
-            let mut v = c[j][i];
-            for col in &c[..j] {
-                v -= col[i] * col[j];
+        let (head, tail) = c.split_at_mut(j + 1);
+        let cj = &mut head[j];
+        for v in &mut cj[j + 1..] {
+            *v *= inv;
+        }
+        for (ck, k) in tail.iter_mut().zip(j + 1..) {
+            let l = cj[k];
+            for i in k..N {
+                ck[i] -= cj[i] * l;
             }
-            c[j][i] = v * inv;
         }
     }
     // every entry below the diagonal enters a later pivot (`d -= L_ij²`), so a non-finite entry shows
@@ -251,4 +258,43 @@ fn forward_dynamic(s: &[f64], b: &mut [f64], n: usize) {
 
 fn backward_dynamic(s: &[f64], b: &mut [f64], n: usize) {
     backward_pass_dynamic(s, b, n, |i, v| v / s[i * n + i]);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A deterministic SPD matrix `B Bᵀ + n 1` of size `n` (B from a fixed linear congruential
+    /// sequence).
+    fn spd(n: usize, seed: u64) -> DMatrix<f64> {
+        let mut x = seed;
+        let b = DMatrix::from_fn(n, n, |_, _| {
+            x = x
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            (x >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        });
+        &b * b.transpose() + DMatrix::identity(n, n) * n as f64
+    }
+
+    #[test]
+    fn the_right_looking_fixed_factor_has_the_left_looking_factors_bits() {
+        for n in 1..=8 {
+            for seed in 0..20 {
+                let a = spd(n, seed);
+                let (mut fixed, mut dynamic) = (a.clone(), a.clone());
+                assert!(factor_in_place(&mut fixed));
+                assert!(factor_dynamic(dynamic.as_mut_slice(), n));
+                for j in 0..n {
+                    for i in j..n {
+                        assert_eq!(
+                            fixed[(i, j)].to_bits(),
+                            dynamic[(i, j)].to_bits(),
+                            "n = {n}, seed {seed}, L[{i}][{j}]"
+                        );
+                    }
+                }
+            }
+        }
+    }
 }

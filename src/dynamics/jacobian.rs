@@ -5,7 +5,7 @@
 //! `S_j,ang`; columns of joints not supporting `b` are zero. Rows: linear x, y, z, then angular x, y, z.
 //! Requires a prior [`forward_kinematics`](super::forward_kinematics).
 
-use super::{Data, kinematics::frame_pose};
+use super::{Data, kinematics::frame_point};
 use crate::model::Model;
 use nalgebra::{DMatrix, Vector3};
 
@@ -54,7 +54,7 @@ pub fn point_linear_jacobian(
 
 /// Write the 6 × n Jacobian of the origin of frame `frame` into `data.jacobian` and return it.
 pub fn frame_jacobian<'a>(model: &Model, data: &'a mut Data, frame: usize) -> &'a DMatrix<f64> {
-    let p = frame_pose(model, data, frame).translation.vector;
+    let p = frame_point(model, data, frame, &Vector3::zeros());
     let body = model.frames[frame].body;
     let mut jac = std::mem::take(&mut data.jacobian);
     point_jacobian(model, data, body, &p, &mut jac);
@@ -80,7 +80,7 @@ pub fn frame_bias_acceleration(
     let Some(b) = model.frames[frame].body else {
         return Ok((Vector3::zeros(), Vector3::zeros()));
     };
-    let p = frame_pose(model, data, frame).translation.vector;
+    let p = frame_point(model, data, frame, &Vector3::zeros());
     let (v, a) = (data.velocity[b], data.acceleration[b]);
     let vp = v.point_velocity(&p);
     Ok((a.lin + a.ang.cross(&p) + v.ang.cross(&vp), a.ang))

@@ -44,7 +44,7 @@ pub use gravity::gravity_torques;
 pub use jacobian::{
     frame_bias_acceleration, frame_jacobian, point_jacobian, point_linear_jacobian,
 };
-pub use kinematics::{forward_kinematics, forward_kinematics_placements, frame_pose};
+pub use kinematics::{forward_kinematics, forward_kinematics_placements, frame_point, frame_pose};
 pub use rnea::{bias_forces, rnea};
 
 use crate::model::Model;

@@ -10,9 +10,11 @@
 //! addressable as a [`Frame`].
 
 mod error;
+mod origin;
 mod urdf;
 
 pub use error::ModelError;
+pub(crate) use origin::{KinematicStep, OriginRotation};
 pub use urdf::{MAX_ABS_VALUE, MAX_JOINTS, MAX_XML_DEPTH, from_urdf_file, from_urdf_str};
 
 use nalgebra::{IsometryMatrix3, Matrix3, Unit, Vector3};
@@ -151,6 +153,8 @@ pub struct Model {
     pub(crate) gravity: Vector3<f64>,
     /// Sum of the masses of all moving bodies (links fixed to the base excluded).
     pub(crate) total_mass: f64,
+    /// What forward kinematics does for each joint (same index as `joints`).
+    pub(crate) kinematic_step: Vec<KinematicStep>,
 }
 
 impl Model {

@@ -7,8 +7,8 @@
 //! inertia tensors that are not positive definite or violate the triangle inequality.
 
 use super::{
-    Body, Frame, Geometry, Joint, JointKind, JointLimits, Model, ModelError, STANDARD_GRAVITY,
-    Shape,
+    Body, Frame, Geometry, Joint, JointKind, JointLimits, KinematicStep, Model, ModelError,
+    STANDARD_GRAVITY, Shape,
 };
 use crate::spatial::SpatialInertia;
 use nalgebra::{IsometryMatrix3, Matrix3, Rotation3, Translation3, Unit, Vector3};
@@ -693,13 +693,14 @@ impl Builder {
         Ok(Model {
             name: robot.name.clone(),
             source: file.display().to_string(),
-            joints,
             bodies,
             frames,
             visuals,
             collisions,
             gravity: Vector3::new(0.0, 0.0, -STANDARD_GRAVITY),
             total_mass,
+            kinematic_step: joints.iter().map(KinematicStep::of).collect(),
+            joints,
         })
     }
 

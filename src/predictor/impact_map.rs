@@ -23,7 +23,7 @@ use super::{
 };
 use crate::contact::{point_velocity, sphere_centre_at};
 use crate::dynamics::{
-    InputError, check_vector, cholesky, crba::crba_after_kinematics, frame_pose,
+    InputError, check_vector, cholesky, crba::crba_after_kinematics, frame_point,
     kinematics::forward_kinematics_unchecked, point_linear_jacobian,
 };
 use crate::model::Model;
@@ -193,15 +193,25 @@ pub fn predict<'a>(
     }
     // an overflow (a huge q̇⁻ or model value) is an error naming the quantity, never NaN/inf
     let p = &data.prediction;
-    if !(p.qdot_plus.as_slice().iter().all(|x| x.is_finite())
-        && p.impulse_normal.is_finite()
-        && p.impulse_tangential.iter().all(|x| x.is_finite()))
-    {
+    if !all_finite(
+        p.qdot_plus
+            .as_slice()
+            .iter()
+            .chain(p.impulse_tangential.iter()),
+        p.impulse_normal,
+    ) {
         return Err(PredictError::Input(InputError::NonFiniteResult {
             what: "qdot_plus or the impulses",
         }));
     }
     Ok(&data.prediction)
+}
+
+/// Whether `last` and every value of `values` are finite, without a branch per value: `x · 0` is ±0
+/// for a finite `x` and NaN for ±∞ or NaN, and a sum of zeros is zero.
+#[inline]
+fn all_finite<'a>(values: impl Iterator<Item = &'a f64>, last: f64) -> bool {
+    values.fold(last * 0.0, |acc, x| acc + x * 0.0) == 0.0
 }
 
 /// `a · b` of two slices of equal length.
@@ -483,7 +493,7 @@ pub(crate) fn resolve_point(
     match contact.point {
         ContactPoint::Frame(f) => {
             let b = frame_body(f)?;
-            Ok((b, frame_pose(model, &data.dynamics, f).translation.vector))
+            Ok((b, frame_point(model, &data.dynamics, f, &Vector3::zeros())))
         }
         ContactPoint::BodyPoint { body, point } => {
             if body >= model.nv() || !point.iter().all(|x| x.is_finite()) {
