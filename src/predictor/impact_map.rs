@@ -21,10 +21,10 @@ use super::{
     ImpactPrediction, InertiaVariant, Outcome, PredictError, PredictorData, PredictorSettings,
     SINGULAR_INVERSE_MASS,
 };
-use crate::contact::{point_velocity, sphere_centre_at};
+use crate::contact::sphere_centre_at;
 use crate::dynamics::{
     InputError, check_vector, cholesky, crba::crba_after_kinematics, frame_point,
-    kinematics::forward_kinematics_unchecked, point_linear_jacobian,
+    kinematics::forward_kinematics_unchecked,
 };
 use crate::model::Model;
 use multiversion::multiversion;
@@ -48,8 +48,6 @@ pub fn predict<'a>(
     let nv = model.nv();
     forward_kinematics_unchecked(model, &mut data.dynamics, q);
     let (body, p) = resolve_point(model, data, contact)?;
-    // the contact rows need the point's linear Jacobian only (3 × n)
-    point_linear_jacobian(model, &data.dynamics, Some(body), &p, &mut data.jac);
     crba_after_kinematics(model, &mut data.dynamics);
 
     let (t1, t2) = contact.tangent_basis();
@@ -65,21 +63,36 @@ pub fn predict<'a>(
         &data.b_rho,
         &data.b_theta,
     );
-    // the contact rows J_N = nᵀ J, J_T = [t₁ t₂]ᵀ J and v⁻ = J q̇⁻, on the column-major slices
+    // the contact rows J_N = nᵀ J, J_T = [t₁ t₂]ᵀ J and v⁻ = J q̇⁻ from the point's linear Jacobian,
+    // column j = S_j,lin + S_j,ang × p for the joints that support the body (zero for the others),
+    // on the column-major slices; J itself is not stored
+    let (jn, jt) = (
+        out.jacobian_normal.as_mut_slice(),
+        out.jacobian_tangential.as_mut_slice(),
+    );
+    jn.fill(0.0);
+    jt.fill(0.0);
     let mut v = Vector3::zeros();
-    for (((col, jn), jt), qd) in data
-        .jac
-        .as_slice()
-        .chunks_exact(3)
-        .zip(out.jacobian_normal.as_mut_slice())
-        .zip(out.jacobian_tangential.as_mut_slice().chunks_exact_mut(2))
+    // the supporting joints are `body`, its parent, …: a descending walk over 0..=body (parents
+    // precede children) that skips the joints of other branches
+    let mut support = Some(body);
+    for (j, (((s, jn), jt), qd)) in data.dynamics.motion_subspace[..=body]
+        .iter()
+        .zip(jn.iter_mut())
+        .zip(jt.chunks_exact_mut(2))
         .zip(qdot_minus.as_slice())
+        .enumerate()
+        .rev()
     {
-        let col = Vector3::new(col[0], col[1], col[2]);
+        if support != Some(j) {
+            continue;
+        }
+        let col = s.point_velocity(&p);
         *jn = n_vec.dot(&col);
         jt[0] = t1.dot(&col);
         jt[1] = t2.dot(&col);
         v += col * *qd;
+        support = model.joints()[j].parent;
     }
     out.contact_velocity_minus = v;
     let v_n = n_vec.dot(&v);
@@ -173,7 +186,7 @@ pub fn predict<'a>(
     {
         *qp = qm + y * lambda_n;
     }
-    out.contact_velocity_plus = point_velocity(&data.jac, &out.qdot_plus);
+    out.contact_velocity_plus = contact_velocity(out, &n_vec, &t1, &t2);
 
     if settings.friction_law == FrictionLaw::Coulomb && settings.mu > 0.0 {
         let vt_plus = out.contact_velocity_plus - n_vec * n_vec.dot(&out.contact_velocity_plus);
@@ -184,7 +197,13 @@ pub fn predict<'a>(
         };
         if reversed {
             let w = contact_space(data, nv);
-            let ante = AnteContact { t1, t2, v_n, v_t };
+            let ante = AnteContact {
+                n: n_vec,
+                t1,
+                t2,
+                v_n,
+                v_t,
+            };
             if !try_sticking(data, &w, qdot_minus, &ante, settings) {
                 let hint = if sliding { u_t } else { v_t };
                 slide_against_post_impact_slip(data, &w, qdot_minus, &ante, hint, settings)?;
@@ -193,13 +212,13 @@ pub fn predict<'a>(
     }
     // an overflow (a huge q̇⁻ or model value) is an error naming the quantity, never NaN/inf
     let p = &data.prediction;
-    if !all_finite(
-        p.qdot_plus
-            .as_slice()
-            .iter()
-            .chain(p.impulse_tangential.iter()),
+    let impulses = [
         p.impulse_normal,
-    ) {
+        p.impulse_tangential.x,
+        p.impulse_tangential.y,
+        p.impulse_tangential.z,
+    ];
+    if !all_finite(p.qdot_plus.as_slice(), &impulses) {
         return Err(PredictError::Input(InputError::NonFiniteResult {
             what: "qdot_plus or the impulses",
         }));
@@ -207,11 +226,35 @@ pub fn predict<'a>(
     Ok(&data.prediction)
 }
 
-/// Whether `last` and every value of `values` are finite, without a branch per value: `x · 0` is ±0
-/// for a finite `x` and NaN for ±∞ or NaN, and a sum of zeros is zero.
+/// Whether every value of `a` and `b` is finite, without a branch per value: `x · 0` is ±0 for a
+/// finite `x` and NaN for ±∞ or NaN, and a sum of zeros is zero.
 #[inline]
-fn all_finite<'a>(values: impl Iterator<Item = &'a f64>, last: f64) -> bool {
-    values.fold(last * 0.0, |acc, x| acc + x * 0.0) == 0.0
+fn all_finite(a: &[f64], b: &[f64]) -> bool {
+    let zeros = |s: &[f64]| s.iter().fold(0.0, |acc, x| acc + x * 0.0);
+    zeros(a) + zeros(b) == 0.0
+}
+
+/// The contact point's velocity `J q̇⁺` [m/s, world frame] from the contact rows: `(n, t₁, t₂)` is an
+/// orthonormal basis, so `J q̇ = n (J_N q̇) + t₁ (J_T1 q̇) + t₂ (J_T2 q̇)`.
+fn contact_velocity(
+    out: &ImpactPrediction,
+    n: &Vector3<f64>,
+    t1: &Vector3<f64>,
+    t2: &Vector3<f64>,
+) -> Vector3<f64> {
+    let (mut wn, mut w1, mut w2) = (0.0, 0.0, 0.0);
+    for ((qd, jn), jt) in out
+        .qdot_plus
+        .as_slice()
+        .iter()
+        .zip(out.jacobian_normal.as_slice())
+        .zip(out.jacobian_tangential.as_slice().chunks_exact(2))
+    {
+        wn += jn * qd;
+        w1 += jt[0] * qd;
+        w2 += jt[1] * qd;
+    }
+    n * wn + t1 * w1 + t2 * w2
 }
 
 /// `a · b` of two slices of equal length.
@@ -261,13 +304,14 @@ fn apply_contact_impulse(
     }
     out.impulse_normal = lambda[0];
     out.impulse_tangential = ante.t1 * lambda[1] + ante.t2 * lambda[2];
-    out.contact_velocity_plus = point_velocity(&data.jac, &out.qdot_plus);
+    out.contact_velocity_plus = contact_velocity(out, &ante.n, &ante.t1, &ante.t2);
 }
 
-/// The ante-impact contact in its frame: tangent basis `(t₁, t₂)`, normal speed `v_n⁻` \[m/s\] and
+/// The ante-impact contact in its frame: normal `n`, tangent basis `(t₁, t₂)`, normal speed `v_n⁻` \[m/s\] and
 /// tangential velocity `v_t⁻` (world frame, m/s).
 #[derive(Clone, Copy, Debug)]
 struct AnteContact {
+    n: Vector3<f64>,
     t1: Vector3<f64>,
     t2: Vector3<f64>,
     v_n: f64,
@@ -283,7 +327,9 @@ fn try_sticking(
     ante: &AnteContact,
     settings: &PredictorSettings,
 ) -> bool {
-    let AnteContact { t1, t2, v_n, v_t } = *ante;
+    let AnteContact {
+        t1, t2, v_n, v_t, ..
+    } = *ante;
     let rhs = Vector3::new(
         -(1.0 + settings.restitution) * v_n,
         -v_t.dot(&t1),
@@ -327,7 +373,9 @@ fn slide_against_post_impact_slip(
     hint: Vector3<f64>,
     settings: &PredictorSettings,
 ) -> Result<(), PredictError> {
-    let AnteContact { t1, t2, v_n, v_t } = *ante;
+    let AnteContact {
+        t1, t2, v_n, v_t, ..
+    } = *ante;
     let mu = settings.mu;
     let wt_minus = Vector2::new(v_t.dot(&t1), v_t.dot(&t2));
     let w_tn = Vector2::new(w[(1, 0)], w[(2, 0)]);

@@ -372,7 +372,6 @@ pub struct PredictorData {
     pub b_theta: DVector<f64>,
     /// The last prediction.
     pub prediction: ImpactPrediction,
-    pub(crate) jac: DMatrix<f64>,
     pub(crate) chol: DMatrix<f64>,
     pub(crate) y: DVector<f64>,
     pub(crate) z: DVector<f64>,
@@ -429,7 +428,6 @@ impl PredictorData {
                 jacobian_tilde: DMatrix::zeros(1, n),
                 delassus: 0.0,
             },
-            jac: DMatrix::zeros(3, n),
             chol: DMatrix::zeros(n, n),
             y: DVector::zeros(n),
             z: DVector::zeros(n),
