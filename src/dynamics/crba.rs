@@ -34,6 +34,17 @@ pub(crate) fn crba_after_kinematics(model: &Model, data: &mut Data) {
             data.composite[p].add(&c);
         }
     }
+    if model.serial_chain {
+        macro_rules! chain {
+            ($($n:literal)*) => {
+                match n {
+                    $($n => return chain_entries::<$n>(data),)*
+                    _ => {}
+                }
+            };
+        }
+        chain!(1 2 3 4 5 6 7 8);
+    }
     let m = data.mass_matrix.as_mut_slice(); // column-major: (r, c) at c * n + r
     m.fill(0.0);
     for i in 0..n {
@@ -46,6 +57,66 @@ pub(crate) fn crba_after_kinematics(model: &Model, data: &mut Data) {
             m[k * n + i] = v;
             m[i * n + k] = v;
             j = model.joints[k].parent;
+        }
+    }
+}
+
+/// The entries `M_ki = S_kᵀ F_i`, `F_i = Iᶜ_i S_i`, of a serial chain of `N` joints (joint `k`
+/// supports body `i` for every `k ≤ i`), with every size known to the compiler: the forces `F_i` by
+/// components (six rows of `N`), then column `k` of the lower triangle, `M_ik` for `i ≥ k`, as six
+/// scaled rows summed in [`Motion::dot`]'s order (`(ω·n) + (v·f)`, each left to right), so the
+/// entries have the general loop's bits; the upper triangle is its mirror.
+///
+/// [`Motion::dot`]: crate::spatial::Motion::dot
+#[inline(always)]
+fn chain_entries<const N: usize>(data: &mut Data) {
+    let subspace: &[_; N] = data.motion_subspace[..].try_into().expect("N subspaces");
+    let composite: &[_; N] = data.composite[..].try_into().expect("N composites");
+    let mut f = [[0.0; N]; 6];
+    for i in 0..N {
+        let fi = composite[i].mul_motion(&subspace[i]);
+        for r in 0..3 {
+            f[r][i] = fi.ang[r];
+            f[r + 3][i] = fi.lin[r];
+        }
+    }
+    let (cols, _) = data.mass_matrix.as_mut_slice().as_chunks_mut::<N>();
+    let m: &mut [[f64; N]; N] = cols.try_into().expect("an N × N matrix");
+    for k in 0..N {
+        let s = &subspace[k];
+        for i in k..N {
+            m[k][i] = (s.ang.x * f[0][i] + s.ang.y * f[1][i] + s.ang.z * f[2][i])
+                + (s.lin.x * f[3][i] + s.lin.y * f[4][i] + s.lin.z * f[5][i]);
+        }
+    }
+    #[allow(clippy::needless_range_loop)] // the mirror reads and writes one array at (k, i), (i, k)
+    for k in 0..N {
+        for i in k + 1..N {
+            m[i][k] = m[k][i];
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::from_urdf_str;
+
+    #[test]
+    fn the_serial_chain_entries_have_the_general_loops_bits() {
+        let panda = include_str!("../../assets/panda.urdf");
+        let chain = from_urdf_str(panda, std::path::Path::new("panda.urdf")).unwrap();
+        assert!(chain.serial_chain);
+        let mut general = chain.clone();
+        general.serial_chain = false;
+        let (mut a, mut b) = (Data::new(&chain), Data::new(&general));
+        for s in [0.0, 0.4, -1.3, 2.9] {
+            let q = DVector::from_fn(chain.nv(), |i, _| s * (1.0 - 0.2 * i as f64));
+            crba(&chain, &mut a, &q).unwrap();
+            crba(&general, &mut b, &q).unwrap();
+            for (x, y) in a.mass_matrix.iter().zip(b.mass_matrix.iter()) {
+                assert_eq!(x.to_bits(), y.to_bits(), "q = {q}");
+            }
         }
     }
 }

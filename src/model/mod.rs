@@ -153,6 +153,9 @@ pub struct Model {
     pub(crate) gravity: Vector3<f64>,
     /// Sum of the masses of all moving bodies (links fixed to the base excluded).
     pub(crate) total_mass: f64,
+    /// Whether joint `i`'s parent is body `i − 1` for every joint (a serial chain: every joint supports
+    /// every body after it).
+    pub(crate) serial_chain: bool,
     /// What forward kinematics does for each joint (same index as `joints`).
     pub(crate) kinematic_step: Vec<KinematicStep>,
 }

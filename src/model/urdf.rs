@@ -699,6 +699,10 @@ impl Builder {
             collisions,
             gravity: Vector3::new(0.0, 0.0, -STANDARD_GRAVITY),
             total_mass,
+            serial_chain: joints
+                .iter()
+                .enumerate()
+                .all(|(i, j)| j.parent == i.checked_sub(1)),
             kinematic_step: joints.iter().map(KinematicStep::of).collect(),
             joints,
         })
