@@ -57,6 +57,45 @@ pub fn backward_substitute(l: &DMatrix<f64>, b: &mut [f64]) {
     by_size!(n, backward_fixed, backward_dynamic, l.as_slice(), b)
 }
 
+/// [`forward_substitute`] with each division by a pivot `L_ii` replaced by a multiplication by its
+/// reciprocal `inv[i]` ([`diagonal_reciprocals`]): the substitution's dependency chain then holds
+/// multiplications, not divisions (a division's latency is several times a multiplication's). Rounds
+/// twice where the division rounds once (last bits). Always inlined, like [`forward_substitute`].
+#[inline(always)]
+pub fn forward_substitute_with_reciprocals(l: &DMatrix<f64>, inv: &[f64], b: &mut [f64]) {
+    let n = l.nrows();
+    assert!(
+        b.len() == n && inv.len() == n,
+        "forward_substitute_with_reciprocals: b and inv have the factor's size"
+    );
+    by_size!(
+        n,
+        forward_recip_fixed,
+        forward_recip_dynamic,
+        l.as_slice(),
+        inv,
+        b
+    )
+}
+
+/// [`backward_substitute`] with reciprocal pivots, like [`forward_substitute_with_reciprocals`].
+#[inline(always)]
+pub fn backward_substitute_with_reciprocals(l: &DMatrix<f64>, inv: &[f64], b: &mut [f64]) {
+    let n = l.nrows();
+    assert!(
+        b.len() == n && inv.len() == n,
+        "backward_substitute_with_reciprocals: b and inv have the factor's size"
+    );
+    by_size!(
+        n,
+        backward_recip_fixed,
+        backward_recip_dynamic,
+        l.as_slice(),
+        inv,
+        b
+    )
+}
+
 /// Solve `A x = b` in place given the factor of `A`.
 #[inline]
 pub fn solve_in_place(l: &DMatrix<f64>, b: &mut DVector<f64>) {
@@ -115,6 +154,26 @@ fn solve_recip_fixed<const N: usize>(s: &[f64], inv: &[f64], b: &mut [f64]) {
     backward_pass::<N>(s, b, |i, v| v * inv[i]);
 }
 
+#[inline(always)]
+fn forward_recip_fixed<const N: usize>(s: &[f64], inv: &[f64], b: &mut [f64]) {
+    let inv: &[f64; N] = inv.try_into().expect("inv of length N");
+    forward_pass::<N>(s, b, |i, v| v * inv[i]);
+}
+
+#[inline(always)]
+fn backward_recip_fixed<const N: usize>(s: &[f64], inv: &[f64], b: &mut [f64]) {
+    let inv: &[f64; N] = inv.try_into().expect("inv of length N");
+    backward_pass::<N>(s, b, |i, v| v * inv[i]);
+}
+
+fn forward_recip_dynamic(s: &[f64], inv: &[f64], b: &mut [f64], n: usize) {
+    forward_pass_dynamic(s, b, n, |i, v| v * inv[i]);
+}
+
+fn backward_recip_dynamic(s: &[f64], inv: &[f64], b: &mut [f64], n: usize) {
+    backward_pass_dynamic(s, b, n, |i, v| v * inv[i]);
+}
+
 fn solve_recip_dynamic(s: &[f64], inv: &[f64], b: &mut [f64], n: usize) {
     forward_pass_dynamic(s, b, n, |i, v| v * inv[i]);
     backward_pass_dynamic(s, b, n, |i, v| v * inv[i]);
@@ -142,11 +201,10 @@ fn factor_fixed<const N: usize>(s: &mut [f64]) -> bool {
         if d.is_nan() || d <= 0.0 {
             return false;
         }
-        let d = d.sqrt();
+        let (root, inv) = root_and_reciprocal(d);
         // the square roots: at most 1.34e154 each, so a sum of finite ones cannot overflow
-        pivots += d;
-        c[j][j] = d;
-        let inv = 1.0 / d;
+        pivots += root;
+        c[j][j] = root;
         let (head, tail) = c.split_at_mut(j + 1);
         let cj = &mut head[j];
         for v in &mut cj[j + 1..] {
@@ -204,6 +262,15 @@ fn backward_fixed<const N: usize>(s: &[f64], b: &mut [f64]) {
     backward_pass::<N>(s, b, |i, v| v / s[i * (N + 1)]);
 }
 
+/// `(√d, 1/√d)` for a pivot `d > 0`, the reciprocal as `√d · (1/d)`: the division and the square root
+/// do not wait for each other, which shortens the factor's dependency chain (one per column) by a
+/// division. Rounds three times where `1/√d` rounds twice (within 2 ε of it).
+#[inline(always)]
+fn root_and_reciprocal(d: f64) -> (f64, f64) {
+    let root = d.sqrt();
+    (root, root * (1.0 / d))
+}
+
 fn factor_dynamic(s: &mut [f64], n: usize) -> bool {
     // column-major: (i, j) at j * n + i
     for j in 0..n {
@@ -214,9 +281,8 @@ fn factor_dynamic(s: &mut [f64], n: usize) -> bool {
         if !(d > 0.0 && d.is_finite()) {
             return false;
         }
-        let d = d.sqrt();
-        s[j * n + j] = d;
-        let inv = 1.0 / d;
+        let (root, inv) = root_and_reciprocal(d);
+        s[j * n + j] = root;
         for i in (j + 1)..n {
             let mut v = s[j * n + i];
             for k in 0..j {

@@ -105,13 +105,19 @@ pub fn predict<'a>(
     if !cholesky::factor_in_place(&mut data.chol) {
         return Err(PredictError::NotPositiveDefinite);
     }
+    // the solves multiply by the pivots' reciprocals: multiplications, not divisions, on their chains
+    cholesky::diagonal_reciprocals(&data.chol, &mut data.chol_inv);
 
     // z₀ = L⁻¹ J_Nᵀ; the frictionless inverse effective mass J_N M⁻¹ J_Nᵀ = |z₀|² scales every
     // Delassus term.
     data.z
         .as_mut_slice()
         .copy_from_slice(out.jacobian_normal.as_slice());
-    cholesky::forward_substitute(&data.chol, data.z.as_mut_slice());
+    cholesky::forward_substitute_with_reciprocals(
+        &data.chol,
+        &data.chol_inv,
+        data.z.as_mut_slice(),
+    );
     let delassus0 = dot(data.z.as_slice(), data.z.as_slice());
 
     if v_n >= 0.0 {
@@ -155,13 +161,21 @@ pub fn predict<'a>(
         data.y
             .as_mut_slice()
             .copy_from_slice(out.jacobian_tilde.as_slice());
-        cholesky::forward_substitute(&data.chol, data.y.as_mut_slice());
+        cholesky::forward_substitute_with_reciprocals(
+            &data.chol,
+            &data.chol_inv,
+            data.y.as_mut_slice(),
+        );
         dot(data.z.as_slice(), data.y.as_slice())
     } else {
         data.y.as_mut_slice().copy_from_slice(data.z.as_slice());
         delassus0
     };
-    cholesky::backward_substitute(&data.chol, data.y.as_mut_slice());
+    cholesky::backward_substitute_with_reciprocals(
+        &data.chol,
+        &data.chol_inv,
+        data.y.as_mut_slice(),
+    );
     if delassus < DELASSUS_RELATIVE_TOLERANCE * delassus0 {
         return Err(PredictError::FrictionFlipsDelassus {
             value: delassus,
@@ -276,8 +290,8 @@ fn contact_space(data: &mut PredictorData, nv: usize) -> Matrix3<f64> {
     for c in 0..3 {
         // Y3 = M⁻¹ Gᵀ (n × 3), column by column
         let col = &mut data.y3.as_mut_slice()[c * nv..(c + 1) * nv];
-        cholesky::forward_substitute(&data.chol, col);
-        cholesky::backward_substitute(&data.chol, col);
+        cholesky::forward_substitute_with_reciprocals(&data.chol, &data.chol_inv, col);
+        cholesky::backward_substitute_with_reciprocals(&data.chol, &data.chol_inv, col);
     }
     let mut w = Matrix3::zeros();
     for r in 0..3 {

@@ -373,6 +373,8 @@ pub struct PredictorData {
     /// The last prediction.
     pub prediction: ImpactPrediction,
     pub(crate) chol: DMatrix<f64>,
+    /// `1 / L_ii` of the factor in `chol`.
+    pub(crate) chol_inv: Vec<f64>,
     pub(crate) y: DVector<f64>,
     pub(crate) z: DVector<f64>,
     pub(crate) y3: DMatrix<f64>,
@@ -429,6 +431,7 @@ impl PredictorData {
                 delassus: 0.0,
             },
             chol: DMatrix::zeros(n, n),
+            chol_inv: vec![1.0; n],
             y: DVector::zeros(n),
             z: DVector::zeros(n),
             y3: DMatrix::zeros(n, 3),
