@@ -671,3 +671,37 @@ fn coulomb_law_is_consistent_in_every_mode() {
         "every mode occurs: {counts:?}"
     );
 }
+
+#[test]
+fn the_tangent_basis_is_orthonormal_and_right_handed_for_every_normal() {
+    let robot = assets::panda().unwrap();
+    let mut rng = Rng(3);
+    let mut normals: Vec<Vector3<f64>> = (0..2000)
+        .map(|_| Vector3::from_fn(|_, _| 2.0 * rng.uniform() - 1.0))
+        .collect();
+    normals.extend([
+        Vector3::z(),
+        -Vector3::z(),
+        Vector3::x(),
+        -Vector3::y(),
+        Vector3::new(1.0, 1.0, -0.0),
+        Vector3::new(0.0, 0.0, 1e-300) + Vector3::x(),
+    ]);
+    for n in normals {
+        let contact = Contact::end_effector(&robot, Unit::new_normalize(n));
+        let n = contact.normal.into_inner();
+        let (t1, t2) = contact.tangent_basis();
+        let tol = 4.0 * f64::EPSILON;
+        assert!(
+            (t1.norm() - 1.0).abs() < tol && (t2.norm() - 1.0).abs() < tol,
+            "n = {n}"
+        );
+        assert!(
+            t1.dot(&t2).abs() < tol && t1.dot(&n).abs() < tol && t2.dot(&n).abs() < tol,
+            "n = {n}"
+        );
+        assert!((t1.cross(&t2) - n).norm() < tol, "t1 × t2 = n, n = {n}");
+    }
+    let up = Contact::end_effector_on_horizontal(&robot);
+    assert_eq!(up.tangent_basis(), (Vector3::x(), Vector3::y()));
+}

@@ -7,6 +7,7 @@
 
 use super::{Data, InputError, check_vector, kinematics::forward_kinematics_unchecked};
 use crate::model::Model;
+use crate::spatial::SpatialInertia;
 use multiversion::multiversion;
 use nalgebra::{DMatrix, DVector};
 
@@ -27,11 +28,23 @@ pub fn crba<'a>(
 #[multiversion(targets("x86_64+avx+avx2"))]
 pub(crate) fn crba_after_kinematics(model: &Model, data: &mut Data) {
     let n = model.nv();
-    data.composite.copy_from_slice(&data.inertia_world);
-    for i in (0..n).rev() {
-        if let Some(p) = model.joints[i].parent {
-            let c = data.composite[i];
-            data.composite[p].add(&c);
+    if model.serial_chain {
+        // Iᶜ_i = I_i + Iᶜ_(i+1), outward from the last body: no copy first
+        let mut below: Option<SpatialInertia> = None;
+        for (c, body) in data.composite.iter_mut().zip(&data.inertia_world).rev() {
+            *c = *body;
+            if let Some(b) = &below {
+                c.add(b);
+            }
+            below = Some(*c);
+        }
+    } else {
+        data.composite.copy_from_slice(&data.inertia_world);
+        for i in (0..n).rev() {
+            if let Some(p) = model.joints[i].parent {
+                let c = data.composite[i];
+                data.composite[p].add(&c);
+            }
         }
     }
     if model.serial_chain {

@@ -189,16 +189,18 @@ impl Contact {
         Self::end_effector(robot, Vector3::z_axis())
     }
 
-    /// Orthonormal tangent basis `(t₁, t₂)` with `t₁ × t₂ = n`; for `n = +z` it is `(x, y)`.
+    /// Orthonormal tangent basis `(t₁, t₂)` with `t₁ × t₂ = n`; for `n = +z` it is `(x, y)`. Frisvad's
+    /// construction as revised by Duff et al. (JCGT 6(1), 2017, "Building an Orthonormal Basis,
+    /// Revisited", listing 3): one division, no square root. The basis jumps where `n_z` changes sign;
+    /// it is a free choice, and no physical output (`q̇⁺`, the impulses, the contact velocities in the
+    /// world frame) depends on it, only the rows of `J_T`.
     pub fn tangent_basis(&self) -> (Vector3<f64>, Vector3<f64>) {
         let n = self.normal.into_inner();
-        let e = if n.x.abs() > 0.9 {
-            Vector3::y()
-        } else {
-            Vector3::x()
-        };
-        let t2 = n.cross(&e).normalize();
-        let t1 = t2.cross(&n);
+        let sign = 1.0_f64.copysign(n.z);
+        let a = -1.0 / (sign + n.z);
+        let b = n.x * n.y * a;
+        let t1 = Vector3::new(1.0 + sign * n.x * n.x * a, sign * b, -sign * n.x);
+        let t2 = Vector3::new(b, sign + n.y * n.y * a, -n.y);
         (t1, t2)
     }
 }
