@@ -117,7 +117,8 @@ impl SpatialInertia {
     /// A body of mass `m` with centre of mass `com` and barycentric inertia `i_com` (symmetric) given in
     /// a frame at pose `(r, p)`: the result is [`SpatialInertia::from_com`] of the centre
     /// `c = r com + p` and the rotated inertia `r i_com rᵀ`, i.e. `I_O = r I_c rᵀ + m (|c|² 1 − c cᵀ)`,
-    /// built on the six distinct entries in one pass (the kinematics' per-body world inertia).
+    /// built by columns padded to four lanes, its lower triangle mirrored (the kinematics' per-body world
+    /// inertia).
     #[inline(always)]
     pub fn from_com_at_pose(
         mass: f64,

@@ -44,10 +44,9 @@ fn crba_equals_rnea_columns() {
     }
 }
 
-/// The placements-only pass gives the same body poses as the full forward kinematics.
-/// The kinematics' world inertia, `SpatialInertia::from_com_at_pose` (six entries in one pass), against
-/// `from_com` of the rotated barycentric inertia `R I Rᵀ` (full matrix products) for every Panda body at
-/// random poses: the same `m`, `h` and `I_O` to rounding, and a symmetric `I_O`.
+/// The kinematics' world inertia, `SpatialInertia::from_com_at_pose` (by columns padded to four
+/// lanes), against `from_com` of the rotated barycentric inertia `R I Rᵀ` (full matrix products) for
+/// every Panda body at random poses: the same `m`, `h` and `I_O` to rounding, and a symmetric `I_O`.
 #[test]
 fn world_inertia_in_one_pass_equals_from_com_of_the_rotated_inertia() {
     use impact_map::spatial::SpatialInertia;
@@ -85,6 +84,7 @@ fn world_inertia_in_one_pass_equals_from_com_of_the_rotated_inertia() {
     }
 }
 
+/// The placements-only pass gives the same body poses as the full forward kinematics.
 #[test]
 fn placements_only_kinematics_equals_the_full_pass() {
     let mut rng = Rng(3);
@@ -536,6 +536,16 @@ fn hand_written_cholesky_matches_nalgebra() {
         assert!(
             err < 1e-12 * (1.0 + reference.abs().max()),
             "reciprocals, n = {n}: {err:e}"
+        );
+        // the predictor's separate passes with the reciprocals: the same bits as the joint solve
+        let mut z = b.clone();
+        cholesky::forward_substitute_with_reciprocals(&l, &inv, z.as_mut_slice());
+        cholesky::backward_substitute_with_reciprocals(&l, &inv, z.as_mut_slice());
+        assert!(
+            z.iter()
+                .zip(y.iter())
+                .all(|(z, y)| z.to_bits() == y.to_bits()),
+            "separate passes, n = {n}"
         );
         // a matrix with a negative pivot at the last position is refused at every size
         let mut bad = DMatrix::<f64>::identity(n, n);

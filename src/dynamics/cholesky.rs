@@ -149,9 +149,8 @@ pub fn solve_slice_with_reciprocals(l: &DMatrix<f64>, inv: &[f64], b: &mut [f64]
 
 #[inline(always)]
 fn solve_recip_fixed<const N: usize>(s: &[f64], inv: &[f64], b: &mut [f64]) {
-    let inv: &[f64; N] = inv.try_into().expect("inv of length N");
-    forward_pass::<N>(s, b, |i, v| v * inv[i]);
-    backward_pass::<N>(s, b, |i, v| v * inv[i]);
+    forward_recip_fixed::<N>(s, inv, b);
+    backward_recip_fixed::<N>(s, inv, b);
 }
 
 #[inline(always)]
@@ -175,8 +174,8 @@ fn backward_recip_dynamic(s: &[f64], inv: &[f64], b: &mut [f64], n: usize) {
 }
 
 fn solve_recip_dynamic(s: &[f64], inv: &[f64], b: &mut [f64], n: usize) {
-    forward_pass_dynamic(s, b, n, |i, v| v * inv[i]);
-    backward_pass_dynamic(s, b, n, |i, v| v * inv[i]);
+    forward_recip_dynamic(s, inv, b, n);
+    backward_recip_dynamic(s, inv, b, n);
 }
 
 /// The column-major `N × N` slice as `N` columns.
@@ -186,9 +185,9 @@ fn columns<const N: usize>(s: &[f64]) -> &[[f64; N]; N] {
     cols.try_into().expect("an N × N matrix")
 }
 
-/// Right-looking (outer-product) form: column `j` is scaled by `1/L_jj`, then subtracted from the
-/// trailing columns, `A_ik -= L_ij L_kj` (k > j, i ≥ k): contiguous column updates the compiler runs
-/// several lanes at a time. Every entry receives the same subtractions in the same order (`j`
+/// Right-looking (outer-product) form: column `j` is scaled by the pivot's reciprocal (`1/L_jj`, from
+/// [`root_and_reciprocal`]), then subtracted from the trailing columns, `A_ik -= L_ij L_kj` (k > j,
+/// i ≥ k): contiguous column updates the compiler runs several lanes at a time. Every entry receives the same subtractions in the same order (`j`
 /// ascending) as in the left-looking dot-product form, so the result has the same bits.
 #[inline(always)]
 fn factor_fixed<const N: usize>(s: &mut [f64]) -> bool {
