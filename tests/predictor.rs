@@ -705,3 +705,75 @@ fn the_tangent_basis_is_orthonormal_and_right_handed_for_every_normal() {
     let up = Contact::end_effector_on_horizontal(&robot);
     assert_eq!(up.tangent_basis(), (Vector3::x(), Vector3::y()));
 }
+
+/// The contact rows and velocities the map builds column by column from the motion subspaces (and `v⁺`
+/// from the rows in the contact basis), against the point Jacobian of `dynamics` at the predicted
+/// contact point, for tilted normals (where the tangent basis is not `(x, y)`) and every friction mode:
+/// `J_N = nᵀ J`, `J_T = [t₁ t₂]ᵀ J`, `v⁻ = J q̇⁻`, `v⁺ = J q̇⁺` (measured: the rows equal, the velocities
+/// within 3.3e-16 of `|J| (|q̇⁻| + |q̇⁺|)`; bound 1e-15).
+#[test]
+fn contact_rows_and_velocities_match_the_point_jacobian_for_tilted_normals() {
+    let robot = assets::panda().unwrap();
+    let model = &robot.model;
+    let mut data = PredictorData::new(&robot).unwrap();
+    let mut fk = dynamics::Data::new(model);
+    let mut jac = DMatrix::zeros(6, model.nv());
+    let body = model.frames()[robot.contact.frame].body.unwrap();
+    let mut rng = Rng(41);
+    let mut impacts = 0;
+    for k in 0..400 {
+        let q = rng.q(model);
+        let qd = rng.vec(7, 1.5);
+        let normal = Unit::new_normalize(Vector3::new(
+            rng.range(-0.6, 0.6),
+            rng.range(-0.6, 0.6),
+            rng.range(0.3, 1.0) * if k % 5 == 0 { -1.0 } else { 1.0 },
+        ));
+        let contact = Contact::end_effector(&robot, normal);
+        let s = PredictorSettings {
+            inertia: InertiaVariant::MotorTheta,
+            mu: rng.range(0.0, 1.2),
+            friction_law: if k % 2 == 0 {
+                FrictionLaw::Coulomb
+            } else {
+                FrictionLaw::PaperSliding
+            },
+            ..Default::default()
+        };
+        let Ok(p) = predictor::predict(model, &mut data, &q, &qd, &contact, &s) else {
+            continue;
+        };
+        impacts += usize::from(p.outcome == Outcome::Impact);
+        dynamics::forward_kinematics(model, &mut fk, &q).unwrap();
+        dynamics::point_jacobian(model, &fk, Some(body), &p.contact_point, &mut jac);
+        let j = jac.rows(0, 3).into_owned();
+        let (n, (t1, t2)) = (normal.into_inner(), contact.tangent_basis());
+        let scale = j.abs().max();
+        let close = |a: f64, b: f64| (a - b).abs() <= 1e-15 * scale;
+        for c in 0..model.nv() {
+            let col = j.column(c);
+            assert!(
+                close(p.jacobian_normal[(0, c)], n.dot(&col)),
+                "J_N, column {c}"
+            );
+            assert!(
+                close(p.jacobian_tangential[(0, c)], t1.dot(&col)),
+                "J_T1, column {c}"
+            );
+            assert!(
+                close(p.jacobian_tangential[(1, c)], t2.dot(&col)),
+                "J_T2, column {c}"
+            );
+        }
+        let vscale = scale * (qd.abs().max() + p.qdot_plus.abs().max());
+        assert!(
+            (p.contact_velocity_minus - &j * &qd).norm() <= 1e-15 * vscale,
+            "v⁻"
+        );
+        assert!(
+            (p.contact_velocity_plus - &j * &p.qdot_plus).norm() <= 1e-15 * vscale,
+            "v⁺"
+        );
+    }
+    assert!(impacts > 100, "{impacts} impacts");
+}
