@@ -7,7 +7,9 @@
 //! the single-threaded executor, and one of the bare `RapierWorld` with the plugin's settings, in an
 //! order that rotates from round to round, so that the three see the same machine state; medians and
 //! ranges of the simulated time per second. The restart's own update also steps one frame of physics,
-//! untimed, so the bare world too steps one frame's periods untimed before its timed window.
+//! untimed, so the bare world too steps one frame's periods untimed before its timed window. After
+//! each app's pass, the same app paused for 2000 updates: the wall-clock time of an update without
+//! physics (the executor, Bevy's systems and the plugin's), median and range.
 //! Run: `cargo run --release -p bevy_impact_map --no-default-features --example headless_report`
 //! (the headless configuration: no window, no GPU; a few minutes to build in release instead of 18)
 //!
@@ -19,7 +21,9 @@
 
 use bevy::ecs::schedule::{Schedules, SingleThreadedExecutor};
 use bevy::prelude::*;
-use bevy_impact_map::{ImpactHistory, ImpactMapPlugin, ImpactMapStatus, ImpactRobot, ImpactWorld};
+use bevy_impact_map::{
+    ImpactHistory, ImpactMapControl, ImpactMapPlugin, ImpactMapStatus, ImpactRobot, ImpactWorld,
+};
 use impact_map::rapier::RapierWorld;
 
 /// Timed rounds (each: one pass of each configuration).
@@ -60,14 +64,21 @@ fn main() -> AppExit {
     single_threaded(&mut single);
     let single_robot = robot_entity(&mut single);
     let (mut rate_multi, mut rate_single, mut rate_bare) = (vec![], vec![], vec![]);
+    let (mut idle_multi, mut idle_single) = (vec![], vec![]);
     // the periods of one app frame, and of the timed frames
     let frame_steps = (1.0 / (fixed_hz * period)).round() as usize;
     let steps = frames * frame_steps;
     for round in 0..ROUNDS {
         for k in 0..3 {
             match (round + k) % 3 {
-                0 => rate_multi.push(timed_pass(&mut multi, robot, frames, period)),
-                1 => rate_single.push(timed_pass(&mut single, single_robot, frames, period)),
+                0 => {
+                    rate_multi.push(timed_pass(&mut multi, robot, frames, period));
+                    idle_multi.push(paused_pass(&mut multi));
+                }
+                1 => {
+                    rate_single.push(timed_pass(&mut single, single_robot, frames, period));
+                    idle_single.push(paused_pass(&mut single));
+                }
                 _ => {
                     let mut bare = RapierWorld::from_scenario(&scenario, settings)
                         .expect("the plugin built it");
@@ -96,7 +107,36 @@ fn main() -> AppExit {
         let (median, lo, hi) = summary(rates);
         eprintln!("  {label}: {median:.2}x real time ({lo:.2}–{hi:.2})");
     }
+    eprintln!(
+        "the app paused ({PAUSED_UPDATES} updates: the executor and the plugin's systems, no physics), \
+         per update (median, min–max):"
+    );
+    for (label, us) in [
+        ("multi-threaded executor", idle_multi),
+        ("single-threaded executor", idle_single),
+    ] {
+        let (median, lo, hi) = summary(us);
+        eprintln!("  {label}: {median:.1} µs ({lo:.1}–{hi:.1})");
+    }
     AppExit::Success
+}
+
+/// Paused updates per round (`paused_pass`).
+const PAUSED_UPDATES: usize = 2000;
+
+/// Pause the app ([`ImpactMapControl::paused`]), run `PAUSED_UPDATES` updates and return the wall-clock
+/// time per update \[µs\]: what the app costs without its physics (the executor, Bevy's systems and
+/// the plugin's own: link transforms, the clock); then unpause.
+fn paused_pass(app: &mut App) -> f64 {
+    app.world_mut().resource_mut::<ImpactMapControl>().paused = true;
+    app.update();
+    let start = std::time::Instant::now();
+    for _ in 0..PAUSED_UPDATES {
+        app.update();
+    }
+    let us = start.elapsed().as_secs_f64() * 1e6 / PAUSED_UPDATES as f64;
+    app.world_mut().resource_mut::<ImpactMapControl>().paused = false;
+    us
 }
 
 /// `MinimalPlugins` and the plugin on `panda_type01`, one fixed step per `update`, after the first

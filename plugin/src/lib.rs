@@ -37,7 +37,11 @@
 //! worker threads cost about 0.5 ms per update, and the physics ran at 0.54–0.72 of the single-threaded
 //! rate. Most of that is work handed between the two CPUs: with the process pinned to one CPU
 //! (`taskset -c 0`) the multi-threaded app ran at 0.83–1.03 of the single-threaded rate in six runs
-//! (README, section Performance). The cargo feature `render` adds the module `render`: URDF-primitive meshes for the links and
+//! (README, section Performance). The plugin hands over as few systems as it can: its schedule has no
+//! sync point (`ApplyDeferred`; building and restarting worlds are exclusive systems, which apply their
+//! own commands), and run conditions, evaluated without a hand-off, skip building, restarts, the
+//! control and the plate sync in the runs with nothing to do, so an update without input runs two of
+//! its systems (`Step` and `Writeback`). The cargo feature `render` adds the module `render`: URDF-primitive meshes for the links and
 //! the plate, contact gizmos, the HUD comparing each velocity jump with the refined predictor, an orbit
 //! camera, the teaching-scene keys and a screenshot helper (examples `panda_plate` and `planar_rrr`).
 //!
@@ -466,7 +470,13 @@ impl Plugin for ImpactMapPlugin {
             .add_systems(PreUpdate, build_worlds())
             .add_systems(
                 schedule,
-                (build_worlds(), systems::prepare, plate::sync_plates)
+                (
+                    build_worlds(),
+                    systems::restart_worlds_now
+                        .run_if(on_message::<RestartWorld>.or_eager(systems::loop_due)),
+                    systems::read_control.run_if(resource_changed::<ImpactMapControl>),
+                    plate::sync_plates.run_if(plate::plates_edited),
+                )
                     .chain()
                     .in_set(ImpactMapSystems::Prepare),
             )
@@ -491,10 +501,11 @@ impl Plugin for ImpactMapPlugin {
     }
 }
 
-/// `systems::build_worlds`, run only when there is something to build: an asset event of either kind
-/// (a reload) or a robot that needs a world (`systems::worlds_need_building`).
+/// `systems::build_worlds` (as the exclusive `systems::build_worlds_now`), run only when there is
+/// something to build: an asset event of either kind (a reload) or a robot that needs a world
+/// (`systems::worlds_need_building`).
 fn build_worlds() -> ScheduleConfigs<ScheduleSystem> {
-    systems::build_worlds.run_if(
+    systems::build_worlds_now.run_if(
         // both readers consumed every run (eager), so an event makes one run, not two
         on_message::<AssetEvent<RobotAsset>>
             .or_eager(on_message::<AssetEvent<ScenarioAsset>>)

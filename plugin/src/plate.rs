@@ -86,25 +86,43 @@ impl ImpactPlate {
     }
 }
 
+/// The values last pushed into `w` and its plate entity's values now, if they differ: an edit to
+/// push. None if the plate entity is gone (the world keeps its last plate). The one rule of
+/// [`sync_plates`] and of its run condition [`plates_edited`].
+fn pending_edit(
+    w: &ImpactWorld,
+    plates: &Query<(&ImpactPlate, &Transform)>,
+) -> Option<(PlateSnapshot, PlateSnapshot)> {
+    let (p, t) = plates.get(w.plate).ok()?;
+    let now = PlateSnapshot {
+        plate: *p,
+        transform: *t,
+    };
+    w.applied
+        .filter(|before| *before != now)
+        .map(|before| (before, now))
+}
+
+/// Run condition of [`sync_plates`]: some world's plate entity was edited ([`pending_edit`]). It
+/// skips the system, and the executor's hand-off of it to a worker thread, in the runs without an
+/// edit.
+pub(crate) fn plates_edited(
+    worlds: Query<&ImpactWorld>,
+    plates: Query<(&ImpactPlate, &Transform)>,
+) -> bool {
+    worlds.iter().any(|w| pending_edit(w, &plates).is_some())
+}
+
 /// Push what changed on each world's plate entity into the world (`Prepare`).
 pub(crate) fn sync_plates(
     mut worlds: Query<(&mut ImpactWorld, &mut ImpactMapStatus)>,
     plates: Query<(&ImpactPlate, &Transform)>,
 ) {
     for (mut w, mut status) in &mut worlds {
-        let Ok((p, t)) = plates.get(w.plate) else {
-            continue; // the plate entity is gone: the world keeps its last plate
-        };
-        let now = PlateSnapshot {
-            plate: *p,
-            transform: *t,
-        };
-        let Some(before) = w.applied else {
+        let Some((before, now)) = pending_edit(&w, &plates) else {
             continue;
         };
-        if before == now {
-            continue;
-        }
+        let (p, t) = (&now.plate, &now.transform);
         w.applied = Some(now);
         let world = &mut w.world;
         let mut changes = Vec::new();

@@ -243,11 +243,34 @@ pub(crate) fn build_worlds(
     }
 }
 
+/// Whether the [`ImpactMapLoop`] restarts `w` now: a while (`restart_after`) after the first impact of
+/// its run. The one rule of [`restart_worlds`] and of its run condition [`loop_due`].
+fn loop_restarts(looping: &ImpactMapLoop, w: &ImpactWorld, history: &ImpactHistory) -> bool {
+    looping.restart_after.is_some_and(|after| {
+        history
+            .0
+            .first()
+            .is_some_and(|first| w.world.time() >= first.time + after)
+    })
+}
+
+/// Run condition of [`restart_worlds`] without the [`RestartWorld`] messages (`on_message` takes
+/// those): the loop restarts some world now ([`loop_restarts`]).
+pub(crate) fn loop_due(
+    looping: Res<ImpactMapLoop>,
+    robots: Query<(&ImpactWorld, &ImpactHistory)>,
+) -> bool {
+    looping.restart_after.is_some()
+        && robots
+            .iter()
+            .any(|(w, history)| loop_restarts(&looping, w, history))
+}
+
+/// Rebuild the worlds that a [`RestartWorld`] message names (the last one for each robot) or that the
+/// [`ImpactMapLoop`] restarts.
 #[allow(clippy::type_complexity)]
-pub(crate) fn prepare(
+pub(crate) fn restart_worlds(
     mut commands: Commands,
-    mut control: ResMut<ImpactMapControl>,
-    mut gate: ResMut<StepGate>,
     mut restarts: MessageReader<RestartWorld>,
     looping: Res<ImpactMapLoop>,
     mut robots: Query<(
@@ -261,20 +284,13 @@ pub(crate) fn prepare(
 ) {
     let requests: Vec<RestartWorld> = restarts.read().cloned().collect();
     for (entity, mut w, mut status, mut history, mut trace) in &mut robots {
-        // an explicit restart (the last one for this robot), or the loop's: a while after the first
-        // impact of this run
+        // an explicit restart (the last one for this robot), or the loop's
         let explicit = requests
             .iter()
             .rev()
             .find(|r| r.robot.is_none_or(|e| e == entity))
             .cloned();
-        let looped = looping.restart_after.and_then(|after| {
-            history
-                .0
-                .first()
-                .filter(|first| w.world.time() >= first.time + after)
-                .map(|_| RestartWorld::default())
-        });
+        let looped = loop_restarts(&looping, &w, &history).then(RestartWorld::default);
         let Some(r) = explicit.or(looped) else {
             continue;
         };
@@ -303,8 +319,32 @@ pub(crate) fn prepare(
             Err(e) => status.error = Some(format!("restart with {e}")),
         }
     }
+}
+
+/// [`build_worlds`] as an exclusive system: the worlds it builds, their components and their link
+/// entities are in the `World` when it returns (`World::run_system_cached` applies its commands).
+/// With it, and [`restart_worlds_now`], no system of the plugin's schedule leaves commands behind, so
+/// the schedule needs no sync point (`ApplyDeferred`): under Bevy's multi-threaded executor a sync
+/// point runs on the schedule's own thread in every run, two hand-offs between threads each, where a
+/// conditioned exclusive system is skipped without one. One cached instance serves both schedules
+/// (`PreUpdate` and `Prepare`), so an asset event is read once.
+pub(crate) fn build_worlds_now(world: &mut World) {
+    // its one error is a cached system whose entity someone despawned: the next call registers it
+    // again
+    let _ = world.run_system_cached(build_worlds);
+}
+
+/// [`restart_worlds`] as an exclusive system (see [`build_worlds_now`]).
+pub(crate) fn restart_worlds_now(world: &mut World) {
+    let _ = world.run_system_cached(restart_worlds);
+}
+
+/// Pause and single step ([`ImpactMapControl`]): whether the worlds advance in this run.
+pub(crate) fn read_control(mut control: ResMut<ImpactMapControl>, mut gate: ResMut<StepGate>) {
     gate.0 = !control.paused || control.single_step;
-    control.single_step = false;
+    if control.single_step {
+        control.single_step = false;
+    }
 }
 
 pub(crate) fn step(

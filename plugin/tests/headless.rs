@@ -125,6 +125,42 @@ fn pause_and_single_step() {
     );
 }
 
+/// The plugin's schedule has no sync point and no system that leaves commands behind, whether the
+/// worlds are idle, restarted or rebuilt: its systems that spawn or despawn entities (building and
+/// restarting worlds) are exclusive and conditioned. Regression: two `ApplyDeferred` systems ran in
+/// every run of `FixedUpdate` (after building worlds and after restarts), each two hand-offs between
+/// threads under Bevy's multi-threaded executor, about a quarter of the app's per-update hand-offs.
+#[test]
+fn the_plugin_schedule_has_no_sync_point() {
+    use bevy::ecs::schedule::{ApplyDeferred, Schedules};
+    let mut app = app_for("panda_type01");
+    app.update();
+    let schedules = app.world().resource::<Schedules>();
+    let fixed = schedules.get(FixedUpdate).expect("FixedUpdate ran");
+    let mut names = Vec::new();
+    for (_, system) in fixed.systems().expect("initialized") {
+        assert_ne!(
+            system.system_type(),
+            std::any::TypeId::of::<ApplyDeferred>(),
+            "a sync point in FixedUpdate"
+        );
+        assert!(!system.has_deferred(), "{} leaves commands", system.name());
+        names.push(system.name().to_string());
+    }
+    assert!(names.len() >= 5, "the plugin's systems: {names:?}");
+    // and a restart still respawns the links within its run
+    let links = link_count(&mut app);
+    app.world_mut()
+        .write_message(bevy_impact_map::RestartWorld::default());
+    app.update();
+    assert_eq!(status(&mut app).restarts, 1, "restarted once");
+    assert_eq!(
+        link_count(&mut app),
+        links,
+        "the old links despawned, new ones spawned"
+    );
+}
+
 #[test]
 fn a_bad_scenario_is_an_error_not_a_panic() {
     assert!(ImpactMapPlugin::embedded("no_such_scenario").is_err());
