@@ -126,7 +126,8 @@ const PAUSED_UPDATES: usize = 2000;
 
 /// Pause the app ([`ImpactMapControl::paused`]), run `PAUSED_UPDATES` updates and return the wall-clock
 /// time per update \[µs\]: what the app costs without its physics (the executor, Bevy's systems and
-/// the plugin's own: link transforms, the clock); then unpause.
+/// the plugin's that run while paused: `Writeback`'s forward kinematics and link transforms); then
+/// unpause.
 fn paused_pass(app: &mut App) -> f64 {
     app.world_mut().resource_mut::<ImpactMapControl>().paused = true;
     app.update();

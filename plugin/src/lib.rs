@@ -37,9 +37,10 @@
 //! worker threads cost about 0.5 ms per update, and the physics ran at 0.54–0.72 of the single-threaded
 //! rate. Most of that is work handed between the two CPUs: with the process pinned to one CPU
 //! (`taskset -c 0`) the multi-threaded app ran at 0.83–1.03 of the single-threaded rate in six runs
-//! (README, section Performance). The plugin hands over as few systems as it can: its schedule has no
-//! sync point (`ApplyDeferred`; building and restarting worlds are exclusive systems, which apply their
-//! own commands), and run conditions, evaluated without a hand-off, skip building, restarts, the
+//! (README, section Performance). The plugin hands over as few systems as it can: the systems it adds
+//! to its schedule need no sync point (`ApplyDeferred`; building and restarting worlds are exclusive
+//! systems, which apply their own commands; the `render` module's HUD chain in `Update` has one), and
+//! run conditions, evaluated without a hand-off, skip building, restarts, the
 //! control and the plate sync in the runs with nothing to do, so an update without input runs two of
 //! its systems (`Step` and `Writeback`). The cargo feature `render` adds the module `render`: URDF-primitive meshes for the links and
 //! the plate, contact gizmos, the HUD comparing each velocity jump with the refined predictor, an orbit

@@ -9,6 +9,7 @@ use crate::{
     RestartWorld, RobotAsset, RobotLink, SCENARIO_ROBOT, ScenarioAsset, clock, to_transform,
 };
 use bevy::asset::{LoadState, UntypedAssetId};
+use bevy::ecs::system::RegisteredSystemError;
 use bevy::prelude::*;
 use impact_map::dynamics::{self, Data};
 use impact_map::rapier::{RapierSettings, RapierWorld};
@@ -125,8 +126,9 @@ fn needs_build(
 }
 
 /// Run condition of [`build_worlds`] without the asset events (`on_message` takes those): some robot
-/// [`needs_build`]. It skips the system, and the executor's hand-off to a worker thread, in the frames
-/// with nothing to build (two per frame: `PreUpdate` and `Prepare`).
+/// [`needs_build`]. It skips the (exclusive) system in the runs with nothing to build, two per frame
+/// (`PreUpdate` and `Prepare`): a condition is evaluated by the executor itself, without handing the
+/// system to another thread.
 pub(crate) fn worlds_need_building(
     robots: Query<(&ImpactRobot, Option<&ImpactWorld>, Option<&BuildFailed>)>,
 ) -> bool {
@@ -328,15 +330,22 @@ pub(crate) fn restart_worlds(
 /// point runs on the schedule's own thread in every run, two hand-offs between threads each, where a
 /// conditioned exclusive system is skipped without one. One cached instance serves both schedules
 /// (`PreUpdate` and `Prepare`), so an asset event is read once.
-pub(crate) fn build_worlds_now(world: &mut World) {
-    // its one error is a cached system whose entity someone despawned: the next call registers it
-    // again
-    let _ = world.run_system_cached(build_worlds);
+pub(crate) fn build_worlds_now(world: &mut World) -> Result {
+    run_cached(world, build_worlds)
 }
 
 /// [`restart_worlds`] as an exclusive system (see [`build_worlds_now`]).
-pub(crate) fn restart_worlds_now(world: &mut World) {
-    let _ = world.run_system_cached(restart_worlds);
+pub(crate) fn restart_worlds_now(world: &mut World) -> Result {
+    run_cached(world, restart_worlds)
+}
+
+/// Run `system` as a cached one-shot system; its errors go to Bevy's error handler, as a scheduled
+/// system's would, and parameters that fail validation skip it, as they would skip a scheduled one.
+fn run_cached<M, S: IntoSystem<(), (), M> + 'static>(world: &mut World, system: S) -> Result {
+    match world.run_system_cached(system) {
+        Ok(()) | Err(RegisteredSystemError::Skipped(_)) => Ok(()),
+        Err(e) => Err(e.into()),
+    }
 }
 
 /// Pause and single step ([`ImpactMapControl`]): whether the worlds advance in this run.

@@ -714,10 +714,22 @@ fn a_reloaded_robot_file_rebuilds_the_robot_with_its_new_values() {
     let edited = good.replace("torque_gain = 3.0", "torque_gain = 1.5");
     assert_ne!(edited, good);
     std::fs::write(dir.join("panda.toml"), edited).unwrap();
+    let restarts = |app: &App| app.world().get::<ImpactMapStatus>(e).unwrap().restarts;
+    let restarts_before = restarts(&app);
     server.reload("panda.toml");
     assert!(
         update_until(&mut app, 2000, |app| kt(app) == 1.5),
         "the robot is rebuilt with the edited K_T"
+    );
+    for _ in 0..5 {
+        app.update();
+    }
+    // regression: the build system's two instances (`PreUpdate`, `Prepare`) each read the asset event,
+    // and one reload rebuilt the world twice
+    assert_eq!(
+        restarts(&app),
+        restarts_before + 1,
+        "one reload, one rebuild"
     );
     let w = app.world().get::<ImpactWorld>(e).unwrap();
     assert!(w.world().time() < t_before, "its world started again");
