@@ -714,8 +714,7 @@ fn a_reloaded_robot_file_rebuilds_the_robot_with_its_new_values() {
     let edited = good.replace("torque_gain = 3.0", "torque_gain = 1.5");
     assert_ne!(edited, good);
     std::fs::write(dir.join("panda.toml"), edited).unwrap();
-    let restarts = |app: &App| app.world().get::<ImpactMapStatus>(e).unwrap().restarts;
-    let restarts_before = restarts(&app);
+    let restarts_before = status(&mut app).restarts;
     server.reload("panda.toml");
     assert!(
         update_until(&mut app, 2000, |app| kt(app) == 1.5),
@@ -726,20 +725,11 @@ fn a_reloaded_robot_file_rebuilds_the_robot_with_its_new_values() {
     }
     // regression: the build system's two instances (`PreUpdate`, `Prepare`) each read the asset event,
     // and one reload rebuilt the world twice
-    assert_eq!(
-        restarts(&app),
-        restarts_before + 1,
-        "one reload, one rebuild"
-    );
+    let st = status(&mut app);
+    assert_eq!(st.restarts, restarts_before + 1, "one reload, one rebuild");
+    assert!(st.error.is_none());
     let w = app.world().get::<ImpactWorld>(e).unwrap();
     assert!(w.world().time() < t_before, "its world started again");
-    assert!(
-        app.world()
-            .get::<ImpactMapStatus>(e)
-            .unwrap()
-            .error
-            .is_none()
-    );
     let _ = std::fs::remove_dir_all(&dir);
 }
 
