@@ -7,11 +7,13 @@
 #   scripts/web.sh --install-only     only what the build needs (the target, wasm-bindgen-cli), then exit
 #
 # Installs what it needs when missing: the wasm32-unknown-unknown target (rustup) and wasm-bindgen-cli at
-# exactly the wasm-bindgen version in Cargo.lock (cargo install --locked). The build uses the `web`
-# profile (release, opt-level "s": what a class should get) unless --profile names another, and the
-# plugin's `web` feature. `--profile dev` builds in 9 min 52 s instead of 17 min 7 s on 2 cores (its
-# dependencies unoptimised but the physics crates, see Cargo.toml): CI checks the page in that build.
-# The scene runs on the embedded assets.
+# exactly the wasm-bindgen version in Cargo.lock (cargo install --locked; only the `wasm-bindgen` binary,
+# without the default `rustls-tls` feature, which only the test runner's downloads use: 2 min 8 s instead
+# of 2 min 43 s of compiling alone on 2 cores, 3 min 46 s of CPU instead of 4 min 46 s, 2026-12-23).
+# The build uses the `web` profile (release, opt-level "s": what a class should get) unless --profile names
+# another, and the plugin's `web` feature. `--profile dev` builds in 9 min 52 s instead of 17 min 7 s on 2
+# cores (its dependencies unoptimised but the physics crates, see Cargo.toml): CI checks the page in that
+# build. The scene runs on the embedded assets.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 OUT="target/site"
@@ -43,12 +45,15 @@ fi
 WB_VERSION="$(awk '/^name = "wasm-bindgen"$/ { getline; gsub(/version = |"/, ""); print; exit }' Cargo.lock)"
 if [ -z "$WB_VERSION" ]; then echo "web.sh: no wasm-bindgen in Cargo.lock" >&2; exit 1; fi
 if ! command -v wasm-bindgen >/dev/null || [ "$(wasm-bindgen --version | awk '{print $2}')" != "$WB_VERSION" ]; then
-    echo "== cargo install --locked wasm-bindgen-cli --version $WB_VERSION (the version in Cargo.lock)"
-    if ! cargo install --locked wasm-bindgen-cli --version "$WB_VERSION"; then
+    # the page needs the `wasm-bindgen` binary only; TLS (rustls and ring) serves the test runner's downloads
+    WB_ARGS=(wasm-bindgen-cli --version "$WB_VERSION" --no-default-features --bin wasm-bindgen)
+    echo "== cargo install --locked ${WB_ARGS[*]} (the version in Cargo.lock)"
+    if ! cargo install --locked "${WB_ARGS[@]}"; then
         # a registry index that lacks one of the CLI's own locked dependencies (measured here: webpki-roots
-        # 1.0.11) refuses --locked; the CLI's version, which is what must match, stays pinned
+        # 1.0.11, locked for every feature set, so also without TLS) refuses --locked; the CLI's version,
+        # which is what must match, stays pinned
         echo "== --locked refused by this registry index; installing $WB_VERSION with current dependencies"
-        cargo install wasm-bindgen-cli --version "$WB_VERSION"
+        cargo install "${WB_ARGS[@]}"
     fi
 fi
 
