@@ -45,7 +45,6 @@ fi
 WB_VERSION="$(awk '/^name = "wasm-bindgen"$/ { getline; gsub(/version = |"/, ""); print; exit }' Cargo.lock)"
 if [ -z "$WB_VERSION" ]; then echo "web.sh: no wasm-bindgen in Cargo.lock" >&2; exit 1; fi
 if ! command -v wasm-bindgen >/dev/null || [ "$(wasm-bindgen --version | awk '{print $2}')" != "$WB_VERSION" ]; then
-    # the page needs the `wasm-bindgen` binary only; TLS (rustls and ring) serves the test runner's downloads
     WB_ARGS=(wasm-bindgen-cli --version "$WB_VERSION" --no-default-features --bin wasm-bindgen)
     echo "== cargo install --locked ${WB_ARGS[*]} (the version in Cargo.lock)"
     if ! cargo install --locked "${WB_ARGS[@]}"; then
