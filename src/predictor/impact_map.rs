@@ -16,6 +16,7 @@
 //! found by a scan and bisection over the direction `d` (mode `SlidingRedirected`): never a
 //! slip-reversing answer. With no ante-impact slip, the frictionless answer is checked the same way.
 
+use super::two_body::{ContactObject, Partner};
 use super::{
     BadContactPoint, Contact, ContactPoint, DELASSUS_RELATIVE_TOLERANCE, FrictionLaw, FrictionMode,
     ImpactPrediction, InertiaVariant, Outcome, PredictError, PredictorData, PredictorSettings,
@@ -30,8 +31,8 @@ use crate::model::Model;
 use multiversion::multiversion;
 use nalgebra::{DMatrix, DVector, Matrix2, Matrix3, Vector2, Vector3};
 
-/// Predict the post-impact velocity at `(q, q̇⁻)` for one contact, eqs (9)–(16); the result is
-/// written into `data.prediction` and returned. Allocation-free.
+/// Predict the post-impact velocity at `(q, q̇⁻)` for one contact against a fixed surface,
+/// eqs (9)–(16); the result is written into `data.prediction` and returned. Allocation-free.
 #[multiversion(targets("x86_64+avx+avx2"))]
 pub fn predict<'a>(
     model: &Model,
@@ -41,6 +42,23 @@ pub fn predict<'a>(
     contact: &Contact,
     settings: &PredictorSettings,
 ) -> Result<&'a ImpactPrediction, PredictError> {
+    predict_against(model, data, q, qdot_minus, contact, None, settings)
+}
+
+/// The single-contact map against a fixed surface (`object = None`) or against a free or kinematic
+/// body (the two-body map of [`super::two_body`]). Inlined into its two callers, so that the fixed
+/// surface's `None` folds the object's terms away (they cost [`predict`] 8 % when they were a
+/// run-time branch).
+#[inline(always)]
+pub(crate) fn predict_against<'a>(
+    model: &Model,
+    data: &'a mut PredictorData,
+    q: &DVector<f64>,
+    qdot_minus: &DVector<f64>,
+    contact: &Contact,
+    object: Option<&ContactObject>,
+    settings: &PredictorSettings,
+) -> Result<&'a ImpactPrediction, PredictError> {
     validate_settings(settings)?;
     check_vector(model, "q", q)?;
     check_vector(model, "qdot", qdot_minus)?;
@@ -48,6 +66,10 @@ pub fn predict<'a>(
     let nv = model.nv();
     forward_kinematics_unchecked(model, &mut data.dynamics, q);
     let (body, p) = resolve_point(model, data, contact)?;
+    let partner = match object {
+        Some(o) => Some(Partner::new(o, &p)?),
+        None => None,
+    };
     crba_after_kinematics(model, &mut data.dynamics);
 
     let (t1, t2) = contact.tangent_basis();
@@ -94,6 +116,10 @@ pub fn predict<'a>(
         v += col * *qd;
         support = model.joints()[j].parent;
     }
+    // the relative velocity: the robot's point against the object's
+    if let Some(o) = &partner {
+        v -= o.point_velocity();
+    }
     out.contact_velocity_minus = v;
     let v_n = n_vec.dot(&v);
     let v_t = v - n_vec * v_n;
@@ -118,7 +144,9 @@ pub fn predict<'a>(
         &data.chol_inv,
         data.z.as_mut_slice(),
     );
-    let delassus0 = dot(data.z.as_slice(), data.z.as_slice());
+    // the object's share nᵀ W_o n of the frictionless Delassus term (zero against a fixed surface)
+    let object_nn = partner.map_or(0.0, |o| n_vec.dot(&(o.w_o * n_vec)));
+    let delassus0 = dot(data.z.as_slice(), data.z.as_slice()) + object_nn;
 
     if v_n >= 0.0 {
         out.outcome = Outcome::NoImpact;
@@ -134,6 +162,7 @@ pub fn predict<'a>(
         out.u_t = Vector3::zeros();
         out.jacobian_tilde.copy_from(&out.jacobian_normal);
         out.delassus = delassus0;
+        out.object = partner.map(|o| o.after(&Vector3::zeros()));
         return Ok(&data.prediction);
     }
     if delassus0 < SINGULAR_INVERSE_MASS {
@@ -166,7 +195,9 @@ pub fn predict<'a>(
             &data.chol_inv,
             data.y.as_mut_slice(),
         );
-        dot(data.z.as_slice(), data.y.as_slice())
+        let object_share =
+            partner.map_or(0.0, |o| n_vec.dot(&(o.w_o * (n_vec - u_t * settings.mu))));
+        dot(data.z.as_slice(), data.y.as_slice()) + object_share
     } else {
         data.y.as_mut_slice().copy_from_slice(data.z.as_slice());
         delassus0
@@ -200,6 +231,8 @@ pub fn predict<'a>(
     {
         *qp = qm + y * lambda_n;
     }
+    let impulse = n_vec * lambda_n + out.impulse_tangential;
+    out.object = partner.map(|o| o.after(&impulse));
     out.contact_velocity_plus = contact_velocity(out, &n_vec, &t1, &t2);
 
     if settings.friction_law == FrictionLaw::Coulomb && settings.mu > 0.0 {
@@ -210,13 +243,14 @@ pub fn predict<'a>(
             vt_plus.norm() >= settings.tangential_speed_threshold
         };
         if reversed {
-            let w = contact_space(data, nv);
+            let w = contact_space(data, nv, partner.as_ref(), &[n_vec, t1, t2]);
             let ante = AnteContact {
                 n: n_vec,
                 t1,
                 t2,
                 v_n,
                 v_t,
+                partner,
             };
             if !try_sticking(data, &w, qdot_minus, &ante, settings) {
                 let hint = if sliding { u_t } else { v_t };
@@ -232,7 +266,11 @@ pub fn predict<'a>(
         p.impulse_tangential.y,
         p.impulse_tangential.z,
     ];
-    if !all_finite(p.qdot_plus.as_slice(), &impulses) {
+    let object = p.object.map_or([0.0; 6], |o| {
+        let (v, w) = (o.linear_velocity_plus, o.angular_velocity_plus);
+        [v.x, v.y, v.z, w.x, w.y, w.z]
+    });
+    if !all_finite(p.qdot_plus.as_slice(), &impulses) || !all_finite(&object, &[]) {
         return Err(PredictError::Input(InputError::NonFiniteResult {
             what: "qdot_plus or the impulses",
         }));
@@ -249,7 +287,8 @@ fn all_finite(a: &[f64], b: &[f64]) -> bool {
 }
 
 /// The contact point's velocity `J q̇⁺` [m/s, world frame] from the contact rows: `(n, t₁, t₂)` is an
-/// orthonormal basis, so `J q̇ = n (J_N q̇) + t₁ (J_T1 q̇) + t₂ (J_T2 q̇)`.
+/// orthonormal basis, so `J q̇ = n (J_N q̇) + t₁ (J_T1 q̇) + t₂ (J_T2 q̇)`; against an object, less
+/// the object's point velocity after the impact (`out.object`, written before).
 fn contact_velocity(
     out: &ImpactPrediction,
     n: &Vector3<f64>,
@@ -268,7 +307,11 @@ fn contact_velocity(
         w1 += jt[0] * qd;
         w2 += jt[1] * qd;
     }
-    n * wn + t1 * w1 + t2 * w2
+    let robot = n * wn + t1 * w1 + t2 * w2;
+    match &out.object {
+        Some(o) => robot - o.point_velocity_plus,
+        None => robot,
+    }
 }
 
 /// `a · b` of two slices of equal length.
@@ -278,8 +321,14 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
 }
 
 /// The contact-space inverse inertia `W = G M_θ⁻¹ Gᵀ` (3 × 3, rows `n, t₁, t₂`) with `G = [J_N; J_T]`,
-/// leaving `Y₃ = M_θ⁻¹ Gᵀ` (n × 3) in `data.y3`; `data.chol` holds the factor of `M_θ`.
-fn contact_space(data: &mut PredictorData, nv: usize) -> Matrix3<f64> {
+/// plus the object's `Bᵀ W_o B` (`B = [n t₁ t₂]`, `basis`) against an object, leaving
+/// `Y₃ = M_θ⁻¹ Gᵀ` (n × 3) in `data.y3`; `data.chol` holds the factor of `M_θ`.
+fn contact_space(
+    data: &mut PredictorData,
+    nv: usize,
+    partner: Option<&Partner>,
+    basis: &[Vector3<f64>; 3],
+) -> Matrix3<f64> {
     let out = &data.prediction;
     for j in 0..nv {
         data.g3[(0, j)] = out.jacobian_normal[(0, j)];
@@ -297,6 +346,9 @@ fn contact_space(data: &mut PredictorData, nv: usize) -> Matrix3<f64> {
     for r in 0..3 {
         for c in 0..3 {
             w[(r, c)] = (0..nv).map(|j| data.g3[(r, j)] * data.y3[(j, c)]).sum();
+            if let Some(o) = partner {
+                w[(r, c)] += basis[r].dot(&(o.w_o * basis[c]));
+            }
         }
     }
     w
@@ -318,6 +370,8 @@ fn apply_contact_impulse(
     }
     out.impulse_normal = lambda[0];
     out.impulse_tangential = ante.t1 * lambda[1] + ante.t2 * lambda[2];
+    let impulse = ante.n * lambda[0] + out.impulse_tangential;
+    out.object = ante.partner.map(|o| o.after(&impulse));
     out.contact_velocity_plus = contact_velocity(out, &ante.n, &ante.t1, &ante.t2);
 }
 
@@ -330,6 +384,8 @@ struct AnteContact {
     t2: Vector3<f64>,
     v_n: f64,
     v_t: Vector3<f64>,
+    /// The struck object (none against a fixed surface).
+    partner: Option<Partner>,
 }
 
 /// Sticking solution of the Coulomb law (`v_t⁺ = 0`); replaces the prediction and returns `true` if its
@@ -457,7 +513,6 @@ fn slide_against_post_impact_slip(
     Ok(())
 }
 
-/// Linear rows of a 6 × n Jacobian times a joint vector.
 /// `u_T` of eq (11): the unit direction of the ante-impact tangential contact velocity `v_t`, or zero
 /// when friction is off (`μ = 0`) or the slip is below the threshold (friction term dropped).
 pub(crate) fn slip_direction(v_t: &Vector3<f64>, settings: &PredictorSettings) -> Vector3<f64> {

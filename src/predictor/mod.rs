@@ -20,6 +20,8 @@
 //!   cone, and otherwise the sliding solution on the cone that opposes the post-impact slip (see
 //!   [`predict`]); the answer is always consistent with Coulomb's law at the impulse level.
 //! * [`predict_multi`]: several simultaneous contacts as a small linear complementarity problem.
+//! * [`predict_two_body`]: the robot against a free rigid object (its spatial inertia joins `M_θ`,
+//!   the contact Jacobian becomes `[J, −J_o]`) or a moving kinematic body; derived in [`two_body`].
 //!
 //! All functions are allocation-free except [`predict_multi`].
 
@@ -27,6 +29,7 @@ mod compare;
 mod impact_map;
 mod multi_contact;
 mod sensitivity;
+pub mod two_body;
 
 pub use compare::{
     JumpComparison, VariantPredictions, abs_error_deg_s, compare_jump, predict_variants,
@@ -34,6 +37,7 @@ pub use compare::{
 pub use impact_map::predict;
 pub use multi_contact::{MultiContactPrediction, predict_multi};
 pub use sensitivity::{MapSensitivity, predict_with_sensitivity};
+pub use two_body::{ContactObject, ObjectImpact, predict_two_body};
 
 pub use crate::actuation::{InertiaVariant, PerVariant};
 use crate::dynamics::{Data, InputError};
@@ -266,6 +270,14 @@ pub enum PredictError {
         /// The friction coefficient.
         mu: f64,
     },
+    /// A struck object ([`ContactObject`]) with a field out of range.
+    #[error("object {field}: {problem}")]
+    BadObject {
+        /// The field: `mass`, `inertia`, `com`, `linear_velocity` or `angular_velocity`.
+        field: &'static str,
+        /// What is wrong, with the value.
+        problem: String,
+    },
     /// A combination of settings that is not supported.
     #[error("unsupported: {0}")]
     Unsupported(&'static str),
@@ -341,9 +353,10 @@ pub struct ImpactPrediction {
     pub impulse_tangential: Vector3<f64>,
     /// Contact point in the world frame \[m\].
     pub contact_point: Vector3<f64>,
-    /// Contact-point velocity before the impact, world frame [m/s].
+    /// Contact-point velocity before the impact, world frame [m/s]; against an object
+    /// ([`predict_two_body`]), relative: the robot's point less the object's.
     pub contact_velocity_minus: Vector3<f64>,
-    /// Contact-point velocity after the impact, world frame [m/s].
+    /// Contact-point velocity after the impact, world frame [m/s]; relative against an object.
     pub contact_velocity_plus: Vector3<f64>,
     /// Tangential law that applied.
     pub friction_mode: FrictionMode,
@@ -358,8 +371,12 @@ pub struct ImpactPrediction {
     pub jacobian_tangential: DMatrix<f64>,
     /// `J̃_μ = J_N − μ u_Tᵀ J_T` (1 × n) \[m\] (equal to `J_N` unless sliding).
     pub jacobian_tilde: DMatrix<f64>,
-    /// The Delassus term `J_N M_θ⁻¹ J̃_μᵀ` [1/kg] used in eq (15) (sticking: `J_N M_θ⁻¹ J_Nᵀ`).
+    /// The Delassus term `J_N M_θ⁻¹ J̃_μᵀ` [1/kg] used in eq (15) (sticking: `J_N M_θ⁻¹ J_Nᵀ`);
+    /// against an object, plus its share `nᵀ W_o (n − μ u_T)` ([`two_body`]).
     pub delassus: f64,
+    /// The struck object's twist after the impact ([`predict_two_body`]); `None` against a fixed
+    /// surface ([`predict`]).
+    pub object: Option<ObjectImpact>,
 }
 
 /// Workspace of the predictor: the dynamics [`Data`], the motor inertias `B_ρ`, `B_θ` and preallocated
@@ -431,6 +448,7 @@ impl PredictorData {
                 jacobian_tangential: DMatrix::zeros(2, n),
                 jacobian_tilde: DMatrix::zeros(1, n),
                 delassus: 0.0,
+                object: None,
             },
             chol: DMatrix::zeros(n, n),
             chol_inv: vec![1.0; n],

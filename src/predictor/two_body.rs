@@ -1,0 +1,241 @@
+//! The two-body refined impact map: the robot strikes a free rigid object (or a moving kinematic one).
+//!
+//! ## Derivation
+//! The object is a rigid body of mass `m`, rotational inertia `I_c` about its centre of mass `c`
+//! (world axes) and twist `ν = (v, ω)` (world frame, `v` the velocity of `c`). Stack the robot's
+//! joint velocity and the object's twist as the generalised velocity `(q̇, ν)`. Its inertia is
+//! block-diagonal, `M̄ = diag(M_θ, M_o)` with `M_o = diag(m 𝟙₃, I_c)` (and `M_θ` any of the three
+//! variants `M`, `M + B_ρ`, `M + B_θ`). At the contact point `p`, with `r = p − c`, the object's
+//! material point moves with `v + ω × r = J_o ν`, `J_o = [𝟙₃, −[r]×]`, so the *relative* velocity of
+//! the robot's point against the object's is `J̄ (q̇, ν)` with `J̄ = [J, −J_o]`. The impact
+//! equation (9) of the paper holds for the stacked system with `J̄` in place of `J`:
+//! `M̄ Δ(q̇, ν) = J̄ᵀ Λ`, i.e. the robot receives `M_θ Δq̇ = Jᵀ Λ` and the object the opposite
+//! impulse at `p`, `m Δv = −Λ`, `I_c Δω = −r × Λ` (momentum is exchanged, never created).
+//!
+//! Eliminating `Δν`, the relative contact velocity changes by `W Λ` with the 3 × 3 world-frame
+//! Delassus matrix `W = J M_θ⁻¹ Jᵀ + W_o`, where the object adds
+//! `W_o = J_o M_o⁻¹ J_oᵀ = m⁻¹ 𝟙₃ − [r]× I_c⁻¹ [r]×` (symmetric, positive semi-definite). Every step
+//! of eqs (10)–(16) then goes through with `v⁻` the relative velocity and the normal and tangential
+//! rows of `J̄`:
+//! * eq (11): `u_T` is the direction of the *relative* tangential velocity;
+//! * eq (15): `Λ_N = −(1 + e) v_n⁻ / δ` with `δ = J_N M_θ⁻¹ J̃_μᵀ + nᵀ W_o (n − μ u_T)`;
+//! * eq (16): `q̇⁺ = q̇⁻ + M_θ⁻¹ J̃_μᵀ Λ_N`, and for the object `v⁺ = v⁻ − Λ / m`,
+//!   `ω⁺ = ω⁻ − I_c⁻¹ (r × Λ)` with `Λ = Λ_N n + Λ_T`;
+//! * the Coulomb law's sticking and cone cases use `G W Gᵀ` (rows `n, t₁, t₂`) as the contact-space
+//!   inverse inertia.
+//!
+//! Limits: an infinitely heavy object (`m → ∞`, `I_c → ∞`) has `W_o → 0` and gives the one-body map
+//! against a surface moving with the object's point velocity; at rest, the paper's map exactly. A
+//! kinematic body ([`ContactObject::kinematic`]) is that limit: its motion is imposed, only its
+//! velocity enters.
+//!
+//! The contact point is the one of the one-body map (for the end-effector sphere: its point furthest
+//! along `−n`), and `n` points out of the object's surface towards the robot (world frame).
+
+use super::{ImpactPrediction, PredictError, PredictorData, PredictorSettings};
+use crate::model::Model;
+use nalgebra::{DVector, Matrix3, Vector3};
+
+/// A rigid object the robot strikes, as the two-body map sees it at the instant of contact.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ContactObject {
+    /// Mass `m` \[kg\]: finite and > 0 for a free body, `f64::INFINITY` for a kinematic one (its
+    /// motion is imposed).
+    pub mass: f64,
+    /// Rotational inertia `I_c` about the centre of mass, world axes [kg·m²]: symmetric positive
+    /// definite for a free body; not read for a kinematic one.
+    pub inertia: Matrix3<f64>,
+    /// Centre of mass `c`, world frame \[m\].
+    pub com: Vector3<f64>,
+    /// Velocity of the centre of mass before the impact, world frame [m/s].
+    pub linear_velocity: Vector3<f64>,
+    /// Angular velocity before the impact, world frame [rad/s].
+    pub angular_velocity: Vector3<f64>,
+}
+
+impl ContactObject {
+    /// A free rigid body at rest: mass \[kg\], inertia about its centre of mass (world axes, kg·m²),
+    /// centre of mass (world, m).
+    pub fn at_rest(mass: f64, inertia: Matrix3<f64>, com: Vector3<f64>) -> Self {
+        Self {
+            mass,
+            inertia,
+            com,
+            linear_velocity: Vector3::zeros(),
+            angular_velocity: Vector3::zeros(),
+        }
+    }
+
+    /// A solid ball of uniform density: mass \[kg\], radius \[m\] (`I_c = 2/5 m R² 𝟙₃`), centre
+    /// (world, m), at rest.
+    pub fn solid_ball(mass: f64, radius: f64, centre: Vector3<f64>) -> Self {
+        Self::at_rest(
+            mass,
+            Matrix3::identity() * (0.4 * mass * radius * radius),
+            centre,
+        )
+    }
+
+    /// A kinematic body (infinite mass): a point `com` of it and its twist (world frame, m/s and
+    /// rad/s) before the impact; the impact leaves its motion unchanged.
+    pub fn kinematic(
+        com: Vector3<f64>,
+        linear_velocity: Vector3<f64>,
+        angular_velocity: Vector3<f64>,
+    ) -> Self {
+        Self {
+            mass: f64::INFINITY,
+            inertia: Matrix3::zeros(),
+            com,
+            linear_velocity,
+            angular_velocity,
+        }
+    }
+
+    /// The same object with the given twist before the impact (world frame, m/s and rad/s).
+    pub fn moving(mut self, linear_velocity: Vector3<f64>, angular_velocity: Vector3<f64>) -> Self {
+        self.linear_velocity = linear_velocity;
+        self.angular_velocity = angular_velocity;
+        self
+    }
+
+    /// Whether the object is kinematic (infinite mass).
+    pub fn is_kinematic(&self) -> bool {
+        self.mass == f64::INFINITY
+    }
+}
+
+/// The object's side of a two-body prediction.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ObjectImpact {
+    /// Velocity of the centre of mass after the impact, world frame [m/s].
+    pub linear_velocity_plus: Vector3<f64>,
+    /// Angular velocity after the impact, world frame [rad/s].
+    pub angular_velocity_plus: Vector3<f64>,
+    /// Velocity of the object's material point at the contact before the impact, world [m/s].
+    pub point_velocity_minus: Vector3<f64>,
+    /// The same after the impact, world [m/s].
+    pub point_velocity_plus: Vector3<f64>,
+}
+
+/// Predict the post-impact velocities of the robot and of the object it strikes, for one contact
+/// (the derivation is in this module's doc). `data.prediction` holds the robot's side (`q̇⁺`, the
+/// impulse on the robot, and the *relative* contact velocities, robot point minus object point) and
+/// [`ImpactPrediction::object`] the object's twist after the impact. Allocation-free.
+///
+/// With [`ContactObject::kinematic`] at rest the result equals [`predict`](super::predict)'s.
+#[multiversion::multiversion(targets("x86_64+avx+avx2"))]
+pub fn predict_two_body<'a>(
+    model: &Model,
+    data: &'a mut PredictorData,
+    q: &DVector<f64>,
+    qdot_minus: &DVector<f64>,
+    contact: &super::Contact,
+    object: &ContactObject,
+    settings: &PredictorSettings,
+) -> Result<&'a ImpactPrediction, PredictError> {
+    super::impact_map::predict_against(model, data, q, qdot_minus, contact, Some(object), settings)
+}
+
+/// The object as the map uses it at a contact point: the lever `r = p − c`, the inverse inertias and
+/// `W_o = m⁻¹ 𝟙₃ − [r]× I_c⁻¹ [r]×` (zero for a kinematic body).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Partner {
+    r: Vector3<f64>,
+    inv_mass: f64,
+    inv_inertia: Matrix3<f64>,
+    v: Vector3<f64>,
+    w: Vector3<f64>,
+    /// `W_o` [1/kg], world frame.
+    pub(crate) w_o: Matrix3<f64>,
+}
+
+impl Partner {
+    /// Checks `object` and prepares it for the contact point `p` (world frame).
+    pub(crate) fn new(object: &ContactObject, p: &Vector3<f64>) -> Result<Self, PredictError> {
+        let bad = |field: &'static str, problem: String| PredictError::BadObject { field, problem };
+        let finite3 = |v: &Vector3<f64>| v.iter().all(|x| x.is_finite());
+        for (field, v) in [
+            ("com", &object.com),
+            ("linear_velocity", &object.linear_velocity),
+            ("angular_velocity", &object.angular_velocity),
+        ] {
+            if !finite3(v) {
+                return Err(bad(field, format!("{:?} is not finite", v.as_slice())));
+            }
+        }
+        let r = p - object.com;
+        let (v, w) = (object.linear_velocity, object.angular_velocity);
+        if object.is_kinematic() {
+            return Ok(Self {
+                r,
+                inv_mass: 0.0,
+                inv_inertia: Matrix3::zeros(),
+                v,
+                w,
+                w_o: Matrix3::zeros(),
+            });
+        }
+        if !(object.mass.is_finite() && object.mass > 0.0) {
+            return Err(bad(
+                "mass",
+                format!(
+                    "{} kg: must be > 0 (f64::INFINITY for a kinematic body)",
+                    object.mass
+                ),
+            ));
+        }
+        let i = object.inertia;
+        let scale = i.abs().max();
+        if !(i.iter().all(|x| x.is_finite()) && scale > 0.0)
+            || (i - i.transpose()).abs().max() > 1e-9 * scale
+        {
+            return Err(bad(
+                "inertia",
+                format!(
+                    "{:?} kg m^2: must be finite, symmetric and non-zero",
+                    i.as_slice()
+                ),
+            ));
+        }
+        let sym = (i + i.transpose()) * 0.5;
+        let inv_inertia = sym
+            .cholesky()
+            .map(|c| c.inverse())
+            .filter(|m| m.iter().all(|x| x.is_finite()))
+            .ok_or_else(|| {
+                bad(
+                    "inertia",
+                    format!("{:?} kg m^2: not positive definite", i.as_slice()),
+                )
+            })?;
+        let inv_mass = 1.0 / object.mass;
+        let rx = r.cross_matrix();
+        let w_o = Matrix3::identity() * inv_mass - rx * inv_inertia * rx;
+        Ok(Self {
+            r,
+            inv_mass,
+            inv_inertia,
+            v,
+            w,
+            w_o,
+        })
+    }
+
+    /// The object's material-point velocity at the contact before the impact, `v + ω × r` [m/s].
+    pub(crate) fn point_velocity(&self) -> Vector3<f64> {
+        self.v + self.w.cross(&self.r)
+    }
+
+    /// The object after it receives `−impulse` at the contact (`impulse`: on the robot, world, N·s).
+    pub(crate) fn after(&self, impulse: &Vector3<f64>) -> ObjectImpact {
+        let v = self.v - impulse * self.inv_mass;
+        let w = self.w - self.inv_inertia * self.r.cross(impulse);
+        ObjectImpact {
+            linear_velocity_plus: v,
+            angular_velocity_plus: w,
+            point_velocity_minus: self.point_velocity(),
+            point_velocity_plus: v + w.cross(&self.r),
+        }
+    }
+}
