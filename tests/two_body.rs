@@ -464,3 +464,123 @@ fn bad_objects_are_errors_naming_the_field() {
         }
     }
 }
+
+/// The multi-contact map with objects: one contact on an object gives `predict_two_body`'s answer;
+/// two contacts on one free object (the sphere and a point of the forearm) exchange momentum with it
+/// and every active contact meets the restitution law on its relative velocity, a released one
+/// separates.
+#[test]
+fn multi_contact_on_one_object_conserves_momentum_and_meets_complementarity() {
+    let robot = assets::panda().unwrap();
+    let model = &robot.model;
+    let mut data = PredictorData::new(&robot).unwrap();
+    let sphere = Contact::end_effector(&robot, Unit::new_normalize(Vector3::new(0.1, 0.0, 1.0)));
+    let forearm = Contact {
+        point: ContactPoint::BodyPoint {
+            body: 4,
+            point: Vector3::new(0.0, 0.05, 0.1),
+        },
+        normal: Unit::new_normalize(Vector3::new(0.0, 0.3, 1.0)),
+    };
+    let (mut single, mut worst, mut both_active) = (0.0f64, [0.0f64; 3], 0);
+    for (k, (q, qd)) in panda_states(80, 21).into_iter().enumerate() {
+        let s = PredictorSettings {
+            mu: [0.0, 0.3][k % 2],
+            restitution: [0.0, 0.4][(k / 2) % 2],
+            ..Default::default()
+        };
+        let p0 = predictor::predict(model, &mut data, &q, &qd, &sphere, &s)
+            .unwrap()
+            .contact_point;
+        let object = free_box(&p0);
+        let one = predictor::predict_two_body(model, &mut data, &q, &qd, &sphere, &object, &s)
+            .unwrap()
+            .clone();
+        let multi = predictor::predict_multi_with_objects(
+            model,
+            &mut data,
+            &q,
+            &qd,
+            &[sphere],
+            &[object],
+            &[Some(0)],
+            &s,
+        )
+        .unwrap();
+        single = single.max((&multi.qdot_plus - &one.qdot_plus).norm() / one.qdot_plus.norm());
+        let o = one.object.unwrap();
+        single = single.max(
+            (multi.objects[0].linear_velocity_plus - o.linear_velocity_plus).norm()
+                / o.linear_velocity_plus.norm(),
+        );
+        // two contacts on the same object
+        let contacts = [sphere, forearm];
+        let p = match predictor::predict_multi_with_objects(
+            model,
+            &mut data,
+            &q,
+            &qd,
+            &contacts,
+            &[object],
+            &[Some(0), Some(0)],
+            &s,
+        ) {
+            Ok(p) => p,
+            Err(PredictError::FrictionFlipsDelassus { .. }) => continue,
+            Err(e) => panic!("state {k}: {e}"),
+        };
+        let mut d = dynamics::Data::new(model);
+        dynamics::forward_kinematics(model, &mut d, &q).unwrap();
+        let mut m = dynamics::crba(model, &mut d, &q).unwrap().clone();
+        let b = robot.actuators.b_theta();
+        for i in 0..7 {
+            m[(i, i)] += b[i];
+        }
+        let mut jt_lambda = DVector::zeros(7);
+        let (mut total, mut moment) = (Vector3::zeros(), Vector3::zeros());
+        for (c, contact) in contacts.iter().enumerate() {
+            let body = match contact.point {
+                ContactPoint::BodyPoint { body, .. } => body,
+                _ => model.frames()[robot.contact.frame].body.unwrap(),
+            };
+            let mut jac = DMatrix::zeros(6, 7);
+            dynamics::point_jacobian(model, &d, Some(body), &p.contact_points[c], &mut jac);
+            let lambda =
+                contact.normal.into_inner() * p.impulses_normal[c] + p.impulses_tangential[c];
+            jt_lambda += jac.rows(0, 3).transpose() * lambda;
+            total += lambda;
+            moment += (p.contact_points[c] - object.com).cross(&lambda);
+            let vn_minus = contact.normal.dot(&p.contact_velocities_minus[c]);
+            let vn_plus = contact.normal.dot(&p.contact_velocities_plus[c]);
+            if p.active[c] {
+                worst[2] = worst[2].max((vn_plus + s.restitution * vn_minus).abs());
+            } else {
+                assert!(
+                    vn_plus >= -1e-12,
+                    "state {k}: released contact {c} approaches: {vn_plus}"
+                );
+            }
+        }
+        both_active += usize::from(p.active.iter().all(|&a| a));
+        let scale = total.norm().max(1e-12);
+        worst[0] = worst[0].max((&m * (&p.qdot_plus - &qd) - &jt_lambda).norm() / scale);
+        let ob = &p.objects[0];
+        let dv = object.mass * (ob.linear_velocity_plus - object.linear_velocity) + total;
+        let dw = object.inertia * (ob.angular_velocity_plus - object.angular_velocity) + moment;
+        worst[1] = worst[1].max(dv.norm().max(dw.norm()) / scale);
+    }
+    // measured: 8.3e-16 (one contact); 9.6e-16, 2.1e-16, 3.3e-16 m/s (two); both active in 39 of
+    // 80 states; bounds about 3× those
+    assert!(single < 2.5e-15, "one contact: {single:e}");
+    assert!(
+        worst[0] < 3e-15,
+        "robot impulse vs sum J^T Lambda: {:e}",
+        worst[0]
+    );
+    assert!(worst[1] < 6.5e-16, "object impulse: {:e}", worst[1]);
+    assert!(worst[2] < 1e-15, "restitution law: {:e}", worst[2]);
+    assert!(
+        both_active > 20,
+        "both contacts active in only {both_active} states"
+    );
+}

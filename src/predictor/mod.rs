@@ -35,7 +35,7 @@ pub use compare::{
     JumpComparison, VariantPredictions, abs_error_deg_s, compare_jump, predict_variants,
 };
 pub use impact_map::predict;
-pub use multi_contact::{MultiContactPrediction, predict_multi};
+pub use multi_contact::{MultiContactPrediction, predict_multi, predict_multi_with_objects};
 pub use sensitivity::{MapSensitivity, predict_with_sensitivity};
 pub use two_body::{ContactObject, ObjectImpact, predict_two_body};
 

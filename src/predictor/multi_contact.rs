@@ -14,6 +14,7 @@ use super::impact_map::{
     add_motor_inertia, checked_normal, friction_mode, resolve_point, slip_direction,
     validate_settings,
 };
+use super::two_body::{ContactObject, ObjectImpact, Partner};
 use super::{
     Contact, DELASSUS_RELATIVE_TOLERANCE, FrictionLaw, FrictionMode, Outcome, PredictError,
     PredictorData, PredictorSettings, SINGULAR_INVERSE_MASS,
@@ -43,12 +44,15 @@ pub struct MultiContactPrediction {
     pub active: Vec<bool>,
     /// Contact points, world frame \[m\].
     pub contact_points: Vec<Vector3<f64>>,
-    /// Contact-point velocities before, world frame [m/s].
+    /// Contact-point velocities before, world frame [m/s] (relative to the struck object's point).
     pub contact_velocities_minus: Vec<Vector3<f64>>,
-    /// Contact-point velocities after, world frame [m/s].
+    /// Contact-point velocities after, world frame [m/s] (relative, as before).
     pub contact_velocities_plus: Vec<Vector3<f64>>,
     /// Tangential law per contact.
     pub friction_modes: Vec<FrictionMode>,
+    /// Each struck object's twist after the impact, in the order given (empty without objects);
+    /// `point_velocity_*` hold its centre-of-mass velocity here.
+    pub objects: Vec<ObjectImpact>,
 }
 
 /// Predict the post-impact velocity for several simultaneous contacts (same `μ`, `e`, inertia variant
@@ -61,7 +65,47 @@ pub fn predict_multi(
     contacts: &[Contact],
     settings: &PredictorSettings,
 ) -> Result<MultiContactPrediction, PredictError> {
+    predict_multi_with_objects(model, data, q, qdot_minus, contacts, &[], &[], settings)
+}
+
+/// [`predict_multi`] where contacts may touch free or kinematic objects (the two-body map of
+/// [`two_body`](super::two_body), stacked): `struck[k]` is the index into `objects` of the body that
+/// contact `k` touches, or `None` for a fixed surface (`struck` empty: every contact is on a fixed
+/// surface). Contacts on the same object couple through it: the Delassus matrix gains
+/// `n_kᵀ (m⁻¹ 𝟙₃ − [r_k]× I_c⁻¹ [r_l]×) (n_l − μ u_T,l)` for contacts `k`, `l` on one object, with
+/// `r_k` the lever from its centre of mass; the normal velocities are relative. Each object's twist
+/// after is in [`MultiContactPrediction::objects`].
+#[allow(clippy::too_many_arguments)]
+pub fn predict_multi_with_objects(
+    model: &Model,
+    data: &mut PredictorData,
+    q: &DVector<f64>,
+    qdot_minus: &DVector<f64>,
+    contacts: &[Contact],
+    objects: &[ContactObject],
+    struck: &[Option<usize>],
+    settings: &PredictorSettings,
+) -> Result<MultiContactPrediction, PredictError> {
     validate_settings(settings)?;
+    if !struck.is_empty() && struck.len() != contacts.len() {
+        return Err(PredictError::Unsupported(
+            "multi-contact: give one struck-object entry per contact (or none)",
+        ));
+    }
+    if let Some(k) = struck
+        .iter()
+        .position(|o| o.is_some_and(|o| o >= objects.len()))
+    {
+        return Err(PredictError::BadObject {
+            field: "index",
+            problem: format!(
+                "contact {k} names object {:?}, but {} objects are given",
+                struck[k],
+                objects.len()
+            ),
+        });
+    }
+    let object_of = |k: usize| struck.get(k).copied().flatten();
     if settings.friction_law == FrictionLaw::Coulomb && settings.mu > 0.0 {
         return Err(PredictError::Unsupported(
             "the Coulomb friction law with several contacts (use the paper's sliding law)",
@@ -90,6 +134,8 @@ pub fn predict_multi(
     let mut v_minus = Vec::with_capacity(m);
     let mut modes = Vec::with_capacity(m);
     let mut u_ts = Vec::with_capacity(m);
+    let mut partners = Vec::with_capacity(m);
+    let mut normals = Vec::with_capacity(m);
     for (k, c) in contacts.iter().enumerate() {
         let n = checked_normal(c)?;
         let (body, p) = resolve_point(model, data, c)?;
@@ -97,7 +143,13 @@ pub fn predict_multi(
         point_jacobian(model, &data.dynamics, Some(body), &p, &mut jac);
         let jl = jac.rows(0, 3).into_owned();
         let v = &jl * qdot_minus;
-        let v = Vector3::new(v[0], v[1], v[2]);
+        let partner = match object_of(k) {
+            Some(o) => Some(Partner::new(&objects[o], &p)?),
+            None => None,
+        };
+        // relative velocity: the robot's point less the object's
+        let v = Vector3::new(v[0], v[1], v[2])
+            - partner.map_or(Vector3::zeros(), |o| o.point_velocity());
         let v_t = v - n * n.dot(&v);
         let u_t = slip_direction(&v_t, settings);
         let (t1, t2) = c.tangent_basis();
@@ -112,7 +164,20 @@ pub fn predict_multi(
         jacs.push(jl);
         points.push(p);
         v_minus.push(v);
+        partners.push(partner);
+        normals.push(n);
     }
+    // the friction-modified direction of each contact's impulse, d_l = n_l − μ u_T,l (world)
+    let dirs: Vec<Vector3<f64>> = (0..m).map(|l| normals[l] - u_ts[l] * settings.mu).collect();
+    // the objects' share of the Delassus matrix: n_kᵀ J_o,k M_o⁻¹ J_o,lᵀ d for contacts on one object
+    let coupling = |k: usize, l: usize, d: &Vector3<f64>| -> f64 {
+        match (object_of(k), object_of(l), &partners[k], &partners[l]) {
+            (Some(a), Some(b), Some(pk), Some(pl)) if a == b => {
+                normals[k].dot(&pk.cross_inverse_inertia(pl, d))
+            }
+            _ => 0.0,
+        }
+    };
     // Y = M⁻¹ J̃ᵀ (nv × m), A = J_N Y, b
     let mut y = jtilde.transpose();
     chol.solve_mut(&mut y);
@@ -121,16 +186,18 @@ pub fn predict_multi(
     let mut a = DMatrix::zeros(m, m);
     let mut b = DVector::zeros(m);
     for k in 0..m {
-        let vn: f64 = (0..nv).map(|j| jn[(k, j)] * qdot_minus[j]).sum();
+        let vn = normals[k].dot(&v_minus[k]);
         b[k] = if vn < 0.0 {
             (1.0 + settings.restitution) * vn
         } else {
             vn
         };
         for l in 0..m {
-            a[(k, l)] = (0..nv).map(|j| jn[(k, j)] * y[(j, l)]).sum();
+            a[(k, l)] =
+                (0..nv).map(|j| jn[(k, j)] * y[(j, l)]).sum::<f64>() + coupling(k, l, &dirs[l]);
         }
-        let d0: f64 = (0..nv).map(|j| jn[(k, j)] * y0[(j, k)]).sum();
+        let d0: f64 =
+            (0..nv).map(|j| jn[(k, j)] * y0[(j, k)]).sum::<f64>() + coupling(k, k, &normals[k]);
         if vn < 0.0 && d0 < SINGULAR_INVERSE_MASS {
             return Err(PredictError::SingularContact {
                 value: d0,
@@ -147,10 +214,32 @@ pub fn predict_multi(
     }
     let lambda = solve_lcp(&a, &b).ok_or(PredictError::NoComplementarySolution { contacts: m })?;
     let qdot_plus = qdot_minus + &y * &lambda;
+    // each object takes minus the impulses of its contacts, at their points
+    let mut objects_plus: Vec<ObjectImpact> = Vec::with_capacity(objects.len());
+    for (o, obj) in objects.iter().enumerate() {
+        let mut v = obj.linear_velocity;
+        let mut w = obj.angular_velocity;
+        for k in (0..m).filter(|&k| object_of(k) == Some(o)) {
+            let pk = partners[k].as_ref().expect("a partner per struck contact");
+            let (dv, dw) = pk.twist_change(&(dirs[k] * lambda[k]));
+            v += dv;
+            w += dw;
+        }
+        objects_plus.push(ObjectImpact {
+            linear_velocity_plus: v,
+            angular_velocity_plus: w,
+            point_velocity_minus: obj.linear_velocity,
+            point_velocity_plus: v,
+        });
+    }
     let mut v_plus = Vec::with_capacity(m);
-    for jl in &jacs {
+    for (k, jl) in jacs.iter().enumerate() {
         let v = jl * &qdot_plus;
-        v_plus.push(Vector3::new(v[0], v[1], v[2]));
+        let obj = object_of(k).map_or(Vector3::zeros(), |o| {
+            let r = points[k] - objects[o].com;
+            objects_plus[o].linear_velocity_plus + objects_plus[o].angular_velocity_plus.cross(&r)
+        });
+        v_plus.push(Vector3::new(v[0], v[1], v[2]) - obj);
     }
     let active: Vec<bool> = lambda.iter().map(|&l| l > 0.0).collect();
     Ok(MultiContactPrediction {
@@ -169,6 +258,7 @@ pub fn predict_multi(
         contact_velocities_minus: v_minus,
         contact_velocities_plus: v_plus,
         friction_modes: modes,
+        objects: objects_plus,
     })
 }
 

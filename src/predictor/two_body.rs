@@ -180,7 +180,7 @@ impl Partner {
             return Err(bad(
                 "mass",
                 format!(
-                    "{} kg: must be > 0 (f64::INFINITY for a kinematic body)",
+                    "{} kg: must be finite and > 0 (a kinematic body has infinite mass)",
                     object.mass
                 ),
             ));
@@ -227,10 +227,27 @@ impl Partner {
         self.v + self.w.cross(&self.r)
     }
 
+    /// The change of the object's twist `(Δv, Δω)` when it receives `−impulse` at this contact
+    /// (`impulse`: on the robot, world frame, N·s).
+    pub(crate) fn twist_change(&self, impulse: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
+        (
+            -impulse * self.inv_mass,
+            -(self.inv_inertia * self.r.cross(impulse)),
+        )
+    }
+
+    /// `J_o,self M_o⁻¹ J_o,otherᵀ d = m⁻¹ d − [r_self]× I_c⁻¹ [r_other]× d` [1/kg · N·s]: the velocity
+    /// change of this contact's material point when the object takes the impulse `d` at `other`'s
+    /// point (both contacts on the same object), sign as seen from the robot.
+    pub(crate) fn cross_inverse_inertia(&self, other: &Partner, d: &Vector3<f64>) -> Vector3<f64> {
+        d * self.inv_mass - self.r.cross(&(self.inv_inertia * other.r.cross(d)))
+    }
+
     /// The object after it receives `−impulse` at the contact (`impulse`: on the robot, world, N·s).
     pub(crate) fn after(&self, impulse: &Vector3<f64>) -> ObjectImpact {
-        let v = self.v - impulse * self.inv_mass;
-        let w = self.w - self.inv_inertia * self.r.cross(impulse);
+        let (dv, dw) = self.twist_change(impulse);
+        let v = self.v + dv;
+        let w = self.w + dw;
         ObjectImpact {
             linear_velocity_plus: v,
             angular_velocity_plus: w,
