@@ -608,3 +608,78 @@ fn analyze_refuses_implausible_recordings() {
         "{err}"
     );
 }
+
+/// `predict` with an "object": the two-body map's twist keys, the library's numbers, the kinematic
+/// body at rest equal to the plain case, and a bad object failing that case alone, naming the field.
+#[test]
+fn predict_with_an_object_gives_its_twist_and_names_bad_fields() {
+    use impact_map::predictor::{self, Contact, ContactObject, PredictorData, PredictorSettings};
+    use nalgebra::{DVector, Matrix3, Vector3};
+    let q = "[0,0,0,-1.571,0,1.571,0.785]";
+    let qd = "[0,0.3,0,0.3,0,-0.2,0]";
+    let ball = r#"{"mass":0.5,"inertia":[[2e-4,0,0],[0,2e-4,0],[0,0,2e-4]],"com":[0.55,0.01,0.3],"linear_velocity":[0,0,0.05]}"#;
+    let cases = format!(
+        r#"[{{"q":{q},"qdot":{qd}}},
+            {{"q":{q},"qdot":{qd},"object":{ball}}},
+            {{"q":{q},"qdot":{qd},"object":{{"kinematic":true,"com":[0.5,0,0.3]}}}},
+            {{"q":{q},"qdot":{qd},"object":{{"mass":0,"inertia":[[1,0,0],[0,1,0],[0,0,1]],"com":[0,0,0]}}}},
+            {{"q":{q},"qdot":{qd},"object":{{"mass":1,"com":[0,0,0]}}}},
+            {{"q":{q},"qdot":{qd},"object":{{"mass":1,"inertia":[[1,0,0],[0,1,0],[0,0,1]],"com":[0,0,0],"spin":1}}}}]"#
+    );
+    let (code, out, _) = cli(&["predict", "--cases", "-", "--mu", "0.3"], Some(&cases));
+    assert_eq!(code, 2);
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert!(v[0].get("object_linear_velocity_plus").is_none());
+    let robot = impact_map::assets::panda().unwrap();
+    let mut data = PredictorData::new(&robot).unwrap();
+    let object = ContactObject::at_rest(
+        0.5,
+        Matrix3::identity() * 2e-4,
+        Vector3::new(0.55, 0.01, 0.3),
+    )
+    .moving(Vector3::new(0.0, 0.0, 0.05), Vector3::zeros());
+    let p = predictor::predict_two_body(
+        &robot.model,
+        &mut data,
+        &DVector::from_vec(vec![0.0, 0.0, 0.0, -1.571, 0.0, 1.571, 0.785]),
+        &DVector::from_vec(vec![0.0, 0.3, 0.0, 0.3, 0.0, -0.2, 0.0]),
+        &Contact::end_effector_on_horizontal(&robot),
+        &object,
+        &PredictorSettings {
+            mu: 0.3,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let o = p.object.unwrap();
+    let nums = |x: &serde_json::Value| -> Vec<f64> {
+        x.as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect()
+    };
+    // serde_json's default float parsing is within an ulp or so, not correctly rounded
+    let close = |a: Vec<f64>, b: &[f64]| {
+        a.len() == b.len()
+            && a.iter()
+                .zip(b)
+                .all(|(x, y)| (x - y).abs() <= 1e-15 * y.abs())
+    };
+    assert!(close(nums(&v[1]["qdot_plus"]), p.qdot_plus.as_slice()));
+    assert!(close(
+        nums(&v[1]["object_linear_velocity_plus"]),
+        o.linear_velocity_plus.as_slice()
+    ));
+    assert!(close(
+        nums(&v[1]["object_angular_velocity_plus"]),
+        o.angular_velocity_plus.as_slice()
+    ));
+    assert!(o.linear_velocity_plus.norm() > 0.01, "the ball is struck");
+    assert_eq!(v[2]["qdot_plus"], v[0]["qdot_plus"]);
+    assert_eq!(nums(&v[2]["object_linear_velocity_plus"]), [0.0; 3]);
+    for (k, needle) in [(3, "mass"), (4, "inertia"), (5, "\"spin\"")] {
+        let e = v[k]["error"].as_str().unwrap();
+        assert!(e.contains(needle), "case {k}: {e}");
+    }
+}

@@ -67,6 +67,12 @@ class Prediction:
     @property
     def delassus(self) -> float:
         """J_N M_theta^-1 J~_mu^T [1/kg], eq (15)."""
+    @property
+    def object_linear_velocity_plus(self) -> Optional[Vec]:
+        """The struck object's velocity after the impact, world [m/s]; None without an object."""
+    @property
+    def object_angular_velocity_plus(self) -> Optional[Vec]:
+        """The struck object's angular velocity after, world [rad/s]; None without an object."""
 
 class BatchPrediction:
     """Impact predictions of a batch, one row per state."""
@@ -85,6 +91,10 @@ class BatchPrediction:
     """Tangential law per row."""
     outcome: list[str]
     """'impact' or 'no_impact' per row."""
+    object_linear_velocity_plus: Optional[Vec]
+    """The struck object's velocity after, world [m/s], (N, 3); None without an object."""
+    object_angular_velocity_plus: Optional[Vec]
+    """The struck object's angular velocity after, world [rad/s], (N, 3); None without one."""
     def __len__(self) -> int: ...
 
 class Robot:
@@ -163,6 +173,7 @@ class Robot:
         restitution: float = 0.0,
         friction_law: FrictionLaw = "paper",
         normal: Optional[ArrayLike] = None,
+        object: Optional[dict[str, Any]] = None,
     ) -> Prediction: ...
     @overload
     def predict(
@@ -174,9 +185,12 @@ class Robot:
         restitution: float = 0.0,
         friction_law: FrictionLaw = "paper",
         normal: Optional[ArrayLike] = None,
+        object: Optional[dict[str, Any]] = None,
     ) -> BatchPrediction:
         """The refined impact map, eqs (9)-(16); (nv,) gives a Prediction, (N, nv) a
-        BatchPrediction computed in parallel with the GIL released."""
+        BatchPrediction computed in parallel with the GIL released. `object`: the body struck,
+        for the two-body map ({"mass", "inertia" (3x3, about the centre of mass, world axes),
+        "com", "linear_velocity", "angular_velocity"} or {"kinematic": True, "com", ...})."""
 
 class Scenario:
     """A scenario: robot, plate, controller, initial state, duration, simulator settings."""

@@ -6,14 +6,15 @@ use impact_map::Robot;
 use impact_map::contact::sphere_centre_at;
 use impact_map::dynamics::{self, Data};
 use impact_map::predictor::{
-    self, Contact, FrictionLaw, ImpactPrediction, InertiaVariant, Outcome, PredictorData,
-    PredictorSettings,
+    self, Contact, ContactObject, FrictionLaw, ImpactPrediction, InertiaVariant, Outcome,
+    PredictorData, PredictorSettings,
 };
-use nalgebra::{DMatrix, DVector, Unit, Vector3};
+use nalgebra::{DMatrix, DVector, Matrix3, Unit, Vector3};
 use numpy::PyArray1;
 use numpy::PyArray2;
 use numpy::ndarray::Array2;
 use pyo3::prelude::*;
+use pyo3::types::PyDict;
 use pyo3::types::PyList;
 use rayon::prelude::*;
 use std::path::PathBuf;
@@ -109,6 +110,67 @@ fn contact_of(robot: &Robot, n: Vector3<f64>) -> PyResult<Contact> {
         )));
     }
     Ok(Contact::end_effector(robot, Unit::new_normalize(n)))
+}
+
+/// The `object` argument of `predict`: a dict with "mass" [kg], "inertia" (3 x 3 about the centre of
+/// mass, world axes, kg m^2), "com" [m], and optional "linear_velocity" [m/s] and
+/// "angular_velocity" [rad/s]; or "kinematic": True with "com" and the velocities. World frame.
+fn object_of(object: &Bound<'_, PyAny>) -> PyResult<ContactObject> {
+    let d = object.cast::<PyDict>().map_err(|_| {
+        value_error("object must be a dict (mass, inertia, com, linear_velocity, angular_velocity)")
+    })?;
+    const KEYS: [&str; 6] = [
+        "mass",
+        "inertia",
+        "com",
+        "linear_velocity",
+        "angular_velocity",
+        "kinematic",
+    ];
+    for k in d.keys() {
+        let k: String = k.extract()?;
+        if !KEYS.contains(&k.as_str()) {
+            return Err(value_error(format!(
+                "object: unknown key {k:?} (expected one of {KEYS:?})"
+            )));
+        }
+    }
+    let vec3 = |key: &str| -> PyResult<Option<Vector3<f64>>> {
+        d.get_item(key)?
+            .map(|v| vector3(&v, key).map(Vector3::from))
+            .transpose()
+    };
+    let com = vec3("com")?.ok_or_else(|| value_error("object: missing 'com'"))?;
+    let lin = vec3("linear_velocity")?.unwrap_or_else(Vector3::zeros);
+    let ang = vec3("angular_velocity")?.unwrap_or_else(Vector3::zeros);
+    let kinematic = match d.get_item("kinematic")? {
+        Some(k) => k.extract::<bool>()?,
+        None => false,
+    };
+    if kinematic {
+        if d.contains("mass")? || d.contains("inertia")? {
+            return Err(value_error(
+                "object: a kinematic body has no 'mass' or 'inertia' (its motion is imposed)",
+            ));
+        }
+        return Ok(ContactObject::kinematic(com, lin, ang));
+    }
+    let mass: f64 = d
+        .get_item("mass")?
+        .ok_or_else(|| value_error("object: missing 'mass' (or 'kinematic': True)"))?
+        .extract()?;
+    let inertia = d
+        .get_item("inertia")?
+        .ok_or_else(|| value_error("object: missing 'inertia'"))?;
+    let i = Floats::extract(&inertia, "inertia")?;
+    if i.shape != [3, 3] {
+        return Err(value_error(format!(
+            "object: inertia has shape {:?}, expected (3, 3)",
+            i.shape
+        )));
+    }
+    let inertia = Matrix3::from_row_slice(&i.data);
+    Ok(ContactObject::at_rest(mass, inertia, com).moving(lin, ang))
 }
 
 #[pymethods]
@@ -352,8 +414,11 @@ impl PyRobot {
     /// loop). `inertia`: 'theta' (M + B_theta, the paper's), 'rho' (M + B_rho) or 'link' (M).
     /// `mu`: Coulomb coefficient (the paper identifies 0.3). `restitution`: Newton's e in [0, 1]
     /// (eq 14 is e = 0). `friction_law`: 'paper' (eq 16, sliding) or 'coulomb' (sticking when
-    /// sliding would reverse the slip).
-    #[pyo3(signature = (q, qdot_minus, inertia = "theta", mu = 0.3, restitution = 0.0, friction_law = "paper", normal = None))]
+    /// sliding would reverse the slip). `object`: the body struck, for the two-body map (a dict:
+    /// "mass" kg, "inertia" 3 x 3 kg m^2 about its centre of mass in world axes, "com" m,
+    /// optional "linear_velocity" m/s and "angular_velocity" rad/s; or "kinematic": True with
+    /// "com" and the velocities); its twist after the impact is in the result.
+    #[pyo3(signature = (q, qdot_minus, inertia = "theta", mu = 0.3, restitution = 0.0, friction_law = "paper", normal = None, object = None))]
     #[allow(clippy::too_many_arguments)]
     fn predict<'py>(
         &self,
@@ -365,9 +430,20 @@ impl PyRobot {
         restitution: f64,
         friction_law: &str,
         normal: Option<&Bound<'py, PyAny>>,
+        object: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Py<PyAny>> {
         let settings = predictor_settings(inertia, mu, restitution, friction_law)?;
         let contact = contact_of(&self.robot, normal_of(normal)?)?;
+        let object = object.map(object_of).transpose()?;
+        let one = |data: &mut PredictorData, q: &DVector<f64>, qd: &DVector<f64>| {
+            let model = &self.robot.model;
+            match &object {
+                None => predictor::predict(model, data, q, qd, &contact, &settings).cloned(),
+                Some(o) => {
+                    predictor::predict_two_body(model, data, q, qd, &contact, o, &settings).cloned()
+                }
+            }
+        };
         let q = Floats::extract(q, "q")?;
         let qd = Floats::extract(qdot_minus, "qdot_minus")?;
         if q.shape != qd.shape {
@@ -380,10 +456,9 @@ impl PyRobot {
             let q = DVector::from_vec(q.data);
             let qd = DVector::from_vec(qd.data);
             let mut data = self.predictor.lock().expect("not poisoned");
-            let p = predictor::predict(&self.robot.model, &mut data, &q, &qd, &contact, &settings)
-                .map_err(value_error)?;
-            check_finite(p)?;
-            return Ok(Py::new(py, PyPrediction { p: p.clone() })?.into_any());
+            let p = one(&mut data, &q, &qd).map_err(value_error)?;
+            check_finite(&p)?;
+            return Ok(Py::new(py, PyPrediction { p })?.into_any());
         }
         let (rows, cols) = (q.shape[0], q.shape[1]);
         if cols != self.nv() {
@@ -394,7 +469,6 @@ impl PyRobot {
             )));
         }
         let template = self.predictor.lock().expect("not poisoned").clone();
-        let robot = &self.robot;
         let n = cols;
         // one workspace and one pair of state buffers per chunk of rows: no allocation per row
         let chunk = |c: usize| -> Result<Chunk, String> {
@@ -406,9 +480,14 @@ impl PyRobot {
             for i in start..end {
                 qb.copy_from_slice(&q.data[i * n..(i + 1) * n]);
                 qdb.copy_from_slice(&qd.data[i * n..(i + 1) * n]);
-                let p = predictor::predict(&robot.model, &mut data, &qb, &qdb, &contact, &settings)
-                    .map_err(|e| format!("row {i}: {e}"))?;
-                check_finite(p).map_err(|e| format!("row {i}: {e}"))?;
+                let p = one(&mut data, &qb, &qdb).map_err(|e| format!("row {i}: {e}"))?;
+                check_finite(&p).map_err(|e| format!("row {i}: {e}"))?;
+                if let Some(o) = &p.object {
+                    out.object_linear
+                        .extend_from_slice(o.linear_velocity_plus.as_slice());
+                    out.object_angular
+                        .extend_from_slice(o.angular_velocity_plus.as_slice());
+                }
                 out.qdot_plus.extend_from_slice(p.qdot_plus.as_slice());
                 out.impulse_normal.push(p.impulse_normal);
                 out.impulse_tangential
@@ -451,6 +530,14 @@ impl PyRobot {
             outcome: PyList::new(py, outcome)?.into_any().unbind(),
             qdot_plus: to2(all.qdot_plus, n)?,
             impulse_tangential: to2(all.impulse_tangential, 3)?,
+            object_linear_velocity_plus: match object {
+                Some(_) => to2(all.object_linear, 3)?,
+                None => py.None(),
+            },
+            object_angular_velocity_plus: match object {
+                Some(_) => to2(all.object_angular, 3)?,
+                None => py.None(),
+            },
         };
         Ok(Py::new(py, batch)?.into_any())
     }
@@ -474,6 +561,9 @@ struct Chunk {
     delassus: Vec<f64>,
     friction_mode: Vec<&'static str>,
     impact: Vec<bool>,
+    /// The struck object's linear and angular velocities after (empty without an object).
+    object_linear: Vec<f64>,
+    object_angular: Vec<f64>,
 }
 
 impl Chunk {
@@ -485,6 +575,8 @@ impl Chunk {
             delassus: Vec::with_capacity(rows),
             friction_mode: Vec::with_capacity(rows),
             impact: Vec::with_capacity(rows),
+            object_linear: Vec::new(),
+            object_angular: Vec::new(),
         }
     }
 
@@ -496,6 +588,8 @@ impl Chunk {
         self.delassus.append(&mut other.delassus);
         self.friction_mode.append(&mut other.friction_mode);
         self.impact.append(&mut other.impact);
+        self.object_linear.append(&mut other.object_linear);
+        self.object_angular.append(&mut other.object_angular);
     }
 }
 
@@ -600,10 +694,35 @@ impl PyPrediction {
         mat_to_py(py, &self.p.jacobian_tilde)
     }
 
-    /// The Delassus term J_N M_theta^-1 J~_mu^T [1/kg] of eq (15).
+    /// The Delassus term J_N M_theta^-1 J~_mu^T [1/kg] of eq (15) (against an object, with its
+    /// share n^T W_o (n - mu u_T)).
     #[getter]
     fn delassus(&self) -> f64 {
         self.p.delassus
+    }
+
+    /// The struck object's centre-of-mass velocity after the impact, world frame [m/s]; None
+    /// without an object.
+    #[getter]
+    fn object_linear_velocity_plus<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> Option<Bound<'py, PyArray1<f64>>> {
+        self.p
+            .object
+            .map(|o| PyArray1::from_slice(py, o.linear_velocity_plus.as_slice()))
+    }
+
+    /// The struck object's angular velocity after the impact, world frame [rad/s]; None without
+    /// an object.
+    #[getter]
+    fn object_angular_velocity_plus<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> Option<Bound<'py, PyArray1<f64>>> {
+        self.p
+            .object
+            .map(|o| PyArray1::from_slice(py, o.angular_velocity_plus.as_slice()))
     }
 
     fn __repr__(&self) -> String {
@@ -641,6 +760,13 @@ pub struct PyBatchPrediction {
     /// 'impact' or 'no_impact' per row.
     #[pyo3(get)]
     outcome: Py<PyAny>,
+    /// The struck object's velocity after, world frame [m/s], shape (N, 3); None without an object.
+    #[pyo3(get)]
+    object_linear_velocity_plus: Py<PyAny>,
+    /// The struck object's angular velocity after, world frame [rad/s], shape (N, 3); None without
+    /// an object.
+    #[pyo3(get)]
+    object_angular_velocity_plus: Py<PyAny>,
 }
 
 #[pymethods]

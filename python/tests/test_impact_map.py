@@ -80,6 +80,52 @@ def test_predict_equals_the_rust_library(cli, panda):
         assert p.delassus == pytest.approx(r["delassus"], rel=1e-12)
 
 
+BALL = {
+    "mass": 0.5,
+    "inertia": [[2e-4, 0, 0], [0, 2e-4, 0], [0, 0, 2e-4]],
+    "com": [0.55, 0.01, 0.3],
+    "linear_velocity": [0.0, 0.0, 0.05],
+}
+
+
+def test_two_body_predict_equals_the_rust_library(cli, panda, tmp_path):
+    q = [0.0, 0.0, 0.0, -1.571, 0.0, 1.571, 0.785]
+    qd = [0.0, 0.3, 0.0, 0.3, 0.0, -0.2, 0.0]
+    cases = tmp_path / "ball.json"
+    cases.write_text(json.dumps([{"q": q, "qdot": qd, "object": BALL}]))
+    (r,) = json.loads(cli("predict", "--cases", str(cases)))
+    p = panda.predict(q, qd, object=BALL)
+    np.testing.assert_allclose(p.qdot_plus, r["qdot_plus"], rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(
+        p.object_linear_velocity_plus, r["object_linear_velocity_plus"], rtol=1e-12, atol=1e-15
+    )
+    np.testing.assert_allclose(
+        p.object_angular_velocity_plus, r["object_angular_velocity_plus"], rtol=1e-12, atol=1e-15
+    )
+    # the ball receives minus the robot's impulse: m (v+ - v-) = -Lambda
+    impulse = p.impulse_normal * np.array([0.0, 0.0, 1.0]) + p.impulse_tangential
+    np.testing.assert_allclose(
+        BALL["mass"] * (p.object_linear_velocity_plus - BALL["linear_velocity"]),
+        -impulse,
+        atol=1e-15,
+    )
+    assert panda.predict(q, qd).object_linear_velocity_plus is None
+    batch = panda.predict(np.array([q, q]), np.array([qd, qd]), object=BALL)
+    np.testing.assert_array_equal(batch.object_linear_velocity_plus[1], p.object_linear_velocity_plus)
+    assert panda.predict(np.array([q]), np.array([qd])).object_linear_velocity_plus is None
+    still = panda.predict(q, qd, object={"kinematic": True, "com": [0.5, 0.0, 0.3]})
+    np.testing.assert_array_equal(still.qdot_plus, panda.predict(q, qd).qdot_plus)
+    for bad, needle in [
+        ({**BALL, "mass": -1.0}, "mass"),
+        ({**BALL, "inertia": [[1, 0], [0, 1]]}, "inertia"),
+        ({**BALL, "spin": 1.0}, "spin"),
+        ({"kinematic": True, "com": [0, 0, 0], "mass": 1.0}, "kinematic"),
+        ([1, 2, 3], "dict"),
+    ]:
+        with pytest.raises(ValueError, match=needle):
+            panda.predict(q, qd, object=bad)
+
+
 def test_model_equals_the_rust_library(cli, panda):
     q = "0.1,-0.3,0.2,-1.9,0.1,1.7,0.6"
     qd = "0.2,0.1,-0.3,0.4,0.0,-0.2,0.1"

@@ -3,9 +3,10 @@
 use crate::common::{load_robot, rows, vec_of};
 use impact_map::Robot;
 use impact_map::predictor::{
-    self, Contact, FrictionLaw, InertiaVariant, Outcome, PredictorData, PredictorSettings,
+    self, Contact, ContactObject, FrictionLaw, InertiaVariant, Outcome, PredictorData,
+    PredictorSettings,
 };
-use nalgebra::{DVector, Unit, Vector3};
+use nalgebra::{DVector, Matrix3, Unit, Vector3};
 use serde_json::{Value, json};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -29,7 +30,11 @@ pub struct Args {
     /// Tangential law: paper (eq 16, sliding) or coulomb (sticking when sliding would reverse the slip).
     #[arg(long, default_value = "paper", value_parser = ["paper", "coulomb"])]
     friction_law: String,
-    /// JSON file with an array of cases {"q": [...], "qdot": [...], "mu"?: x, "normal"?: [x, y, z]}, or - for stdin.
+    /// JSON file with an array of cases {"q": [...], "qdot": [...], "mu"?: x, "normal"?: [x, y, z],
+    /// "object"?: {...}}, or - for stdin. An "object" is the body struck (the two-body map):
+    /// {"mass": kg, "inertia": [[3x3] kg m^2 about its centre of mass, world axes], "com": [x, y, z] m,
+    /// "linear_velocity"?: [m/s], "angular_velocity"?: [rad/s]}, or {"kinematic": true, "com": ...,
+    /// velocities} for a body whose motion is imposed; world frame, velocities default to zero.
     #[arg(long)]
     cases: String,
     /// JSON Lines in and out: one case per input line, one result per output line. Without it the
@@ -269,10 +274,10 @@ fn one_case(
         return Err("a case must be an object".into());
     };
     // an unknown key (a typo such as "Mu") would otherwise be ignored and the default used
-    const KEYS: [&str; 4] = ["q", "qdot", "mu", "normal"];
+    const KEYS: [&str; 5] = ["q", "qdot", "mu", "normal", "object"];
     if let Some(k) = obj.keys().find(|k| !KEYS.contains(&k.as_str())) {
         return Err(format!(
-            "unknown key \"{k}\" (a case has \"q\", \"qdot\", \"mu\", \"normal\")"
+            "unknown key \"{k}\" (a case has \"q\", \"qdot\", \"mu\", \"normal\", \"object\")"
         ));
     }
     let n = robot.model.nv();
@@ -294,10 +299,14 @@ fn one_case(
     };
     let contact = Contact::end_effector(robot, normal);
     let (q, qd) = (DVector::from_vec(q), DVector::from_vec(qd));
-    let p = predictor::predict(&robot.model, data, &q, &qd, &contact, &settings)
-        .map_err(|e| e.to_string())?;
+    let object = case.get("object").map(contact_object).transpose()?;
+    let p = match &object {
+        None => predictor::predict(&robot.model, data, &q, &qd, &contact, &settings),
+        Some(o) => predictor::predict_two_body(&robot.model, data, &q, &qd, &contact, o, &settings),
+    }
+    .map_err(|e| e.to_string())?;
     let v3 = |v: &Vector3<f64>| vec![v.x, v.y, v.z];
-    Ok(json!({
+    let mut out = json!({
         "outcome": if p.outcome == Outcome::Impact { "impact" } else { "no_impact" },
         "qdot_plus": vec_of(&p.qdot_plus),
         "impulse_normal": p.impulse_normal,
@@ -315,5 +324,75 @@ fn one_case(
         "jacobian_tangential": rows(&p.jacobian_tangential),
         "jacobian_tilde": rows(&p.jacobian_tilde),
         "delassus": p.delassus,
-    }))
+    });
+    if let Some(o) = &p.object {
+        out["object_linear_velocity_plus"] = json!(v3(&o.linear_velocity_plus));
+        out["object_angular_velocity_plus"] = json!(v3(&o.angular_velocity_plus));
+    }
+    Ok(out)
+}
+
+/// A case's "object": the body the two-body map sees (the library checks the values' ranges).
+fn contact_object(v: &Value) -> Result<ContactObject, String> {
+    let obj = v.as_object().ok_or("\"object\" must be an object")?;
+    const KEYS: [&str; 6] = [
+        "mass",
+        "inertia",
+        "com",
+        "linear_velocity",
+        "angular_velocity",
+        "kinematic",
+    ];
+    if let Some(k) = obj.keys().find(|k| !KEYS.contains(&k.as_str())) {
+        return Err(format!(
+            "\"object\": unknown key \"{k}\" (it has \"mass\", \"inertia\", \"com\", \"linear_velocity\", \"angular_velocity\", \"kinematic\")"
+        ));
+    }
+    let vec3 = |key: &str| -> Result<Option<Vector3<f64>>, String> {
+        Ok(numbers(v, key, 3)
+            .map_err(|e| format!("\"object\": {e}"))?
+            .map(|x| Vector3::new(x[0], x[1], x[2])))
+    };
+    let com = vec3("com")?.ok_or("\"object\": missing \"com\"")?;
+    let lin = vec3("linear_velocity")?.unwrap_or_else(Vector3::zeros);
+    let ang = vec3("angular_velocity")?.unwrap_or_else(Vector3::zeros);
+    let kinematic = match v.get("kinematic") {
+        None => false,
+        Some(k) => k
+            .as_bool()
+            .ok_or("\"object\": \"kinematic\" must be true or false")?,
+    };
+    if kinematic {
+        if obj.contains_key("mass") || obj.contains_key("inertia") {
+            return Err(
+                "\"object\": a kinematic body has no \"mass\" or \"inertia\" (its motion is imposed)"
+                    .into(),
+            );
+        }
+        return Ok(ContactObject::kinematic(com, lin, ang));
+    }
+    let mass = v
+        .get("mass")
+        .ok_or("\"object\": missing \"mass\" (or \"kinematic\": true)")?
+        .as_f64()
+        .ok_or("\"object\": \"mass\" must be a number (kg)")?;
+    let rows = v
+        .get("inertia")
+        .ok_or("\"object\": missing \"inertia\"")?
+        .as_array()
+        .filter(|r| r.len() == 3)
+        .ok_or("\"object\": \"inertia\" must be 3 rows of 3 numbers (kg m^2)")?;
+    let mut inertia = Matrix3::zeros();
+    for (i, row) in rows.iter().enumerate() {
+        let row = row
+            .as_array()
+            .filter(|r| r.len() == 3)
+            .ok_or_else(|| format!("\"object\": \"inertia\" row {i} must be 3 numbers"))?;
+        for (j, x) in row.iter().enumerate() {
+            inertia[(i, j)] = x.as_f64().filter(|x| x.is_finite()).ok_or_else(|| {
+                format!("\"object\": \"inertia\"[{i}][{j}] is not a finite number")
+            })?;
+        }
+    }
+    Ok(ContactObject::at_rest(mass, inertia, com).moving(lin, ang))
 }
