@@ -7,7 +7,10 @@
 //!   `e_j = |q̇⁺_obs,j − q̇⁺_pred,j|` [°/s], and the relative error of the whole jump,
 //!   `|q̇⁺_pred − q̇⁺_obs| / |q̇⁺_obs − q̇⁻|` [-].
 
-use super::{Contact, PerVariant, PredictError, PredictorData, PredictorSettings, predict};
+use super::{
+    Contact, ContactObject, ObjectImpact, PerVariant, PredictError, PredictorData,
+    PredictorSettings, predict, predict_two_body,
+};
 use crate::model::Model;
 use nalgebra::DVector;
 use serde::{Deserialize, Serialize};
@@ -19,6 +22,9 @@ pub struct VariantPredictions {
     pub qdot_plus: PerVariant<DVector<f64>>,
     /// Normal impulse `Λ_N` (eq 15) per variant [N·s].
     pub impulse_normal: PerVariant<f64>,
+    /// The struck object's twist after, per variant ([`predict_variants_against`] with an object);
+    /// `None` against a fixed surface.
+    pub object: Option<PerVariant<ObjectImpact>>,
 }
 
 /// The comparison of the predictions with an observed post-impact velocity.
@@ -41,19 +47,43 @@ pub fn predict_variants(
     contact: &Contact,
     settings: &PredictorSettings,
 ) -> Result<VariantPredictions, PredictError> {
+    predict_variants_against(model, data, q, qdot_minus, contact, None, settings)
+}
+
+/// [`predict_variants`] against a fixed surface (`object = None`) or a free or kinematic object
+/// ([`predict_two_body`]): each variant's `M_θ` with the object's inertia.
+pub fn predict_variants_against(
+    model: &Model,
+    data: &mut PredictorData,
+    q: &DVector<f64>,
+    qdot_minus: &DVector<f64>,
+    contact: &Contact,
+    object: Option<&ContactObject>,
+    settings: &PredictorSettings,
+) -> Result<VariantPredictions, PredictError> {
     let mut impulse = PerVariant::default();
+    let mut twist: PerVariant<Option<ObjectImpact>> = PerVariant::default();
     let qdot_plus = PerVariant::try_from_fn(|inertia| {
         let s = PredictorSettings {
             inertia,
             ..*settings
         };
-        let p = predict(model, data, q, qdot_minus, contact, &s)?;
+        let p = match object {
+            None => predict(model, data, q, qdot_minus, contact, &s)?,
+            Some(o) => predict_two_body(model, data, q, qdot_minus, contact, o, &s)?,
+        };
         impulse[inertia] = p.impulse_normal;
+        twist[inertia] = p.object;
         Ok::<_, PredictError>(p.qdot_plus.clone())
     })?;
+    let object = match (twist.link, twist.rho, twist.theta) {
+        (Some(link), Some(rho), Some(theta)) => Some(PerVariant { link, rho, theta }),
+        _ => None,
+    };
     Ok(VariantPredictions {
         qdot_plus,
         impulse_normal: impulse,
+        object,
     })
 }
 

@@ -33,6 +33,7 @@ pub mod two_body;
 
 pub use compare::{
     JumpComparison, VariantPredictions, abs_error_deg_s, compare_jump, predict_variants,
+    predict_variants_against,
 };
 pub use impact_map::predict;
 pub use multi_contact::{MultiContactPrediction, predict_multi, predict_multi_with_objects};

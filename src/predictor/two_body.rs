@@ -137,6 +137,12 @@ pub fn predict_two_body<'a>(
     super::impact_map::predict_against(model, data, q, qdot_minus, contact, Some(object), settings)
 }
 
+/// Check an object's values as [`predict_two_body`] does: a finite mass > 0 (or infinite for a
+/// kinematic body), a finite symmetric positive-definite inertia, finite centre and twist.
+pub fn check_object(object: &ContactObject) -> Result<(), PredictError> {
+    Partner::new(object, &object.com).map(|_| ())
+}
+
 /// The object as the map uses it at a contact point: the lever `r = p − c`, the inverse inertias and
 /// `W_o = m⁻¹ 𝟙₃ − [r]× I_c⁻¹ [r]×` (zero for a kinematic body).
 #[derive(Clone, Copy, Debug)]

@@ -182,8 +182,13 @@ impl Physics {
                 _ => pose,
             };
             let parent = f.body.map_or(base, |b| links[b]);
+            // the robot's surfaces all have the scenario's μ (the sphere's), for every pair
             colliders.insert_with_parent(
-                builder.position(to_glam_pose(&pose)).density(0.0),
+                builder
+                    .position(to_glam_pose(&pose))
+                    .density(0.0)
+                    .friction(env.friction.mu)
+                    .restitution(settings.restitution),
                 parent,
                 &mut bodies,
             );

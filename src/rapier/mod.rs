@@ -35,6 +35,7 @@
 //!
 //! All conversions between nalgebra and glam go through [`crate::convert`].
 
+mod bodies;
 mod build;
 mod contact;
 mod coupling;
@@ -43,6 +44,10 @@ mod monitor;
 mod stage;
 mod world;
 
+pub use bodies::{
+    BodyContact, BodyContactEvent, BodyDesc, BodyId, BodyKind, BodyMass, BodyShape, BodyState,
+    MAX_BODIES, MAX_PENDING_EVENTS, MAX_TRIANGLES,
+};
 pub use contact::ContactState;
 pub use stage::Stage;
 

@@ -189,6 +189,19 @@ pub enum RapierError {
     /// A joint Rapier's multibody does not accept.
     #[error("rapier world: joint '{0}' cannot be added to the multibody")]
     Joint(String),
+    /// A user body with a value out of range ([`RapierWorld::add_body`]).
+    #[error("rapier world: body '{body}': {field} {problem}")]
+    Body {
+        /// The body's name.
+        body: String,
+        /// The field.
+        field: &'static str,
+        /// What is wrong, with the value.
+        problem: String,
+    },
+    /// A body id the world does not have.
+    #[error("rapier world: no body {0}")]
+    UnknownBody(usize),
     /// A contact-law parameter out of range (`RapierWorld::set_contact_law`).
     #[error("rapier world: contact law: {0}")]
     ContactLaw(#[from] crate::contact::ContactLawError),
@@ -232,6 +245,11 @@ pub struct RapierWorld {
     last_penetration: f64,
     pub(super) contact_state: Option<ContactState>,
     pub(super) touching_sub: bool,
+    /// The user's bodies ([`RapierWorld::add_body`]) and their contact events.
+    pub(super) user_bodies: Vec<super::bodies::UserBody>,
+    pub(super) body_events: Vec<super::BodyContactEvent>,
+    /// The predictor's workspace for link–body contacts.
+    pub(super) body_predictor: crate::predictor::PredictorData,
 }
 
 impl RapierWorld {
@@ -286,6 +304,7 @@ impl RapierWorld {
         controller.torque(&robot, 0.0, q0, qdot0, None, &mut u)?;
         let act = ActuatorState::at_equilibrium(&robot.actuators, q0, qdot0, &u);
         let monitor = ImpactMonitor::new(&robot)?;
+        let body_predictor = crate::predictor::PredictorData::new(&robot)?;
         Ok(Self {
             ws: Workspace {
                 data: Data::new(model),
@@ -320,6 +339,9 @@ impl RapierWorld {
             last_penetration: -1.0,
             contact_state: None,
             touching_sub: false,
+            user_bodies: Vec::new(),
+            body_events: Vec::new(),
+            body_predictor,
         })
     }
 
@@ -452,6 +474,9 @@ impl RapierWorld {
         self.coupling.qd_start.copy_from(&self.qd);
         let mut touching = false;
         let mut contact_info = None;
+        if !self.user_bodies.is_empty() {
+            self.remember_body_velocities();
+        }
         let gravity = to_glam_vec(&self.robot.model.gravity());
         for k in 0..subs {
             // coupling: the link feels the spring of the motor state at the start of the step; the motor
@@ -525,6 +550,9 @@ impl RapierWorld {
         }
         self.step += 1;
         let t_after = self.time();
+        if !self.user_bodies.is_empty() {
+            self.scan_body_contacts(t_after);
+        }
         let event = match (self.in_contact, touching) {
             (false, true) => {
                 self.contact_starts += 1;
