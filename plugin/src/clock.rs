@@ -7,7 +7,8 @@ use bevy::prelude::*;
 /// schedule adds `speed ×` the schedule's delta time, and `Step` runs the physics periods that fit
 /// (at most `max_steps_per_run`; beyond that the world runs in slow motion instead of falling behind).
 /// `Default`: speed 1 (real time), at most 400 periods (0.1 s at 4 kHz) per run.
-#[derive(Resource, Clone, Copy, Debug, PartialEq)]
+#[derive(Resource, Clone, Copy, Debug, PartialEq, Reflect)]
+#[reflect(Resource, Debug, PartialEq, Clone)]
 pub struct ImpactMapClock {
     speed: f64,
     max_steps_per_run: u32,

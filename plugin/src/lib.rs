@@ -68,6 +68,7 @@
 #![warn(missing_docs)]
 
 mod assets;
+mod bodies;
 mod clock;
 mod plate;
 #[cfg(feature = "render")]
@@ -75,6 +76,10 @@ pub mod render;
 mod systems;
 
 pub use assets::{AssetLoadError, RobotAsset, RobotLoader, ScenarioAsset, ScenarioLoader};
+pub use bodies::{
+    BodyTwist, ImpactBody, ImpactBodyKind, ImpactBodyVelocity, ImpactContactEnded,
+    ImpactContactMessage, ImpactContactStarted, ImpactShape,
+};
 pub use clock::ImpactMapClock;
 pub use plate::{ImpactPlate, PlateContact};
 
@@ -222,7 +227,8 @@ pub const DEFAULT_SCENARIO: Handle<ScenarioAsset> =
 ///
 /// `Default`: [`SCENARIO_ROBOT`] on the [`DEFAULT_SCENARIO`] with default [`RapierSettings`] and a plate
 /// from the scenario.
-#[derive(Component, Clone, Debug)]
+#[derive(Component, Clone, Debug, Reflect)]
+#[reflect(Component, Default, Debug, Clone)]
 #[require(Transform, ImpactMapStatus, ImpactHistory, ImpactMapTrace)]
 pub struct ImpactRobot {
     /// The robot file (robot TOML + URDF); [`SCENARIO_ROBOT`]: the scenario's own.
@@ -230,7 +236,8 @@ pub struct ImpactRobot {
     /// The experiment: initial state, controller, plate, contact law, friction, rates (a scenario
     /// file); its robot is replaced by [`robot`](Self::robot) unless that is [`SCENARIO_ROBOT`].
     pub scenario: Handle<ScenarioAsset>,
-    /// Settings of the robot's Rapier world.
+    /// Settings of the robot's Rapier world (not reflected: the core's type).
+    #[reflect(ignore, clone)]
     pub settings: RapierSettings,
     /// An [`ImpactPlate`] entity to hit (its `Transform` is read as the plate's pose in this robot's
     /// frame; several robots may share one). `None`: a plate child is spawned from the scenario.
@@ -263,14 +270,16 @@ impl ImpactRobot {
 /// settings (history and trace cleared, [`ImpactMapStatus::restarts`] counts it; the plate keeps its
 /// edits). Default: `None`, never; [`ImpactMapPlugin::looping_after`] sets it, and it can be changed at
 /// run time.
-#[derive(Resource, Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Resource, Clone, Copy, Debug, Default, PartialEq, Reflect)]
+#[reflect(Resource, Default, Debug, PartialEq, Clone)]
 pub struct ImpactMapLoop {
     /// Simulated seconds after the first impact of a run before the restart \[s\]; `None`: never.
     pub restart_after: Option<f64>,
 }
 
 /// Run control of every world, read in `Prepare`.
-#[derive(Resource, Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Resource, Clone, Copy, Debug, Default, PartialEq, Reflect)]
+#[reflect(Resource, Default, Debug, PartialEq, Clone)]
 pub struct ImpactMapControl {
     /// Do not advance the worlds.
     pub paused: bool,
@@ -299,6 +308,9 @@ pub struct ImpactWorld {
     /// The assets it was built from.
     built_from: (AssetId<RobotAsset>, AssetId<ScenarioAsset>),
     data: Data,
+    /// The [`ImpactBody`] entities in this world and their ids (cleared when the world is rebuilt:
+    /// they join the new one at their current place).
+    bodies: Vec<(Entity, impact_map::rapier::BodyId)>,
 }
 
 impl ImpactWorld {
@@ -322,6 +334,10 @@ impl ImpactWorld {
     /// Its link entities, in the model's frame order.
     pub fn links(&self) -> &[Entity] {
         &self.links
+    }
+    /// The [`ImpactBody`] entities in it, with their ids in [`world`](Self::world).
+    pub fn bodies(&self) -> &[(Entity, impact_map::rapier::BodyId)] {
+        &self.bodies
     }
 }
 
@@ -356,7 +372,8 @@ pub struct RestartWorld {
 
 /// What the plugin has done with a robot (on the [`ImpactRobot`] entity): physics steps run,
 /// restarts, the last error and the last notice.
-#[derive(Component, Clone, Debug, Default, PartialEq)]
+#[derive(Component, Clone, Debug, Default, PartialEq, Reflect)]
+#[reflect(Component, Default, Debug, PartialEq, Clone)]
 pub struct ImpactMapStatus {
     /// Physics periods advanced (over all restarts).
     pub physics_steps: u64,
@@ -372,7 +389,8 @@ pub struct ImpactMapStatus {
 
 /// Joint velocities sampled at every run of the schedule, for plots: a window of the last `capacity`
 /// samples (on the [`ImpactRobot`] entity).
-#[derive(Component, Clone, Debug, PartialEq)]
+#[derive(Component, Clone, Debug, PartialEq, Reflect)]
+#[reflect(Component, Default, Debug, PartialEq, Clone)]
 pub struct ImpactMapTrace {
     /// Sample times \[s\].
     pub t: std::collections::VecDeque<f64>,
@@ -420,7 +438,8 @@ impl ImpactMapTrace {
 
 /// A robot link (one per URDF link frame, a child of its [`ImpactRobot`]); its `Transform` (in the
 /// robot's frame) follows the simulation.
-#[derive(Component, Clone, Debug)]
+#[derive(Component, Clone, Debug, Reflect)]
+#[reflect(Component, Debug, Clone)]
 pub struct RobotLink {
     /// The [`ImpactRobot`] entity.
     pub robot: Entity,
@@ -457,6 +476,18 @@ impl Plugin for ImpactMapPlugin {
             .init_resource::<systems::StepGate>()
             .add_message::<ImpactReportMessage>()
             .add_message::<RestartWorld>()
+            .add_message::<ImpactContactMessage>()
+            .init_resource::<bodies::PendingTriggers>()
+            .register_type::<ImpactBody>()
+            .register_type::<ImpactBodyVelocity>()
+            .register_type::<ImpactRobot>()
+            .register_type::<ImpactPlate>()
+            .register_type::<RobotLink>()
+            .register_type::<ImpactMapStatus>()
+            .register_type::<ImpactMapTrace>()
+            .register_type::<ImpactMapControl>()
+            .register_type::<ImpactMapLoop>()
+            .register_type::<ImpactMapClock>()
             .configure_sets(
                 schedule,
                 (
@@ -478,6 +509,7 @@ impl Plugin for ImpactMapPlugin {
                         .run_if(on_message::<RestartWorld>.or_eager(systems::loop_due)),
                     systems::read_control.run_if(resource_changed::<ImpactMapControl>),
                     plate::sync_plates.run_if(plate::plates_edited),
+                    bodies::sync_bodies.run_if(bodies::bodies_present),
                 )
                     .chain()
                     .in_set(ImpactMapSystems::Prepare),
@@ -485,7 +517,12 @@ impl Plugin for ImpactMapPlugin {
             .add_systems(schedule, systems::step.in_set(ImpactMapSystems::Step))
             .add_systems(
                 schedule,
-                systems::writeback.in_set(ImpactMapSystems::Writeback),
+                (
+                    systems::writeback,
+                    bodies::trigger_contact_events.run_if(bodies::triggers_pending),
+                )
+                    .chain()
+                    .in_set(ImpactMapSystems::Writeback),
             );
         if let Some((scenario, settings)) = &self.startup {
             let (scenario, settings) = (scenario.clone(), *settings);
@@ -512,6 +549,18 @@ fn build_worlds() -> ScheduleConfigs<ScheduleSystem> {
         on_message::<AssetEvent<RobotAsset>>
             .or_eager(on_message::<AssetEvent<ScenarioAsset>>)
             .or_else(systems::worlds_need_building),
+    )
+}
+
+/// Bevy `Transform` → nalgebra f64 isometry (scale ignored).
+pub fn from_transform(t: &Transform) -> nalgebra::IsometryMatrix3<f64> {
+    let c = t.translation.as_dvec3();
+    let r = t.rotation.as_dquat();
+    let q =
+        nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(r.w, r.x, r.y, r.z));
+    nalgebra::IsometryMatrix3::from_parts(
+        nalgebra::Translation3::new(c.x, c.y, c.z),
+        q.to_rotation_matrix(),
     )
 }
 

@@ -8,8 +8,10 @@ use bevy::prelude::*;
 use impact_map::contact::{HuntCrossley, Plate};
 use impact_map::rapier::{ContactMode, RapierWorld};
 
-/// The contact law between the end-effector sphere and a plate.
-#[derive(Clone, Copy, Debug, PartialEq)]
+/// The contact law between the end-effector sphere and a plate (reflected as an opaque value: its
+/// Hunt–Crossley parameters are the core's type).
+#[derive(Clone, Copy, Debug, PartialEq, Reflect)]
+#[reflect(opaque, Debug, PartialEq, Clone)]
 pub enum PlateContact {
     /// Rapier's rigid contact solver (inelastic unless [`ImpactPlate::restitution`] > 0).
     Rigid,
@@ -20,7 +22,8 @@ pub enum PlateContact {
 /// A plate the robots hit. Its `Transform` is its pose (centre and orientation, in the frame of the
 /// robot that hits it \[m\]); scale is ignored. Change any field, or the `Transform`, at run time: the
 /// next contact uses the new values.
-#[derive(Component, Clone, Copy, Debug, PartialEq)]
+#[derive(Component, Clone, Copy, Debug, PartialEq, Reflect)]
+#[reflect(Component, Debug, PartialEq, Clone)]
 #[require(Transform)]
 pub struct ImpactPlate {
     /// Half side lengths along the plate's axes \[m\], each finite and > 0.

@@ -2,11 +2,13 @@
 //! change), `Prepare` (control, restarts, the loop), `Step` (every world on the plugin's clock) and
 //! `Writeback` (link transforms, messages, history, trace).
 
+use crate::bodies::{PendingTriggers, write_bodies};
 use crate::plate::PlateSnapshot;
 use crate::{
-    DEFAULT_SCENARIO, ImpactHistory, ImpactMapClock, ImpactMapControl, ImpactMapLoop,
-    ImpactMapStatus, ImpactMapTrace, ImpactPlate, ImpactReportMessage, ImpactRobot, ImpactWorld,
-    RestartWorld, RobotAsset, RobotLink, SCENARIO_ROBOT, ScenarioAsset, clock, to_transform,
+    DEFAULT_SCENARIO, ImpactBody, ImpactBodyVelocity, ImpactContactMessage, ImpactHistory,
+    ImpactMapClock, ImpactMapControl, ImpactMapLoop, ImpactMapStatus, ImpactMapTrace, ImpactPlate,
+    ImpactReportMessage, ImpactRobot, ImpactWorld, RestartWorld, RobotAsset, RobotLink,
+    SCENARIO_ROBOT, ScenarioAsset, clock, to_transform,
 };
 use bevy::asset::{LoadState, UntypedAssetId};
 use bevy::ecs::system::RegisteredSystemError;
@@ -98,6 +100,8 @@ fn install(
     w.pending.clear();
     w.diverged = false;
     w.carry = 0.0;
+    // the bodies join the new world at their current place (`sync_bodies`)
+    w.bodies.clear();
     history.0.clear();
     trace.clear();
     status.restarts += 1;
@@ -239,6 +243,7 @@ pub(crate) fn build_worlds(
                     plate,
                     built_from: ids,
                     data,
+                    bodies: Vec::new(),
                 });
             }
         }
@@ -390,19 +395,46 @@ pub(crate) fn step(
     });
 }
 
+#[allow(clippy::type_complexity, clippy::too_many_arguments)]
 pub(crate) fn writeback(
     gate: Res<StepGate>,
-    mut robots: Query<(
-        Entity,
-        &mut ImpactWorld,
-        &mut ImpactHistory,
-        &mut ImpactMapTrace,
-    )>,
-    mut links: Query<&mut Transform, With<RobotLink>>,
+    mut robots: Query<
+        (
+            Entity,
+            &mut ImpactWorld,
+            &mut ImpactHistory,
+            &mut ImpactMapTrace,
+            &GlobalTransform,
+            Ref<Transform>,
+        ),
+        With<ImpactRobot>,
+    >,
+    mut links: Query<&mut Transform, (With<RobotLink>, Without<ImpactRobot>)>,
+    mut bodies: Query<
+        (&ImpactBody, &mut Transform, &mut ImpactBodyVelocity),
+        (Without<RobotLink>, Without<ImpactRobot>),
+    >,
     mut out: MessageWriter<ImpactReportMessage>,
+    mut contacts: MessageWriter<ImpactContactMessage>,
+    mut triggers: ResMut<PendingTriggers>,
 ) {
-    for (robot, mut w, mut history, mut trace) in &mut robots {
+    for (robot, mut w, mut history, mut trace, rg, rt) in &mut robots {
         let w = &mut *w;
+        if !w.bodies.is_empty() {
+            let robot_pose = if rg == &GlobalTransform::IDENTITY {
+                crate::from_transform(&rt)
+            } else {
+                crate::from_transform(&rg.compute_transform())
+            };
+            write_bodies(
+                robot,
+                &robot_pose,
+                w,
+                &mut bodies,
+                &mut contacts,
+                &mut triggers,
+            );
+        }
         for r in w.pending.drain(..) {
             history.0.push(r.clone());
             out.write(ImpactReportMessage { robot, report: r });
