@@ -12,10 +12,12 @@
 //!   `planar_rrr_30deg`, `tests/simulator.rs`), so it uses `M + B_θ` by default
 //!   ([`LineApproach::model_inertia`]).
 
+mod command;
 mod joint_torque;
 mod line_approach;
 mod virtual_force;
 
+pub use command::Command;
 pub use joint_torque::JointTorque;
 pub use line_approach::{AfterImpact, LineApproach};
 pub use virtual_force::VirtualForce;
@@ -36,6 +38,14 @@ pub enum ControlError {
     NotPlanar {
         /// Joints of the robot.
         joints: usize,
+    },
+    /// A [`Command`] with a value out of range.
+    #[error("command {field}: {problem}")]
+    BadCommand {
+        /// The field: `torque`, `q`, `qdot`, `stiffness`, `damping` or `force`.
+        field: &'static str,
+        /// What is wrong.
+        problem: String,
     },
     /// The task Jacobian (tip x, tip z, orientation) is singular: no joint acceleration realises the
     /// commanded task acceleration.

@@ -5,7 +5,7 @@ use super::build::Physics;
 use super::coupling::CouplingWorkspace;
 use super::{ContactState, ImpactMonitor, ImpactReport, MonitorError};
 use crate::actuation::{ActuatorState, torque_loop_update};
-use crate::control::{ControlError, Controller};
+use crate::control::{Command, ControlError, Controller};
 use crate::convert::to_glam_vec;
 use crate::dynamics::{self, Data, InputError};
 use crate::predictor::PredictError;
@@ -250,6 +250,9 @@ pub struct RapierWorld {
     pub(super) body_events: Vec<super::BodyContactEvent>,
     /// The predictor's workspace for link–body contacts.
     pub(super) body_predictor: crate::predictor::PredictorData,
+    /// A command from outside that replaces the scenario's controller while set.
+    command: Option<Command>,
+    command_data: Data,
 }
 
 impl RapierWorld {
@@ -305,6 +308,7 @@ impl RapierWorld {
         let act = ActuatorState::at_equilibrium(&robot.actuators, q0, qdot0, &u);
         let monitor = ImpactMonitor::new(&robot)?;
         let body_predictor = crate::predictor::PredictorData::new(&robot)?;
+        let command_data = Data::new(model);
         Ok(Self {
             ws: Workspace {
                 data: Data::new(model),
@@ -342,6 +346,8 @@ impl RapierWorld {
             user_bodies: Vec::new(),
             body_events: Vec::new(),
             body_predictor,
+            command: None,
+            command_data,
         })
     }
 
@@ -401,6 +407,32 @@ impl RapierWorld {
     pub fn reports(&self) -> &[ImpactReport] {
         &self.reports
     }
+    /// Replace the scenario's controller by `command` from the next control instant on (`None`: the
+    /// scenario's controller again, at its own time). A bad command is refused and the current one
+    /// kept.
+    pub fn set_command(&mut self, command: Option<Command>) -> Result<(), RapierError> {
+        if let Some(c) = &command {
+            c.validate(&self.robot)?;
+        }
+        self.command = command;
+        Ok(())
+    }
+    /// The command in force (`None`: the scenario's controller).
+    pub fn command(&self) -> Option<&Command> {
+        self.command.as_ref()
+    }
+    /// The joint torque `τ_J = K (θ − q) + D (θ̇ − q̇)` the links feel now (eq 2) [N·m], model order.
+    pub fn joint_torque(&self) -> DVector<f64> {
+        let mut out = DVector::zeros(self.q.len());
+        crate::actuation::link_torque(
+            &self.robot.actuators,
+            &self.q,
+            &self.qd,
+            &self.act,
+            &mut out,
+        );
+        out
+    }
     /// Take the completed impact reports out.
     pub fn take_reports(&mut self) -> Vec<ImpactReport> {
         std::mem::take(&mut self.reports)
@@ -442,14 +474,23 @@ impl RapierWorld {
         let t = self.time();
         let due = self.schedule.due(self.step);
         if due.control {
-            self.controller.torque(
-                &self.robot,
-                t,
-                &self.q,
-                &self.qd,
-                self.impact_time,
-                &mut self.u,
-            )?;
+            match &self.command {
+                Some(c) => c.torque(
+                    &self.robot,
+                    &mut self.command_data,
+                    &self.q,
+                    &self.qd,
+                    &mut self.u,
+                )?,
+                None => self.controller.torque(
+                    &self.robot,
+                    t,
+                    &self.q,
+                    &self.qd,
+                    self.impact_time,
+                    &mut self.u,
+                )?,
+            }
         }
         if due.torque_loop {
             torque_loop_update(&self.robot.actuators, &self.q, &self.u, &mut self.act);
