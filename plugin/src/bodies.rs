@@ -240,7 +240,7 @@ pub struct ImpactContactEnded {
 #[derive(Message, Clone, Debug, PartialEq)]
 pub enum ImpactContactMessage {
     /// A contact started.
-    Started(ImpactContactStarted),
+    Started(Box<ImpactContactStarted>),
     /// A contact ended.
     Ended(ImpactContactEnded),
 }
@@ -383,16 +383,25 @@ fn twist(rot: &nalgebra::Rotation3<f64>, (v, w): (Vector3<f64>, Vector3<f64>)) -
     }
 }
 
+/// The bodies whose `Transform` and velocity `Writeback` writes (not links, not robots).
+pub(crate) type WrittenBodies<'w, 's> = Query<
+    'w,
+    's,
+    (
+        &'static ImpactBody,
+        &'static mut Transform,
+        &'static mut ImpactBodyVelocity,
+    ),
+    (Without<crate::RobotLink>, Without<ImpactRobot>),
+>;
+
 /// `Writeback` part: dynamic bodies' `Transform` and velocity from the world (root entities), and
 /// the world's contact events as messages (and queued for the observers).
 pub(crate) fn write_bodies(
     robot: Entity,
     robot_pose: &IsometryMatrix3<f64>,
     w: &mut ImpactWorld,
-    bodies: &mut Query<
-        (&ImpactBody, &mut Transform, &mut ImpactBodyVelocity),
-        (Without<crate::RobotLink>, Without<ImpactRobot>),
-    >,
+    bodies: &mut WrittenBodies,
     out: &mut MessageWriter<ImpactContactMessage>,
     triggers: &mut PendingTriggers,
 ) {
@@ -429,7 +438,7 @@ pub(crate) fn write_bodies(
                     continue;
                 };
                 let (link, link_name) = link_entity(w, c.link);
-                ImpactContactMessage::Started(ImpactContactStarted {
+                ImpactContactMessage::Started(Box::new(ImpactContactStarted {
                     body,
                     robot,
                     link,
@@ -448,7 +457,7 @@ pub(crate) fn write_bodies(
                         .simulated_object_velocity_plus
                         .map(|x| twist(&rot, x)),
                     error: c.error.as_ref().map(|e| e.to_string()),
-                })
+                }))
             }
             BodyContactEvent::Ended {
                 time,
@@ -498,7 +507,7 @@ pub(crate) fn trigger_contact_events(world: &mut World) {
     let events = std::mem::take(&mut world.resource_mut::<PendingTriggers>().0);
     for e in events {
         match e {
-            ImpactContactMessage::Started(s) => world.trigger(s),
+            ImpactContactMessage::Started(s) => world.trigger(*s),
             ImpactContactMessage::Ended(s) => world.trigger(s),
         }
     }

@@ -20,6 +20,17 @@
 //!   in the scene (links and plate are its children); the physics happens in the robot's frame.
 //! * **One line.** [`ImpactMapPlugin::embedded`]`("panda_type01")` spawns that scenario's robot at
 //!   startup; [`ImpactMapPlugin::empty`] spawns none (spawn [`ImpactRobot`]s yourself).
+//! * **The scene's bodies.** An entity with [`ImpactBody`] (fixed, kinematic or dynamic; Bevy's
+//!   `Cuboid`, `Sphere`, `Capsule3d`, `Cylinder` or a half-space) joins the robots' worlds: fixed and
+//!   kinematic bodies every robot's, a dynamic body one robot's ([`ImpactBody::world`], default the
+//!   first). Every link collides with it; each contact start is an [`ImpactContactStarted`] event on
+//!   the body's entity (for observers) and an [`ImpactContactMessage`], with the refined map's three
+//!   predictions and, for a dynamic body, the two-body map's predicted velocity beside Rapier's. A
+//!   dynamic body's `Transform` and [`ImpactBodyVelocity`] follow the simulation.
+//! * **Commands in, state out.** [`ImpactCommand`] on a robot replaces its scenario's controller
+//!   (joint torques, a joint impedance or a Cartesian force, on top of gravity compensation, at the
+//!   control rate); [`ImpactRobotState`] holds `q`, `q̇`, `θ`, `θ̇`, `τ_J` and the plate force after
+//!   each `Writeback`. Every public component and resource derives and registers `Reflect`.
 //!
 //! Systems run in a schedule of your choice (default `FixedUpdate`, [`ImpactMapPlugin::in_schedule`])
 //! in the public, chained sets [`ImpactMapSystems`]: `Prepare` (build worlds whose assets arrived or
@@ -67,9 +78,21 @@
 //! ```
 #![warn(missing_docs)]
 
+/// The plugin's everyday types: `use bevy_impact_map::prelude::*;`.
+pub mod prelude {
+    pub use crate::{
+        BodyTwist, ImpactBody, ImpactBodyKind, ImpactBodyVelocity, ImpactCommand,
+        ImpactContactEnded, ImpactContactMessage, ImpactContactStarted, ImpactHistory,
+        ImpactMapClock, ImpactMapControl, ImpactMapPlugin, ImpactMapStatus, ImpactMapSystems,
+        ImpactPlate, ImpactReportMessage, ImpactRobot, ImpactRobotState, ImpactShape, ImpactWorld,
+        RestartWorld, RobotLink,
+    };
+}
+
 mod assets;
 mod bodies;
 mod clock;
+mod command;
 mod plate;
 #[cfg(feature = "render")]
 pub mod render;
@@ -81,6 +104,7 @@ pub use bodies::{
     ImpactContactMessage, ImpactContactStarted, ImpactShape,
 };
 pub use clock::ImpactMapClock;
+pub use command::{ImpactCommand, ImpactRobotState};
 pub use plate::{ImpactPlate, PlateContact};
 
 use bevy::asset::uuid_handle;
@@ -229,7 +253,14 @@ pub const DEFAULT_SCENARIO: Handle<ScenarioAsset> =
 /// from the scenario.
 #[derive(Component, Clone, Debug, Reflect)]
 #[reflect(Component, Default, Debug, Clone)]
-#[require(Transform, ImpactMapStatus, ImpactHistory, ImpactMapTrace)]
+#[require(
+    Transform,
+    ImpactMapStatus,
+    ImpactHistory,
+    ImpactMapTrace,
+    ImpactCommand,
+    ImpactRobotState
+)]
 pub struct ImpactRobot {
     /// The robot file (robot TOML + URDF); [`SCENARIO_ROBOT`]: the scenario's own.
     pub robot: Handle<RobotAsset>,
@@ -311,6 +342,8 @@ pub struct ImpactWorld {
     /// The [`ImpactBody`] entities in this world and their ids (cleared when the world is rebuilt:
     /// they join the new one at their current place).
     bodies: Vec<(Entity, impact_map::rapier::BodyId)>,
+    /// Whether the robot's [`ImpactCommand`] was pushed into this world (false once rebuilt).
+    command_applied: bool,
 }
 
 impl ImpactWorld {
@@ -488,6 +521,8 @@ impl Plugin for ImpactMapPlugin {
             .register_type::<ImpactMapControl>()
             .register_type::<ImpactMapLoop>()
             .register_type::<ImpactMapClock>()
+            .register_type::<ImpactCommand>()
+            .register_type::<ImpactRobotState>()
             .configure_sets(
                 schedule,
                 (
@@ -510,6 +545,7 @@ impl Plugin for ImpactMapPlugin {
                     systems::read_control.run_if(resource_changed::<ImpactMapControl>),
                     plate::sync_plates.run_if(plate::plates_edited),
                     bodies::sync_bodies.run_if(bodies::bodies_present),
+                    command::sync_commands.run_if(command::commands_pending),
                 )
                     .chain()
                     .in_set(ImpactMapSystems::Prepare),

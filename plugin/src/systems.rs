@@ -2,13 +2,13 @@
 //! change), `Prepare` (control, restarts, the loop), `Step` (every world on the plugin's clock) and
 //! `Writeback` (link transforms, messages, history, trace).
 
-use crate::bodies::{PendingTriggers, write_bodies};
+use crate::bodies::{PendingTriggers, WrittenBodies, write_bodies};
 use crate::plate::PlateSnapshot;
 use crate::{
-    DEFAULT_SCENARIO, ImpactBody, ImpactBodyVelocity, ImpactContactMessage, ImpactHistory,
-    ImpactMapClock, ImpactMapControl, ImpactMapLoop, ImpactMapStatus, ImpactMapTrace, ImpactPlate,
-    ImpactReportMessage, ImpactRobot, ImpactWorld, RestartWorld, RobotAsset, RobotLink,
-    SCENARIO_ROBOT, ScenarioAsset, clock, to_transform,
+    DEFAULT_SCENARIO, ImpactContactMessage, ImpactHistory, ImpactMapClock, ImpactMapControl,
+    ImpactMapLoop, ImpactMapStatus, ImpactMapTrace, ImpactPlate, ImpactReportMessage, ImpactRobot,
+    ImpactWorld, RestartWorld, RobotAsset, RobotLink, SCENARIO_ROBOT, ScenarioAsset, clock,
+    to_transform,
 };
 use bevy::asset::{LoadState, UntypedAssetId};
 use bevy::ecs::system::RegisteredSystemError;
@@ -92,6 +92,9 @@ fn install(
     for &e in &w.links {
         commands.entity(e).despawn();
     }
+    commands
+        .entity(robot)
+        .insert(crate::command::state_of(&world));
     w.data = Data::new(&scenario.robot.model);
     w.links = spawn_links(commands, robot, &scenario, &world, &mut w.data);
     w.applied = Some(PlateSnapshot::of_world(&world));
@@ -100,8 +103,10 @@ fn install(
     w.pending.clear();
     w.diverged = false;
     w.carry = 0.0;
-    // the bodies join the new world at their current place (`sync_bodies`)
+    // the bodies join the new world at their current place (`sync_bodies`), and the command is
+    // pushed again (`sync_commands`)
     w.bodies.clear();
+    w.command_applied = false;
     history.0.clear();
     trace.clear();
     status.restarts += 1;
@@ -232,6 +237,9 @@ pub(crate) fn build_worlds(
                 history.0.clear();
                 trace.clear();
                 status.error = None;
+                commands
+                    .entity(entity)
+                    .insert(crate::command::state_of(&built));
                 commands.entity(entity).insert(ImpactWorld {
                     applied: Some(PlateSnapshot::of_world(&built)),
                     world: built,
@@ -244,6 +252,7 @@ pub(crate) fn build_worlds(
                     built_from: ids,
                     data,
                     bodies: Vec::new(),
+                    command_applied: false,
                 });
             }
         }
@@ -406,20 +415,21 @@ pub(crate) fn writeback(
             &mut ImpactMapTrace,
             &GlobalTransform,
             Ref<Transform>,
+            &mut crate::ImpactRobotState,
         ),
         With<ImpactRobot>,
     >,
     mut links: Query<&mut Transform, (With<RobotLink>, Without<ImpactRobot>)>,
-    mut bodies: Query<
-        (&ImpactBody, &mut Transform, &mut ImpactBodyVelocity),
-        (Without<RobotLink>, Without<ImpactRobot>),
-    >,
+    mut bodies: WrittenBodies,
     mut out: MessageWriter<ImpactReportMessage>,
     mut contacts: MessageWriter<ImpactContactMessage>,
     mut triggers: ResMut<PendingTriggers>,
 ) {
-    for (robot, mut w, mut history, mut trace, rg, rt) in &mut robots {
+    for (robot, mut w, mut history, mut trace, rg, rt, mut state) in &mut robots {
         let w = &mut *w;
+        if gate.0 {
+            crate::command::write_state(w, &mut state);
+        }
         if !w.bodies.is_empty() {
             let robot_pose = if rg == &GlobalTransform::IDENTITY {
                 crate::from_transform(&rt)

@@ -1,0 +1,153 @@
+//! Commands in, state out: [`ImpactCommand`] on a robot replaces its scenario's controller (read in
+//! `Prepare` when it changes, evaluated at the scenario's control rate with gravity compensation
+//! added), and [`ImpactRobotState`] holds the robot's state after each `Writeback`.
+
+use crate::{ImpactMapStatus, ImpactRobot, ImpactWorld};
+use bevy::prelude::*;
+use impact_map::control::Command;
+use nalgebra::{DVector, Vector3};
+
+/// What drives a robot (on the [`ImpactRobot`] entity), on top of gravity compensation `g(q)`.
+/// Changing it takes effect at the next control instant; a bad command (wrong length, not finite,
+/// negative gains) is refused with [`ImpactMapStatus::error`] and the previous one kept.
+#[derive(Component, Clone, Debug, Default, PartialEq, Reflect)]
+#[reflect(Component, Default, Debug, PartialEq, Clone)]
+pub enum ImpactCommand {
+    /// The scenario's own controller (its scripted push), the default.
+    #[default]
+    Scenario,
+    /// Joint torques [N·m] on top of `g(q)`, model joint order.
+    Torque(Vec<f64>),
+    /// A joint impedance: `u = g(q) + K (q* − q) + D (q̇* − q̇)`.
+    Impedance {
+        /// Target positions `q*` \[rad\].
+        q: Vec<f64>,
+        /// Target velocities `q̇*` [rad/s].
+        qdot: Vec<f64>,
+        /// Stiffness per joint [N·m/rad], ≥ 0.
+        stiffness: Vec<f64>,
+        /// Damping per joint [N·m·s/rad], ≥ 0.
+        damping: Vec<f64>,
+    },
+    /// A virtual force \[N\] at the contact frame's origin, Bevy world frame: `u = g(q) + J_cᵀ F`
+    /// (the paper's Sec. IV push).
+    CartesianForce(Vec3),
+}
+
+impl ImpactCommand {
+    /// A joint impedance holding `q` \[rad\] at rest, with the same stiffness [N·m/rad] and damping
+    /// [N·m·s/rad] on every joint.
+    pub fn hold(q: &[f64], stiffness: f64, damping: f64) -> Self {
+        let n = q.len();
+        Self::Impedance {
+            q: q.to_vec(),
+            qdot: vec![0.0; n],
+            stiffness: vec![stiffness; n],
+            damping: vec![damping; n],
+        }
+    }
+}
+
+/// The state of a robot after the last `Writeback` (on the [`ImpactRobot`] entity), model joint
+/// order.
+#[derive(Component, Clone, Debug, Default, PartialEq, Reflect)]
+#[reflect(Component, Default, Debug, PartialEq, Clone)]
+pub struct ImpactRobotState {
+    /// World time \[s\].
+    pub time: f64,
+    /// Link positions `q` \[rad\].
+    pub q: Vec<f64>,
+    /// Link velocities `q̇` [rad/s].
+    pub qdot: Vec<f64>,
+    /// Motor positions `θ` \[rad\] (through the gear).
+    pub theta: Vec<f64>,
+    /// Motor velocities `θ̇` [rad/s].
+    pub theta_dot: Vec<f64>,
+    /// Joint (spring) torques `τ_J = K (θ − q) + D (θ̇ − q̇)`, eq (2) [N·m].
+    pub tau_j: Vec<f64>,
+    /// The commanded link-side torque `u` last evaluated [N·m] is not kept here; the measured spring
+    /// torque `τ_m` (300 Hz sensor low-pass) is [N·m].
+    pub tau_measured: Vec<f64>,
+    /// Normal force of the end-effector sphere on the plate in the last step \[N\] (0 off contact).
+    pub plate_normal_force: f64,
+}
+
+/// `Prepare`: push changed commands into the worlds (robot frame).
+pub(crate) fn sync_commands(
+    mut robots: Query<
+        (
+            &mut ImpactWorld,
+            Ref<ImpactCommand>,
+            &GlobalTransform,
+            &mut ImpactMapStatus,
+        ),
+        With<ImpactRobot>,
+    >,
+) {
+    for (mut w, command, g, mut status) in &mut robots {
+        if !command.is_changed() && w.command_applied {
+            continue;
+        }
+        let rot = g.rotation().as_dquat().inverse();
+        let c = match &*command {
+            ImpactCommand::Scenario => None,
+            ImpactCommand::Torque(t) => Some(Command::Torque(DVector::from_column_slice(t))),
+            ImpactCommand::Impedance {
+                q,
+                qdot,
+                stiffness,
+                damping,
+            } => Some(Command::Impedance {
+                q: DVector::from_column_slice(q),
+                qdot: DVector::from_column_slice(qdot),
+                stiffness: DVector::from_column_slice(stiffness),
+                damping: DVector::from_column_slice(damping),
+            }),
+            ImpactCommand::CartesianForce(f) => {
+                let f = rot * f.as_dvec3();
+                Some(Command::CartesianForce(Vector3::new(f.x, f.y, f.z)))
+            }
+        };
+        w.command_applied = true;
+        if let Err(e) = w.world.set_command(c) {
+            status.error = Some(format!("command refused: {e}"));
+        }
+    }
+}
+
+/// Run condition of [`sync_commands`]: a command changed, or a world was (re)built since.
+pub(crate) fn commands_pending(
+    robots: Query<(&ImpactWorld, Ref<ImpactCommand>), With<ImpactRobot>>,
+) -> bool {
+    robots
+        .iter()
+        .any(|(w, c)| c.is_changed() || !w.command_applied)
+}
+
+/// `Writeback` part: the robot's state.
+pub(crate) fn write_state(w: &ImpactWorld, state: &mut ImpactRobotState) {
+    write_state_of(&w.world, state);
+}
+
+/// The state of a freshly built world.
+pub(crate) fn state_of(world: &impact_map::rapier::RapierWorld) -> ImpactRobotState {
+    let mut s = ImpactRobotState::default();
+    write_state_of(world, &mut s);
+    s
+}
+
+fn write_state_of(rw: &impact_map::rapier::RapierWorld, state: &mut ImpactRobotState) {
+    let v = |x: &DVector<f64>| x.iter().copied().collect::<Vec<f64>>();
+    let act = rw.actuators();
+    state.time = rw.time();
+    state.q = v(rw.q());
+    state.qdot = v(rw.qdot());
+    state.theta = v(&act.theta);
+    state.theta_dot = v(&act.theta_dot);
+    state.tau_j = v(&rw.joint_torque());
+    state.tau_measured = v(&act.tau_measured);
+    state.plate_normal_force = rw
+        .contact()
+        .filter(|c| c.active)
+        .map_or(0.0, |c| c.normal_force);
+}
