@@ -90,9 +90,26 @@ fn a_fixed_box_in_the_plates_place_gives_the_plates_prediction() {
         worst = worst.max(d / jump);
     }
     eprintln!("fixed box vs plate: largest relative difference of the jump {worst:e}");
-    // measured 1.7e-15: the same impact to rounding; bound about 3×
+    // measured 1.7e-15: the same impact to rounding (the contact point is found another way);
+    // bound about 3×
     assert!(worst < 5e-15, "{worst:e}");
     assert!(c.predicted_object.is_none() && c.simulated_object_velocity_plus.is_none());
+    // and the fitted report (100 ms later) is the plate's, naming the box
+    w.run(0.45).unwrap();
+    let reports = w.take_reports();
+    assert_eq!(reports.len(), 1, "{reports:?}");
+    let b = &reports[0];
+    assert_eq!((b.body, b.link), (Some(id), sphere_link));
+    assert_eq!((r.body, r.link), (None, sphere_link));
+    let gross: f64 = b
+        .simulated_qdot_plus
+        .iter()
+        .zip(&r.simulated_qdot_plus)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    // measured: 0 (the same contact in Rapier against a body as against the plate, bit for bit)
+    assert_eq!(gross, 0.0, "gross q-dot+ box vs plate");
+    assert!(b.predicted_object_linear_velocity_plus.is_none());
 }
 
 /// A floating ball (gravity scale 0) placed head-on in the sphere's path, the plate moved away. The
@@ -173,6 +190,22 @@ fn a_struck_free_ball_moves_off_as_the_two_body_map_predicts() {
         }
     }
     let (v_end, _) = ended.expect("the contact ends");
+    // the report, once its fit window has passed, carries the same velocities
+    w.run(0.5).unwrap();
+    let report = w
+        .take_reports()
+        .into_iter()
+        .find(|r| r.body == Some(id))
+        .expect("a report on the ball");
+    assert_eq!(
+        report.simulated_object_linear_velocity_plus,
+        Some([v_end.x, v_end.y, v_end.z])
+    );
+    let pv = predicted.theta.linear_velocity_plus;
+    assert_eq!(
+        report.predicted_object_linear_velocity_plus.unwrap().theta,
+        [pv.x, pv.y, pv.z]
+    );
     let at_separation = predicted.map(|_, p| rel(v_end, p.linear_velocity_plus));
     eprintln!(
         "ball: first period against M {first:e}; at separation (t = {} s) against M {:e}, M + B_rho {:e}, M + B_theta {:e}",

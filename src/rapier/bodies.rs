@@ -181,6 +181,8 @@ pub struct BodyContact {
     /// The refined map's `q̇⁺` per variant [rad/s]; `None` when the prediction failed (`error`) or
     /// the link was not approaching the body (`J_N q̇⁻ ≥ 0`: not an impact).
     pub predicted_qdot_plus: Option<PerVariant<Vec<f64>>>,
+    /// The predicted normal impulse `Λ_N` per variant [N·s] (with `predicted_qdot_plus`).
+    pub predicted_impulse: Option<PerVariant<f64>>,
     /// A dynamic body's predicted twist after, per variant.
     pub predicted_object: Option<PerVariant<ObjectImpact>>,
     /// A dynamic or kinematic body's velocity and angular velocity before the contact (the period's
@@ -449,6 +451,8 @@ impl RapierWorld {
                 if now & bit != 0 && was & bit == 0 {
                     if let Some(d) = touch {
                         let event = self.body_contact(t, BodyId(i), link, d.point, d.normal);
+                        self.body_monitor
+                            .body_contact_started(&event, &self.coupling.q_start);
                         self.push_body_event(BodyContactEvent::Started(Box::new(event)));
                     }
                 } else if now & bit == 0 && was & bit != 0 {
@@ -456,6 +460,12 @@ impl RapierWorld {
                     let rb = &self.physics.bodies[b.handle];
                     let object_velocity = matches!(b.desc.kind, BodyKind::Dynamic(_))
                         .then(|| (from_glam_vec(rb.linvel()), from_glam_vec(rb.angvel())));
+                    if self.body_monitor.pending_pair() == Some((link, Some(BodyId(i))))
+                        && let Some((v, _)) = object_velocity
+                    {
+                        self.body_monitor.body_velocity(v, true);
+                    }
+                    self.body_monitor.contact_ended(t);
                     self.push_body_event(BodyContactEvent::Ended {
                         time: t,
                         body: BodyId(i),
@@ -464,6 +474,19 @@ impl RapierWorld {
                     });
                 }
             }
+        }
+    }
+
+    /// After the scan: the followed body's current velocity, and the body monitor's sample at `t`
+    /// (its report, once the fit window has passed, joins the plate's).
+    pub(super) fn sample_body_monitor(&mut self, t: f64) {
+        if let Some(id) = self.body_monitor.followed_body()
+            && let Some(s) = self.body_state(id)
+        {
+            self.body_monitor.body_velocity(s.linear_velocity, false);
+        }
+        if let Some(r) = self.body_monitor.sample(t, &self.q) {
+            self.reports.push(r);
         }
     }
 
@@ -576,6 +599,7 @@ impl RapierWorld {
             restitution,
             qdot_minus: self.coupling.qd_start.iter().copied().collect(),
             predicted_qdot_plus: None,
+            predicted_impulse: None,
             predicted_object: None,
             object_velocity_minus: object.map(|o| (o.linear_velocity, o.angular_velocity)),
             simulated_object_velocity_plus: simulated,
@@ -595,6 +619,7 @@ impl RapierWorld {
                 if approaching {
                     out.predicted_qdot_plus =
                         Some(p.qdot_plus.map(|_, x| x.iter().copied().collect()));
+                    out.predicted_impulse = Some(p.impulse_normal);
                     out.predicted_object = p.object;
                 }
             }

@@ -11,6 +11,7 @@
 //! [`DEBOUNCE_S`] of the end of the previous contact (contact chatter of a resting sphere), is not a new
 //! impact.
 
+use super::{BodyContact, BodyId};
 use crate::fit::{DEFAULT_FIT_DEGREE, DEFAULT_FIT_WINDOW, FitError, gross_velocity};
 use crate::predictor::{
     Contact, PerVariant, PredictError, PredictorData, PredictorSettings, compare_jump,
@@ -54,6 +55,20 @@ pub struct ImpactReport {
     pub mu: f64,
     /// Predicted normal impulse `Λ_N` of the impact (eqs 12–13) per variant [N·s].
     pub predicted_normal_impulse: PerVariant<f64>,
+    /// The robot's model body (link) that struck.
+    pub link: usize,
+    /// The user body struck ([`RapierWorld::add_body`](super::RapierWorld::add_body)); `None`: the
+    /// scenario's plate.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub body: Option<BodyId>,
+    /// A dynamic body's predicted velocity after the impact per variant (two-body map), world
+    /// frame [m/s].
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub predicted_object_linear_velocity_plus: Option<PerVariant<[f64; 3]>>,
+    /// A dynamic body's simulated velocity after the impact, world frame [m/s]: at the separation,
+    /// or at the end of the fit window if the contact lasts longer.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub simulated_object_linear_velocity_plus: Option<[f64; 3]>,
 }
 
 /// Why an impact produced no report (kept by the monitor, never dropped silently).
@@ -89,6 +104,52 @@ struct Pending {
     mu: f64,
     t: Vec<f64>,
     samples: Vec<Vec<f64>>,
+    link: usize,
+    body: Option<BodyId>,
+    predicted_object: Option<PerVariant<[f64; 3]>>,
+    /// The struck body's velocity: followed while the contact lasts, frozen at its end.
+    simulated_object: Option<[f64; 3]>,
+    object_frozen: bool,
+}
+
+impl Pending {
+    /// A report being sampled, from the ante-impact state and the predictions.
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        time: f64,
+        q: &DVector<f64>,
+        qdot_minus: &DVector<f64>,
+        point: Vector3<f64>,
+        normal: Vector3<f64>,
+        predicted: PerVariant<DVector<f64>>,
+        impulse: PerVariant<f64>,
+        mu: f64,
+        link: usize,
+    ) -> Self {
+        Self {
+            time,
+            q: q.clone(),
+            qdot_minus: qdot_minus.clone(),
+            point,
+            normal,
+            predicted,
+            impulse,
+            mu,
+            // the first fit sample is the positions at the contact time itself, taken by `sample`
+            // (regression: the ante-impact positions were paired with the contact time)
+            t: Vec::with_capacity(FIT_SAMPLES),
+            // one buffer per joint, each with its capacity (regression: `vec![v; n]` clones `v`, and a
+            // cloned Vec has no spare capacity, so every sample reallocated; tests/rapier_alloc.rs)
+            samples: (0..q.len())
+                .map(|_| Vec::with_capacity(FIT_SAMPLES))
+                .collect(),
+            link,
+            body: None,
+            predicted_object: None,
+            simulated_object: None,
+            object_frozen: false,
+        }
+    }
 }
 
 /// Watches contact starts and produces [`ImpactReport`]s.
@@ -169,25 +230,90 @@ impl ImpactMonitor {
                 return true;
             }
         };
-        self.pending = Some(Pending {
-            time: t,
-            q: q.clone(),
-            qdot_minus: qdot_minus.clone(),
+        let link = robot.model.frames()[robot.contact.frame].body.unwrap_or(0);
+        self.pending = Some(Pending::new(
+            t,
+            q,
+            qdot_minus,
             point,
             normal,
-            predicted: p.qdot_plus,
-            impulse: p.impulse_normal,
+            p.qdot_plus,
+            p.impulse_normal,
             mu,
-            // the first fit sample is the positions at the contact time itself, taken by `sample`
-            // (regression: the ante-impact positions were paired with the contact time)
-            t: Vec::with_capacity(FIT_SAMPLES),
-            // one buffer per joint, each with its capacity (regression: `vec![v; n]` clones `v`, and a
-            // cloned Vec has no spare capacity, so every sample reallocated; tests/rapier_alloc.rs)
-            samples: (0..q.len())
-                .map(|_| Vec::with_capacity(FIT_SAMPLES))
-                .collect(),
-        });
+            link,
+        ));
         true
+    }
+
+    /// A link–body contact started with its predictions already made (`c`, from the world's scan)
+    /// at the ante-impact positions `q`; the same rules as [`ImpactMonitor::contact_started`] (one
+    /// report at a time, chatter within [`DEBOUNCE_S`] of the last end ignored). Returns whether
+    /// it is a new impact. A contact without a prediction (not approaching, or failed) is none.
+    pub fn body_contact_started(&mut self, c: &BodyContact, q: &DVector<f64>) -> bool {
+        let chatter = self
+            .last_contact_end
+            .is_some_and(|te| c.time - te < DEBOUNCE_S);
+        self.in_contact = true;
+        if self.pending.is_some() || chatter {
+            return false;
+        }
+        if let Some(source) = &c.error {
+            self.fail(MonitorError::Predict {
+                time: c.time,
+                source: source.clone(),
+            });
+            return true;
+        }
+        let (Some(predicted), Some(impulse)) = (&c.predicted_qdot_plus, &c.predicted_impulse)
+        else {
+            return false;
+        };
+        let mut p = Pending::new(
+            c.time,
+            q,
+            &DVector::from_column_slice(&c.qdot_minus),
+            c.point,
+            c.normal,
+            predicted.map(|_, v| DVector::from_column_slice(v)),
+            *impulse,
+            c.mu,
+            c.link,
+        );
+        p.body = Some(c.body);
+        p.predicted_object = c.predicted_object.map(|o| {
+            o.map(|_, x| {
+                let v = x.linear_velocity_plus;
+                [v.x, v.y, v.z]
+            })
+        });
+        p.simulated_object = c
+            .simulated_object_velocity_plus
+            .map(|(v, _)| [v.x, v.y, v.z]);
+        self.pending = Some(p);
+        true
+    }
+
+    /// The body whose velocity the pending report follows (a dynamic body in contact), if any.
+    pub fn followed_body(&self) -> Option<BodyId> {
+        let p = self.pending.as_ref()?;
+        (p.predicted_object.is_some() && !p.object_frozen).then_some(p.body?)
+    }
+
+    /// The followed body's velocity now [m/s, world]; `end`: the contact of the report's link and
+    /// body ended, so this is the velocity at separation (kept from now on).
+    pub fn body_velocity(&mut self, v: Vector3<f64>, end: bool) {
+        if let Some(p) = self.pending.as_mut()
+            && p.predicted_object.is_some()
+            && !p.object_frozen
+        {
+            p.simulated_object = Some([v.x, v.y, v.z]);
+            p.object_frozen = end;
+        }
+    }
+
+    /// The link and body of the report being sampled.
+    pub fn pending_pair(&self) -> Option<(usize, Option<BodyId>)> {
+        self.pending.as_ref().map(|p| (p.link, p.body))
     }
 
     /// The contact ended at time `t` \[s\].
@@ -243,6 +369,10 @@ impl ImpactMonitor {
             relative_error: cmp.relative_error,
             mu: p.mu,
             predicted_normal_impulse: p.impulse,
+            link: p.link,
+            body: p.body,
+            predicted_object_linear_velocity_plus: p.predicted_object,
+            simulated_object_linear_velocity_plus: p.simulated_object,
         })
     }
 }

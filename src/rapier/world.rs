@@ -237,7 +237,7 @@ pub struct RapierWorld {
     contact_starts: usize,
     impact_time: Option<f64>,
     monitor: ImpactMonitor,
-    reports: Vec<ImpactReport>,
+    pub(super) reports: Vec<ImpactReport>,
     recording: Recording,
     /// Recording on (default) or off (long interactive runs keep no history).
     record: bool,
@@ -250,6 +250,8 @@ pub struct RapierWorld {
     pub(super) body_events: Vec<super::BodyContactEvent>,
     /// The predictor's workspace for link–body contacts.
     pub(super) body_predictor: crate::predictor::PredictorData,
+    /// Reports of link–body impacts (the same fit as the plate's).
+    pub(super) body_monitor: ImpactMonitor,
     /// A command from outside that replaces the scenario's controller while set.
     command: Option<Command>,
     command_data: Data,
@@ -308,6 +310,7 @@ impl RapierWorld {
         let act = ActuatorState::at_equilibrium(&robot.actuators, q0, qdot0, &u);
         let monitor = ImpactMonitor::new(&robot)?;
         let body_predictor = crate::predictor::PredictorData::new(&robot)?;
+        let body_monitor = ImpactMonitor::new(&robot)?;
         let command_data = Data::new(model);
         Ok(Self {
             ws: Workspace {
@@ -346,6 +349,7 @@ impl RapierWorld {
             user_bodies: Vec::new(),
             body_events: Vec::new(),
             body_predictor,
+            body_monitor,
             command: None,
             command_data,
         })
@@ -437,9 +441,14 @@ impl RapierWorld {
     pub fn take_reports(&mut self) -> Vec<ImpactReport> {
         std::mem::take(&mut self.reports)
     }
-    /// Impacts that gave no report, and why.
+    /// Impacts on the plate that gave no report, and why (for user bodies:
+    /// [`RapierWorld::body_monitor_failures`]).
     pub fn monitor_failures(&self) -> &[MonitorError] {
         self.monitor.failures()
+    }
+    /// Link–body impacts that gave no report, and why.
+    pub fn body_monitor_failures(&self) -> &[MonitorError] {
+        self.body_monitor.failures()
     }
     /// The rigid-body handles of the links (model body order) and of the fixed base.
     pub fn link_handles(&self) -> (&[RigidBodyHandle], RigidBodyHandle) {
@@ -621,6 +630,9 @@ impl RapierWorld {
         self.in_contact = touching;
         if let Some(r) = self.monitor.sample(t_after, &self.q) {
             self.reports.push(r);
+        }
+        if !self.user_bodies.is_empty() {
+            self.sample_body_monitor(t_after);
         }
         Ok(event)
     }
