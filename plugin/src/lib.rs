@@ -374,12 +374,15 @@ impl ImpactWorld {
     }
 }
 
-/// An impact report of one robot, as a Bevy message.
+/// An impact report of one robot, as a Bevy message, sent once the report's 100 ms fit window has
+/// passed.
 #[derive(Message, Clone, Debug)]
 pub struct ImpactReportMessage {
     /// The [`ImpactRobot`] entity.
     pub robot: Entity,
-    /// The report.
+    /// The [`ImpactBody`] entity struck; `None`: the robot's plate.
+    pub other: Option<Entity>,
+    /// The report (its velocities in the robot's frame).
     pub report: ImpactReport,
 }
 

@@ -447,7 +447,14 @@ pub(crate) fn writeback(
         }
         for r in w.pending.drain(..) {
             history.0.push(r.clone());
-            out.write(ImpactReportMessage { robot, report: r });
+            let other = r
+                .body
+                .and_then(|id| w.bodies.iter().find(|(_, b)| *b == id).map(|(e, _)| *e));
+            out.write(ImpactReportMessage {
+                robot,
+                other,
+                report: r,
+            });
         }
         if gate.0 && !w.diverged {
             trace.push(w.world.time(), w.world.qdot().as_slice());
