@@ -46,6 +46,53 @@ fn bench(c: &mut Criterion) {
         });
     }
     g.finish();
+    // the same second with user bodies beside the robot: a fixed floor and 100 dynamic balls
+    // resting on it 2-4 m away (Rapier puts resting bodies to sleep, as a user's scene would)
+    let mut g = c.benchmark_group("rapier_panda_bodies_1s");
+    g.sample_size(10);
+    for bodies in [0usize, 100] {
+        g.bench_function(format!("{bodies}"), |b| {
+            b.iter(|| {
+                let mut w = RapierWorld::from_scenario(&sc, RapierSettings::default()).unwrap();
+                w.set_recording(false);
+                if bodies > 0 {
+                    add_floor_and_balls(&mut w, bodies);
+                }
+                w.run(1.0).unwrap().len()
+            })
+        });
+    }
+    g.finish();
+}
+
+fn add_floor_and_balls(w: &mut RapierWorld, n: usize) {
+    use impact_map::rapier::{BodyDesc, BodyKind, BodyMass, BodyShape};
+    use nalgebra::{IsometryMatrix3, Translation3, Vector3};
+    let at = |x: f64, y: f64, z: f64| {
+        IsometryMatrix3::from_parts(Translation3::new(x, y, z), Default::default())
+    };
+    let floor = BodyShape::HalfSpace {
+        normal: Vector3::z(),
+    };
+    w.add_body(BodyDesc::new(
+        "floor",
+        BodyKind::Fixed,
+        floor,
+        at(0.0, 0.0, 0.0),
+    ))
+    .unwrap();
+    for k in 0..n {
+        let (x, y) = (2.0 + 0.2 * (k % 10) as f64, -1.0 + 0.2 * (k / 10) as f64);
+        let kind = BodyKind::Dynamic(BodyMass::Density(1000.0));
+        let ball = BodyShape::Ball { radius: 0.05 };
+        w.add_body(BodyDesc::new(
+            format!("ball {k}"),
+            kind,
+            ball,
+            at(x, y, 0.05),
+        ))
+        .unwrap();
+    }
 }
 
 criterion_group! {

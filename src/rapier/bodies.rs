@@ -258,8 +258,7 @@ impl RapierWorld {
                 .pose(to_glam_pose(&desc.pose))
                 .linvel(to_glam_vec(&desc.linear_velocity))
                 .angvel(to_glam_vec(&desc.angular_velocity))
-                .gravity_scale(desc.gravity_scale)
-                .can_sleep(false),
+                .gravity_scale(desc.gravity_scale),
         );
         let shape = match &desc.shape {
             BodyShape::Cuboid { half_extents: h } => ColliderBuilder::cuboid(h.x, h.y, h.z),
@@ -409,7 +408,8 @@ impl RapierWorld {
                 continue;
             }
             let mut now = 0u128;
-            let mut deepest: [Option<Touch>; 128] = [None; 128];
+            // the deepest point of each touching link (a body touches a handful at once)
+            let mut deepest = [(usize::MAX, None::<Touch>); MAX_TOUCHING_LINKS];
             let collider = self.user_bodies[i].collider;
             for pair in self.physics.narrow_phase.contact_pairs_with(collider) {
                 let robot_is_1 = pair.collider2 == collider;
@@ -427,6 +427,11 @@ impl RapierWorld {
                         if !(c.dist <= 0.0 || c.data.impulse > 0.0) {
                             continue;
                         }
+                        let slot = deepest
+                            .iter()
+                            .position(|(l, _)| *l == link)
+                            .or_else(|| deepest.iter().position(|(l, _)| *l == usize::MAX));
+                        let Some(slot) = slot else { continue };
                         now |= 1 << link;
                         let robot_collider = &self.physics.colliders[other];
                         let local = if robot_is_1 { c.local_p1 } else { c.local_p2 };
@@ -434,19 +439,33 @@ impl RapierWorld {
                             * Point3::from(from_glam_vec(local));
                         let n = from_glam_vec(m.data.normal);
                         let n = if robot_is_1 { -n } else { n };
-                        if deepest[link].is_none_or(|d| c.dist < d.dist) {
-                            deepest[link] = Some(Touch {
-                                dist: c.dist,
-                                point: p.coords,
-                                normal: n,
-                            });
+                        let d = &mut deepest[slot];
+                        if d.1.is_none_or(|d| c.dist < d.dist) {
+                            *d = (
+                                link,
+                                Some(Touch {
+                                    dist: c.dist,
+                                    point: p.coords,
+                                    normal: n,
+                                }),
+                            );
                         }
                     }
                 }
             }
             let was = self.user_bodies[i].touching;
+            if now == 0 && was == 0 {
+                continue;
+            }
             self.user_bodies[i].touching = now;
-            for (link, touch) in deepest.iter().enumerate().take(self.robot.model.nv()) {
+            let mut changed = now ^ was;
+            while changed != 0 {
+                let link = changed.trailing_zeros() as usize;
+                changed &= changed - 1;
+                let touch = deepest
+                    .iter()
+                    .find(|(l, _)| *l == link)
+                    .and_then(|(_, t)| *t);
                 let bit = 1u128 << link;
                 if now & bit != 0 && was & bit == 0 {
                     if let Some(d) = touch {
@@ -628,6 +647,10 @@ impl RapierWorld {
         out
     }
 }
+
+/// Most links of the robot that one body touches at once that the scan follows (more are not
+/// reported).
+const MAX_TOUCHING_LINKS: usize = 8;
 
 /// Most link–body contact events kept between two [`RapierWorld::take_body_contacts`].
 pub const MAX_PENDING_EVENTS: usize = 1024;
