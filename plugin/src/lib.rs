@@ -83,9 +83,9 @@ pub mod prelude {
     pub use crate::{
         BodyTwist, ImpactBody, ImpactBodyKind, ImpactBodyVelocity, ImpactCommand,
         ImpactContactEnded, ImpactContactMessage, ImpactContactStarted, ImpactHistory,
-        ImpactMapClock, ImpactMapControl, ImpactMapPlugin, ImpactMapStatus, ImpactMapSystems,
-        ImpactPlate, ImpactReportMessage, ImpactRobot, ImpactRobotState, ImpactShape, ImpactWorld,
-        RestartWorld, RobotLink,
+        ImpactMapClock, ImpactMapControl, ImpactMapDiagnosticsPlugin, ImpactMapPlugin,
+        ImpactMapStatus, ImpactMapSystems, ImpactPlate, ImpactReportMessage, ImpactRobot,
+        ImpactRobotState, ImpactShape, ImpactWorld, RestartWorld, RobotLink,
     };
 }
 
@@ -93,6 +93,7 @@ mod assets;
 mod bodies;
 mod clock;
 mod command;
+mod diagnostics;
 mod plate;
 #[cfg(feature = "render")]
 pub mod render;
@@ -105,6 +106,7 @@ pub use bodies::{
 };
 pub use clock::ImpactMapClock;
 pub use command::{ImpactCommand, ImpactRobotState};
+pub use diagnostics::ImpactMapDiagnosticsPlugin;
 pub use plate::{ImpactPlate, PlateContact};
 
 use bevy::asset::uuid_handle;
@@ -344,6 +346,8 @@ pub struct ImpactWorld {
     bodies: Vec<(Entity, impact_map::rapier::BodyId)>,
     /// Whether the robot's [`ImpactCommand`] was pushed into this world (false once rebuilt).
     command_applied: bool,
+    /// The last `Step`: wall-clock seconds spent and simulated seconds advanced.
+    last_step: Option<(f64, f64)>,
 }
 
 impl ImpactWorld {

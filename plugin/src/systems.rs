@@ -253,6 +253,7 @@ pub(crate) fn build_worlds(
                     data,
                     bodies: Vec::new(),
                     command_applied: false,
+                    last_step: None,
                 });
             }
         }
@@ -388,6 +389,7 @@ pub(crate) fn step(
         }
         let w = &mut *w;
         let steps = clock::periods_due(&mut w.carry, dt, 1.0 / w.world.settings().physics_hz, max);
+        let (started, t0) = (bevy::platform::time::Instant::now(), w.world.time());
         for _ in 0..steps {
             match w.world.step() {
                 Ok(_) => status.physics_steps += 1,
@@ -399,6 +401,7 @@ pub(crate) fn step(
                 }
             }
         }
+        w.last_step = Some((started.elapsed().as_secs_f64(), w.world.time() - t0));
         let reports = w.world.take_reports();
         w.pending.extend(reports);
     });
