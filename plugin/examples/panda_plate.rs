@@ -17,9 +17,10 @@
 //! `--state-log PATH` writes the state for scripts/window_keys.sh, which drives the keys).
 
 use bevy::prelude::*;
+use bevy_impact_map::render::harness::SceneArgs;
 use bevy_impact_map::render::{
-    FrameStats, ImpactMapRenderPlugins, OrbitCamera, SceneArgs, TeachingControlsPlugin,
-    scene_window, spawn_camera_and_lights,
+    FrameStats, ImpactMapRenderPlugins, OrbitCamera, TeachingControlsPlugin, scene_window,
+    spawn_camera_and_lights,
 };
 use bevy_impact_map::{ImpactMapPlugin, ImpactReportMessage};
 

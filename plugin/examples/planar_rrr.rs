@@ -11,9 +11,10 @@
 //! Run: `cargo run --release --example planar_rrr [-- --screenshot OUT.png]`
 
 use bevy::prelude::*;
+use bevy_impact_map::render::harness::SceneArgs;
 use bevy_impact_map::render::{
-    HudSettings, ImpactMapRenderPlugins, OrbitCamera, SceneArgs, TeachingControlsPlugin,
-    scene_window, spawn_camera_and_lights,
+    HudSettings, ImpactMapRenderPlugins, OrbitCamera, TeachingControlsPlugin, scene_window,
+    spawn_camera_and_lights,
 };
 use bevy_impact_map::{ImpactMapPlugin, PluginError};
 use impact_map::rapier::{ContactMode, RapierSettings};
