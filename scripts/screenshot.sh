@@ -7,7 +7,7 @@
 #
 # Environment: SCREENSHOT_PROFILE=dev|release (default dev: the profile `cargo test` builds, with Bevy
 # unoptimised and the physics optimised, so CI builds Bevy once),
-# SCREENSHOT_SCENE=panda_plate|planar_rrr (default panda_plate).
+# SCREENSHOT_SCENE=panda_plate|planar_rrr|sandbox (default panda_plate).
 # Needs the Debian packages xvfb, xauth, libvulkan1 and mesa-vulkan-drivers: installed with apt-get when
 # missing (as root, or through sudo).
 set -euo pipefail

@@ -6,6 +6,7 @@
 
 mod camera;
 mod controls;
+mod debug;
 /// The test and development harness of the scenes (screenshot-and-exit, measuring runs, state logs,
 /// scene arguments): for this repository's examples and checks, not a stable API.
 #[doc(hidden)]
@@ -20,6 +21,7 @@ pub use controls::{
     KT_FACTORS, MAX_FRAME_TIME_S, MU_STEPS, PLATE_HEIGHT_STEP_M, PLATE_TILT_STEP_RAD,
     TeachingControlsPlugin, TeachingError, TeachingState,
 };
+pub use debug::{DebugRenderSettings, ImpactMapDebugRenderPlugin, ImpactMapGizmos};
 pub use hud::{FrameStats, HudSettings, HudStatus, ImpactMapHudPlugin, VariantShown};
 pub use live_plot::{LiveImpact, LivePlotError, draw_live_velocities};
 pub use plate_drag::{
