@@ -515,3 +515,37 @@ fn the_recording_is_bounded() {
     );
     assert!(r.t.windows(2).all(|w| w[1] > w[0]));
 }
+
+/// `RapierWorld::check_scenario` (the plugin's check before it spawns a robot, without a build)
+/// accepts what `from_scenario` builds and refuses what it refuses, with the same message.
+#[test]
+fn check_scenario_agrees_with_a_build() {
+    for name in impact_map::assets::scenario_names() {
+        let sc = impact_map::assets::embedded_scenario(name).unwrap();
+        RapierWorld::check_scenario(&sc, &RapierSettings::default()).unwrap();
+    }
+    let sc = impact_map::assets::embedded_scenario("panda_type01").unwrap();
+    for bad in [
+        RapierSettings {
+            physics_hz: 0.0,
+            ..Default::default()
+        },
+        RapierSettings {
+            physics_hz: 3000.0,
+            ..Default::default()
+        },
+        RapierSettings {
+            restitution: 2.0,
+            ..Default::default()
+        },
+    ] {
+        let checked = RapierWorld::check_scenario(&sc, &bad)
+            .unwrap_err()
+            .to_string();
+        let built = RapierWorld::from_scenario(&sc, bad)
+            .err()
+            .unwrap()
+            .to_string();
+        assert_eq!(checked, built);
+    }
+}

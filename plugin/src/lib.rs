@@ -40,6 +40,9 @@
 //! `Writeback` (link transforms, messages, history, trace). The plugin leaves the app's `Time<Fixed>`
 //! alone: each run of its schedule advances the clock by `speed ×` that schedule's delta time, and each
 //! world runs the physics periods (1/physics_hz) that fit, carrying the remainder to the next run.
+//! Link and body `Transform`s are written at that schedule's rate, without interpolation; for motion
+//! smooth at the display rate, step once per frame (`.in_schedule(Update)`: each frame advances the
+//! physics by the frame's time, the per-frame stepping mode).
 //!
 //! Without features the crate is headless (Bevy's `std`, `multi_threaded` and `bevy_asset` only: no
 //! window, no GPU). An app that only simulates runs faster with every schedule on Bevy's
@@ -170,11 +173,11 @@ pub enum PluginError {
 }
 
 impl ImpactMapPlugin {
-    /// The plugin spawning `scenario`'s robot with the given Rapier settings at startup. The world is
-    /// built once here to check it: errors (bad settings) are returned here, so adding the plugin
-    /// cannot fail.
+    /// The plugin spawning `scenario`'s robot with the given Rapier settings at startup. The scenario
+    /// and settings are checked here (`RapierWorld::check_scenario`, without building the world):
+    /// errors are returned here, so adding the plugin cannot fail.
     pub fn new(scenario: Scenario, settings: RapierSettings) -> Result<Self, PluginError> {
-        RapierWorld::from_scenario(&scenario, settings).map_err(|source| PluginError::World {
+        RapierWorld::check_scenario(&scenario, &settings).map_err(|source| PluginError::World {
             scenario: scenario.name.clone(),
             source,
         })?;

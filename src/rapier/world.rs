@@ -276,6 +276,58 @@ impl RapierWorld {
         )
     }
 
+    /// Check that `scenario` builds a world with `settings`, as [`RapierWorld::from_scenario`] would,
+    /// without building its Rapier side (the same checks, cheaper than a build).
+    pub fn check_scenario(
+        scenario: &Scenario,
+        settings: &RapierSettings,
+    ) -> Result<(), RapierError> {
+        let mut controller = scenario.build_controller()?;
+        Self::check_inputs(
+            &scenario.robot,
+            &scenario.environment,
+            &mut controller,
+            &scenario.q0,
+            &scenario.qdot0,
+            &scenario.settings,
+            settings,
+        )?;
+        crate::predictor::PredictorData::new(&scenario.robot)?;
+        Ok(())
+    }
+
+    /// The checks of a new world: the initial state, the settings and rates, the robot, the joint
+    /// friction, the rate schedule and the controller's first command `u` (returned with the
+    /// schedule).
+    fn check_inputs(
+        robot: &Robot,
+        env: &Environment,
+        controller: &mut Controller,
+        q0: &DVector<f64>,
+        qdot0: &DVector<f64>,
+        rates: &SimSettings,
+        settings: &RapierSettings,
+    ) -> Result<(RateSchedule, DVector<f64>), RapierError> {
+        let model = &robot.model;
+        dynamics::check_vector(model, "q0", q0)?;
+        dynamics::check_vector(model, "qdot0", qdot0)?;
+        settings.validate()?;
+        rates.validate()?;
+        crate::sim::check_robot(robot)?;
+        if let Some(f) = &env.joint_friction {
+            f.validate(model.nv()).map_err(SimError::from)?;
+        }
+        let schedule = RateSchedule::new(
+            &robot.actuators,
+            rates.control_hz,
+            rates.record_hz,
+            1.0 / settings.physics_hz,
+        )?;
+        let mut u = DVector::zeros(model.nv());
+        controller.torque(robot, 0.0, q0, qdot0, None, &mut u)?;
+        Ok((schedule, u))
+    }
+
     /// Build a world for `robot` against the environment's plate, starting at `(q0, q̇0)` with the motors
     /// at equilibrium under the controller's first command. `rates` gives the control and record rates
     /// and the divergence bound (its `dt` and `contact_substeps` are the simulator's and unused here).
@@ -290,23 +342,9 @@ impl RapierWorld {
     ) -> Result<Self, RapierError> {
         let model = &robot.model;
         let n = model.nv();
-        dynamics::check_vector(model, "q0", q0)?;
-        dynamics::check_vector(model, "qdot0", qdot0)?;
-        settings.validate()?;
-        rates.validate()?;
-        crate::sim::check_robot(&robot)?;
-        if let Some(f) = &env.joint_friction {
-            f.validate(n).map_err(SimError::from)?;
-        }
-        let schedule = RateSchedule::new(
-            &robot.actuators,
-            rates.control_hz,
-            rates.record_hz,
-            1.0 / settings.physics_hz,
-        )?;
+        let (schedule, u) =
+            Self::check_inputs(&robot, &env, &mut controller, q0, qdot0, rates, &settings)?;
         let physics = Physics::build(&robot, &env, &settings, q0, qdot0)?;
-        let mut u = DVector::zeros(n);
-        controller.torque(&robot, 0.0, q0, qdot0, None, &mut u)?;
         let act = ActuatorState::at_equilibrium(&robot.actuators, q0, qdot0, &u);
         let monitor = ImpactMonitor::new(&robot)?;
         let body_predictor = crate::predictor::PredictorData::new(&robot)?;
