@@ -151,3 +151,78 @@ fn write_state_of(rw: &impact_map::rapier::RapierWorld, state: &mut ImpactRobotS
         .filter(|c| c.active)
         .map_or(0.0, |c| c.normal_force);
 }
+
+/// The robot's joint gains (on the [`ImpactRobot`] entity), per joint in model order: the spring
+/// stiffness `k` [N·m/rad] and damping `d` [N·m·s/rad] of eqs (1)–(3) and the torque-loop gain
+/// `k_T` [-] of eq (4b). Filled from the world when it is built; edit them (an inspector, a game)
+/// and the experiment restarts with them, the apparent inertias following eq (5),
+/// `b_θ = b_ρ / (1 + k_T)`. Values out of range are refused with [`ImpactMapStatus::error`], the
+/// running world kept.
+#[derive(Component, Clone, Debug, Default, PartialEq, Reflect)]
+#[reflect(Component, Default, Debug, PartialEq, Clone)]
+pub struct ImpactGains {
+    /// Spring stiffness per joint [N·m/rad], > 0.
+    pub stiffness: Vec<f64>,
+    /// Spring damping per joint [N·m·s/rad], ≥ 0.
+    pub damping: Vec<f64>,
+    /// Torque-loop gain per joint [-], ≥ 0.
+    pub torque_gain: Vec<f64>,
+}
+
+impl ImpactGains {
+    /// The gains of a robot's actuators.
+    pub fn of(actuators: &impact_map::actuation::ActuatorParams) -> Self {
+        let col = |f: fn(&impact_map::actuation::JointActuator) -> f64| {
+            actuators.joints.iter().map(f).collect()
+        };
+        Self {
+            stiffness: col(|j| j.stiffness),
+            damping: col(|j| j.damping),
+            torque_gain: col(|j| j.torque_gain),
+        }
+    }
+}
+
+/// Run condition of [`sync_gains`]: some robot's gains changed.
+pub(crate) fn gains_changed(robots: Query<Ref<ImpactGains>, With<ImpactWorld>>) -> bool {
+    robots.iter().any(|g| g.is_changed())
+}
+
+/// `Prepare`, before the restarts: edited gains become a [`RestartWorld`](crate::RestartWorld) with
+/// the world's scenario and these gains (checked first: bad ones set the status error instead).
+pub(crate) fn sync_gains(
+    mut robots: Query<(
+        Entity,
+        &mut ImpactWorld,
+        Ref<ImpactGains>,
+        &mut ImpactMapStatus,
+    )>,
+    mut restart: MessageWriter<crate::RestartWorld>,
+) {
+    for (e, mut w, gains, mut status) in &mut robots {
+        if !gains.is_changed() {
+            continue;
+        }
+        let current = ImpactGains::of(&w.scenario().robot.actuators);
+        if *gains == current || w.gains_requested.as_ref() == Some(&*gains) {
+            continue;
+        }
+        w.gains_requested = Some((*gains).clone());
+        let mut scenario = w.scenario().clone();
+        match scenario.robot.actuators.with_gains(
+            &gains.stiffness,
+            &gains.damping,
+            &gains.torque_gain,
+        ) {
+            Ok(a) => {
+                scenario.robot.actuators = a;
+                restart.write(crate::RestartWorld {
+                    robot: Some(e),
+                    scenario: Some(scenario),
+                    settings: None,
+                });
+            }
+            Err(err) => status.error = Some(format!("gains refused: {err}")),
+        }
+    }
+}

@@ -85,7 +85,7 @@
 pub mod prelude {
     pub use crate::{
         BodyTwist, ImpactBody, ImpactBodyKind, ImpactBodyVelocity, ImpactCommand,
-        ImpactContactEnded, ImpactContactMessage, ImpactContactStarted, ImpactHistory,
+        ImpactContactEnded, ImpactContactMessage, ImpactContactStarted, ImpactGains, ImpactHistory,
         ImpactMapClock, ImpactMapControl, ImpactMapDiagnosticsPlugin, ImpactMapPlugin,
         ImpactMapStatus, ImpactMapSystems, ImpactPlate, ImpactReportMessage, ImpactRobot,
         ImpactRobotState, ImpactShape, ImpactWorld, RestartWorld, RobotLink,
@@ -108,7 +108,7 @@ pub use bodies::{
     ImpactContactMessage, ImpactContactStarted, ImpactShape,
 };
 pub use clock::ImpactMapClock;
-pub use command::{ImpactCommand, ImpactRobotState};
+pub use command::{ImpactCommand, ImpactGains, ImpactRobotState};
 pub use diagnostics::ImpactMapDiagnosticsPlugin;
 pub use plate::{ImpactPlate, PlateContact};
 
@@ -264,7 +264,8 @@ pub const DEFAULT_SCENARIO: Handle<ScenarioAsset> =
     ImpactHistory,
     ImpactMapTrace,
     ImpactCommand,
-    ImpactRobotState
+    ImpactRobotState,
+    ImpactGains
 )]
 pub struct ImpactRobot {
     /// The robot file (robot TOML + URDF); [`SCENARIO_ROBOT`]: the scenario's own.
@@ -351,6 +352,8 @@ pub struct ImpactWorld {
     command_applied: bool,
     /// The last `Step`: wall-clock seconds spent and simulated seconds advanced.
     last_step: Option<(f64, f64)>,
+    /// The [`ImpactGains`] last asked for (a refused set is not asked again).
+    gains_requested: Option<ImpactGains>,
 }
 
 impl ImpactWorld {
@@ -533,6 +536,7 @@ impl Plugin for ImpactMapPlugin {
             .register_type::<ImpactMapClock>()
             .register_type::<ImpactCommand>()
             .register_type::<ImpactRobotState>()
+            .register_type::<ImpactGains>()
             .configure_sets(
                 schedule,
                 (
@@ -550,6 +554,7 @@ impl Plugin for ImpactMapPlugin {
                 schedule,
                 (
                     build_worlds(),
+                    command::sync_gains.run_if(command::gains_changed),
                     systems::restart_worlds_now
                         .run_if(on_message::<RestartWorld>.or_eager(systems::loop_due)),
                     systems::read_control.run_if(resource_changed::<ImpactMapControl>),

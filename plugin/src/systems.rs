@@ -92,9 +92,10 @@ fn install(
     for &e in &w.links {
         commands.entity(e).despawn();
     }
-    commands
-        .entity(robot)
-        .insert(crate::command::state_of(&world));
+    commands.entity(robot).insert((
+        crate::command::state_of(&world),
+        crate::ImpactGains::of(&world.robot().actuators),
+    ));
     w.data = Data::new(&scenario.robot.model);
     w.links = spawn_links(commands, robot, &scenario, &world, &mut w.data);
     w.applied = Some(PlateSnapshot::of_world(&world));
@@ -107,6 +108,7 @@ fn install(
     // pushed again (`sync_commands`)
     w.bodies.clear();
     w.command_applied = false;
+    w.gains_requested = None;
     history.0.clear();
     trace.clear();
     status.restarts += 1;
@@ -237,9 +239,10 @@ pub(crate) fn build_worlds(
                 history.0.clear();
                 trace.clear();
                 status.error = None;
-                commands
-                    .entity(entity)
-                    .insert(crate::command::state_of(&built));
+                commands.entity(entity).insert((
+                    crate::command::state_of(&built),
+                    crate::ImpactGains::of(&built.robot().actuators),
+                ));
                 commands.entity(entity).insert(ImpactWorld {
                     applied: Some(PlateSnapshot::of_world(&built)),
                     world: built,
@@ -254,6 +257,7 @@ pub(crate) fn build_worlds(
                     bodies: Vec::new(),
                     command_applied: false,
                     last_step: None,
+                    gains_requested: None,
                 });
             }
         }

@@ -200,3 +200,54 @@ fn a_bad_command_is_refused_and_the_previous_kept() {
         "{err:?}"
     );
 }
+
+/// The gains edit through reflection, as an inspector would: the torque-loop gains set to zero by
+/// field name restart the experiment with them (`b_θ = b_ρ`, eq 5); a negative stiffness is refused
+/// once, naming the joint, with the running world kept.
+#[test]
+fn the_gains_edit_through_reflection_and_bad_ones_are_refused() {
+    use bevy::reflect::ReflectMut;
+    let (mut app, e) = new_app();
+    let before = app
+        .world()
+        .get::<bevy_impact_map::ImpactGains>(e)
+        .unwrap()
+        .clone();
+    assert_eq!(before.torque_gain.len(), 7);
+    assert!(before.torque_gain.iter().all(|k| *k > 0.0));
+    {
+        let mut g = app
+            .world_mut()
+            .get_mut::<bevy_impact_map::ImpactGains>(e)
+            .unwrap();
+        let ReflectMut::Struct(s) = g.reflect_mut() else {
+            panic!("ImpactGains reflects as a struct");
+        };
+        *s.field_mut("torque_gain")
+            .unwrap()
+            .try_downcast_mut::<Vec<f64>>()
+            .unwrap() = vec![0.0; 7];
+    }
+    run(&mut app, 2);
+    let status = app.world().get::<ImpactMapStatus>(e).unwrap().clone();
+    assert_eq!(status.restarts, 1, "{status:?}");
+    let w = app.world().get::<ImpactWorld>(e).unwrap();
+    let a = &w.world().robot().actuators;
+    assert_eq!(
+        a.b_theta(),
+        a.b_rho(),
+        "K_T = 0: the motors' apparent inertia is their own"
+    );
+    // a negative stiffness: refused once, the world kept
+    app.world_mut()
+        .get_mut::<bevy_impact_map::ImpactGains>(e)
+        .unwrap()
+        .stiffness[2] = -1.0;
+    run(&mut app, 3);
+    let status = app.world().get::<ImpactMapStatus>(e).unwrap().clone();
+    assert_eq!(status.restarts, 1);
+    let err = status.error.unwrap_or_default();
+    assert!(err.contains("stiffness[2]"), "{err}");
+    let w = app.world().get::<ImpactWorld>(e).unwrap();
+    assert!(w.world().robot().actuators.joints[2].stiffness > 0.0);
+}

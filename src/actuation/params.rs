@@ -71,6 +71,30 @@ pub enum ActuatorError {
     /// A torque-gain factor that is negative or not finite.
     #[error("torque-gain factor {0}: must be finite and >= 0")]
     TorqueGainFactor(f64),
+    /// A gain vector of the wrong length ([`ActuatorParams::with_gains`]).
+    #[error("{gain}: {got} values for {expected} joints")]
+    GainCount {
+        /// `stiffness`, `damping` or `torque_gain`.
+        gain: &'static str,
+        /// Joints of the robot.
+        expected: usize,
+        /// Values given.
+        got: usize,
+    },
+    /// A gain out of range ([`ActuatorParams::with_gains`]).
+    #[error("{gain}[{joint}] ('{name}') = {value}: {expected}")]
+    Gain {
+        /// `stiffness`, `damping` or `torque_gain`.
+        gain: &'static str,
+        /// Joint index.
+        joint: usize,
+        /// Joint name.
+        name: String,
+        /// The value.
+        value: f64,
+        /// The range.
+        expected: &'static str,
+    },
 }
 
 /// The actuators of all joints, in the model's joint order.
@@ -115,6 +139,56 @@ impl ActuatorParams {
         DVector::from_iterator(self.joints.len(), self.joints.iter().map(|j| j.torque_gain))
     }
 
+    /// The same actuators with the given spring stiffnesses `k` [N·m/rad] (finite, > 0), spring
+    /// dampings `d` [N·m·s/rad] (finite, ≥ 0) and torque-loop gains `k_T` [-] (finite, ≥ 0), one per
+    /// joint, and the apparent inertias of eq (5), `b_θ = b_ρ / (1 + k_T)`.
+    pub fn with_gains(
+        &self,
+        stiffness: &[f64],
+        damping: &[f64],
+        torque_gain: &[f64],
+    ) -> Result<ActuatorParams, ActuatorError> {
+        let n = self.joints.len();
+        for (gain, v) in [
+            ("stiffness", stiffness),
+            ("damping", damping),
+            ("torque_gain", torque_gain),
+        ] {
+            if v.len() != n {
+                return Err(ActuatorError::GainCount {
+                    gain,
+                    expected: n,
+                    got: v.len(),
+                });
+            }
+            let positive = gain == "stiffness";
+            if let Some(j) = v
+                .iter()
+                .position(|x| !x.is_finite() || *x < 0.0 || (positive && *x == 0.0))
+            {
+                return Err(ActuatorError::Gain {
+                    gain,
+                    joint: j,
+                    name: self.joints[j].joint.clone(),
+                    value: v[j],
+                    expected: if positive {
+                        "must be finite and > 0"
+                    } else {
+                        "must be finite and >= 0"
+                    },
+                });
+            }
+        }
+        let mut out = self.clone();
+        for (i, j) in out.joints.iter_mut().enumerate() {
+            j.stiffness = stiffness[i];
+            j.damping = damping[i];
+            j.torque_gain = torque_gain[i];
+            j.apparent_inertia = j.motor_inertia / (1.0 + j.torque_gain);
+        }
+        Ok(out)
+    }
+
     /// The same actuators with every torque-loop gain scaled, `k_T ← factor · k_T`, and the apparent
     /// inertia that follows from eq (5), `b_θ = b_ρ / (1 + k_T)`. `factor = 0` switches the torque loop
     /// off (`b_θ = b_ρ`); `K_S = K_T D K⁻¹` follows `k_T`. Errors on a negative or non-finite factor.
@@ -148,6 +222,29 @@ mod tests {
                 torque_loop_hz: DEFAULT_TORQUE_LOOP_HZ,
             }],
         }
+    }
+
+    #[test]
+    fn new_gains_keep_eq5_and_bad_ones_name_the_joint() {
+        let a = one(3.0).with_gains(&[2.0e4], &[5.0], &[1.0]).unwrap();
+        let j = &a.joints[0];
+        assert_eq!((j.stiffness, j.damping, j.torque_gain), (2.0e4, 5.0, 1.0));
+        assert_eq!(j.apparent_inertia, 0.3);
+        for (k, d, kt, needle) in [
+            (0.0, 1.0, 1.0, "stiffness[0] ('j') = 0"),
+            (1.0, -1.0, 1.0, "damping[0]"),
+            (1.0, 1.0, f64::NAN, "torque_gain[0]"),
+        ] {
+            let e = one(3.0)
+                .with_gains(&[k], &[d], &[kt])
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains(needle), "{e}");
+        }
+        let e = one(3.0)
+            .with_gains(&[1.0, 2.0], &[1.0], &[1.0])
+            .unwrap_err();
+        assert!(e.to_string().contains("2 values for 1 joints"), "{e}");
     }
 
     #[test]
