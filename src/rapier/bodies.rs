@@ -229,8 +229,6 @@ pub(super) struct UserBody {
     pub(super) collider: ColliderHandle,
     /// Twist at the start of the current physics period (world).
     before: (Vector3<f64>, Vector3<f64>),
-    /// Links touching it at the end of the last period (bit per model body, up to 128 links).
-    touching: u128,
     /// Removed ([`RapierWorld::remove_body`]): its slot stays so that ids stay valid.
     removed: bool,
 }
@@ -302,7 +300,6 @@ impl RapierWorld {
             handle,
             collider,
             before,
-            touching: 0,
             removed: false,
         });
         Ok(BodyId(self.user_bodies.len() - 1))
@@ -335,9 +332,16 @@ impl RapierWorld {
             &mut ph.soft_bodies,
             true,
         );
-        let b = &mut self.user_bodies[id.0];
-        b.removed = true;
-        b.touching = 0;
+        self.user_bodies[id.0].removed = true;
+        // its contacts end without an event, for every robot of the world
+        if let Some(t) = self.body_touching.get_mut(id.0) {
+            *t = 0;
+        }
+        for g in &mut self.guests {
+            if let Some(t) = g.body_touching.get_mut(id.0) {
+                *t = 0;
+            }
+        }
         Ok(())
     }
 
@@ -453,11 +457,14 @@ impl RapierWorld {
                     }
                 }
             }
-            let was = self.user_bodies[i].touching;
+            if self.body_touching.len() <= i {
+                self.body_touching.resize(self.user_bodies.len(), 0);
+            }
+            let was = self.body_touching[i];
             if now == 0 && was == 0 {
                 continue;
             }
-            self.user_bodies[i].touching = now;
+            self.body_touching[i] = now;
             let mut changed = now ^ was;
             while changed != 0 {
                 let link = changed.trailing_zeros() as usize;
@@ -557,7 +564,7 @@ impl RapierWorld {
             &mut self.ws.data,
             &self.coupling.q_start,
         );
-        let p_start = (self.ws.data.body_pose[link] * local).coords;
+        let p_start = self.to_world(&(self.ws.data.body_pose[link] * local).coords);
         let com_now = from_glam_vec(rb.center_of_mass());
         let (v0, w0) = b.before;
         let object = match b.desc.kind {
@@ -598,8 +605,10 @@ impl RapierWorld {
                 body: link,
                 point: local.coords,
             },
-            normal: Unit::new_normalize(normal),
+            // the predictor works in the robot's base frame
+            normal: Unit::new_normalize(self.rotate_to_base(&normal)),
         };
+        let object_in_base = object.map(|o| self.object_to_base(&o));
         // Coulomb's law, not the paper's sliding: a link meets a body in any direction, often with
         // little slip, where sliding friction throughout would reverse it (Rapier's solver sticks)
         let settings = PredictorSettings {
@@ -630,7 +639,7 @@ impl RapierWorld {
             &self.coupling.q_start,
             &self.coupling.qd_start,
             &contact,
-            object.as_ref(),
+            object_in_base.as_ref(),
             &settings,
         ) {
             Ok(p) => {
@@ -639,12 +648,59 @@ impl RapierWorld {
                     out.predicted_qdot_plus =
                         Some(p.qdot_plus.map(|_, x| x.iter().copied().collect()));
                     out.predicted_impulse = Some(p.impulse_normal);
-                    out.predicted_object = p.object;
+                    out.predicted_object = p.object.map(|o| o.map(|_, x| self.impact_to_world(x)));
                 }
             }
             Err(e) => out.error = Some(e),
         }
         out
+    }
+
+    /// A point of the robot's base frame in the world frame (the same for the world's first robot).
+    pub(super) fn to_world(&self, p: &Vector3<f64>) -> Vector3<f64> {
+        match &self.base {
+            Some(b) => (b * Point3::from(*p)).coords,
+            None => *p,
+        }
+    }
+
+    /// A world-frame vector in the robot's base frame.
+    pub(super) fn rotate_to_base(&self, v: &Vector3<f64>) -> Vector3<f64> {
+        match &self.base {
+            Some(b) => b.rotation.inverse() * v,
+            None => *v,
+        }
+    }
+
+    /// A world-frame vector of the robot's base frame in the world frame.
+    fn rotate_to_world(&self, v: &Vector3<f64>) -> Vector3<f64> {
+        match &self.base {
+            Some(b) => b.rotation * v,
+            None => *v,
+        }
+    }
+
+    /// An object given in the world frame, in the robot's base frame.
+    fn object_to_base(&self, o: &ContactObject) -> ContactObject {
+        let Some(b) = &self.base else { return *o };
+        let r = b.rotation.inverse();
+        ContactObject {
+            inertia: r.matrix() * o.inertia * r.matrix().transpose(),
+            com: (b.inverse() * Point3::from(o.com)).coords,
+            linear_velocity: r * o.linear_velocity,
+            angular_velocity: r * o.angular_velocity,
+            ..*o
+        }
+    }
+
+    /// A predicted object twist of the robot's base frame, in the world frame.
+    fn impact_to_world(&self, x: &ObjectImpact) -> ObjectImpact {
+        ObjectImpact {
+            linear_velocity_plus: self.rotate_to_world(&x.linear_velocity_plus),
+            angular_velocity_plus: self.rotate_to_world(&x.angular_velocity_plus),
+            point_velocity_minus: self.rotate_to_world(&x.point_velocity_minus),
+            point_velocity_plus: self.rotate_to_world(&x.point_velocity_plus),
+        }
     }
 }
 

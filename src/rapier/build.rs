@@ -69,8 +69,189 @@ fn coord(c: [f64; 6], kind: JointKind) -> f64 {
     }
 }
 
+/// One robot's bodies in a world's sets: its fixed base, one rigid body per model body, the
+/// multibody, and the end-effector sphere's collider.
+pub(super) struct Arm {
+    /// The fixed base.
+    pub(super) base: RigidBodyHandle,
+    /// One rigid body per model body.
+    pub(super) links: Vec<RigidBodyHandle>,
+    /// The multibody.
+    pub(super) mb: MultibodyJointHandle,
+    /// Multibody link id and generalized-velocity index of each model body.
+    pub(super) link_ids: Vec<(usize, usize)>,
+    /// The end-effector sphere's collider.
+    pub(super) sphere: ColliderHandle,
+}
+
+/// Insert `robot` into the sets with its base at `base_pose` (world frame) at `(q0, q̇0)`: one
+/// multibody link per moving joint with exact mass properties, the end-effector sphere and the URDF
+/// collision geometry (with the stage, the visuals of every moving link), all with friction `mu` and
+/// the settings' restitution; no Rapier joint damping, no self contacts.
+#[allow(clippy::too_many_arguments)]
+pub(super) fn build_arm(
+    robot: &Robot,
+    mu: f64,
+    settings: &RapierSettings,
+    bodies: &mut RigidBodySet,
+    colliders: &mut ColliderSet,
+    multibody_joints: &mut MultibodyJointSet,
+    base_pose: &nalgebra::IsometryMatrix3<f64>,
+    q0: &DVector<f64>,
+    qdot0: &DVector<f64>,
+) -> Result<Arm, RapierError> {
+    let model = &robot.model;
+    let n = model.nv();
+    let base = bodies.insert(RigidBodyBuilder::fixed().pose(to_glam_pose(base_pose)));
+    // links with exact mass properties (colliders carry no density)
+    let mut links = Vec::with_capacity(n);
+    for b in model.bodies() {
+        let mp = MassProperties::with_inertia_matrix(
+            to_glam_vec(&b.com),
+            b.mass,
+            to_glam_mat(&b.inertia),
+        );
+        links.push(
+            bodies.insert(
+                RigidBodyBuilder::dynamic()
+                    .can_sleep(false)
+                    .additional_mass_properties(mp),
+            ),
+        );
+    }
+    let mut mb = None;
+    for (i, j) in model.joints().iter().enumerate() {
+        let parent = j.parent.map_or(base, |p| links[p]);
+        let a_rot = Rotation::from_rotation_arc(Vector::X, to_glam_vec(&j.axis.into_inner()));
+        let origin = to_glam_pose(&j.origin);
+        let mask = match j.kind {
+            JointKind::Prismatic => JointAxesMask::LOCKED_PRISMATIC_AXES,
+            _ => JointAxesMask::LOCKED_REVOLUTE_AXES,
+        };
+        let joint = GenericJointBuilder::new(mask)
+            .local_frame1(Pose::from_parts(
+                origin.translation,
+                origin.rotation * a_rot,
+            ))
+            .local_frame2(Pose::from_rotation(a_rot))
+            .contacts_enabled(false)
+            .build();
+        let h = multibody_joints
+            .insert(parent, links[i], joint, true)
+            .ok_or_else(|| RapierError::Joint(j.name.clone()))?;
+        mb = Some(h);
+    }
+    let mb = mb.ok_or(RapierError::Sim(SimError::NoJoints))?;
+    // the end-effector sphere (the contact spec), and the URDF collision geometry
+    let r = robot.contact.radius;
+    let cframe = &model.frames()[robot.contact.frame];
+    let cbody = cframe
+        .body
+        .ok_or(RapierError::Sim(SimError::ContactFrameFixed(
+            robot.contact.frame,
+        )))?;
+    let centre_in_body =
+        cframe.placement * nalgebra::Point3::from(crate::contact::sphere_centre_in_frame(r));
+    let sphere = colliders.insert_with_parent(
+        ColliderBuilder::ball(r)
+            .translation(to_glam_vec(&centre_in_body.coords))
+            .density(0.0)
+            .friction(mu)
+            .restitution(settings.restitution),
+        links[cbody],
+        bodies,
+    );
+    // the URDF collision geometry, and with the stage the visuals of every moving link
+    let stage_visuals = model
+        .visuals()
+        .iter()
+        .filter(|s| settings.stage_collisions && model.frames()[s.frame].body.is_some());
+    for s in model.collisions().iter().chain(stage_visuals) {
+        let f = &model.frames()[s.frame];
+        let pose = f.placement * s.origin;
+        let builder = match &s.geometry {
+            Geometry::Sphere { radius } => {
+                if f.body == Some(cbody)
+                    && (radius - r).abs() < 1e-12
+                    && (pose.translation.vector - centre_in_body.coords).norm() < 1e-9
+                {
+                    continue; // the contact sphere itself
+                }
+                ColliderBuilder::ball(*radius)
+            }
+            Geometry::Box { size } => {
+                ColliderBuilder::cuboid(size.x / 2.0, size.y / 2.0, size.z / 2.0)
+            }
+            Geometry::Cylinder { radius, length } => {
+                ColliderBuilder::cylinder(length / 2.0, *radius)
+            }
+            Geometry::Capsule { radius, length } => {
+                ColliderBuilder::capsule_z(length / 2.0, *radius)
+            }
+            _ => continue,
+        };
+        // URDF cylinders and capsules are along z; rapier's cylinder is along y
+        let pose = match &s.geometry {
+            Geometry::Cylinder { .. } => {
+                pose * nalgebra::Rotation3::from_axis_angle(
+                    &Vector3::x_axis(),
+                    std::f64::consts::FRAC_PI_2,
+                )
+            }
+            _ => pose,
+        };
+        let parent = f.body.map_or(base, |b| links[b]);
+        // the robot's surfaces all have the scenario's μ (the sphere's), for every pair
+        colliders.insert_with_parent(
+            builder
+                .position(to_glam_pose(&pose))
+                .density(0.0)
+                .friction(mu)
+                .restitution(settings.restitution),
+            parent,
+            bodies,
+        );
+    }
+    // initial state, no Rapier joint damping, no self contacts
+    let (m, _) = multibody_joints.get_mut(mb).expect("inserted above");
+    m.forward_kinematics(bodies, true);
+    m.set_self_contacts_enabled(false);
+    m.damping_mut().fill(0.0);
+    let link_ids: Vec<(usize, usize)> = links
+        .iter()
+        .map(|h| {
+            let l = m
+                .links()
+                .find(|l| l.rigid_body_handle() == *h)
+                .expect("every link is in the multibody");
+            (l.link_id(), l.assembly_id())
+        })
+        .collect();
+    let mut disp = vec![0.0; m.ndofs()];
+    for (i, &(_, a)) in link_ids.iter().enumerate() {
+        disp[a] = q0[i];
+    }
+    m.apply_displacements(&disp);
+    for (i, &(_, a)) in link_ids.iter().enumerate() {
+        m.generalized_velocity_mut()[a] = qdot0[i];
+    }
+    m.forward_kinematics(bodies, false);
+    m.update_rigid_bodies(bodies, true);
+    for h in &links {
+        bodies[*h].recompute_mass_properties_from_colliders(colliders);
+    }
+    Ok(Arm {
+        base,
+        links,
+        mb,
+        link_ids,
+        sphere,
+    })
+}
+
 impl Physics {
-    /// Build the multibody of `robot`, its colliders and the plate, at `(q0, q̇0)`.
+    /// Build the multibody of `robot` (its base at the world origin), its colliders and the plate, at
+    /// `(q0, q̇0)`.
     pub(super) fn build(
         robot: &Robot,
         env: &Environment,
@@ -78,121 +259,20 @@ impl Physics {
         q0: &DVector<f64>,
         qdot0: &DVector<f64>,
     ) -> Result<Self, RapierError> {
-        let model = &robot.model;
-        let n = model.nv();
         let mut bodies = RigidBodySet::new();
         let mut colliders = ColliderSet::new();
         let mut multibody_joints = MultibodyJointSet::new();
-        let base = bodies.insert(RigidBodyBuilder::fixed());
-        // links with exact mass properties (colliders carry no density)
-        let mut links = Vec::with_capacity(n);
-        for b in model.bodies() {
-            let mp = MassProperties::with_inertia_matrix(
-                to_glam_vec(&b.com),
-                b.mass,
-                to_glam_mat(&b.inertia),
-            );
-            links.push(
-                bodies.insert(
-                    RigidBodyBuilder::dynamic()
-                        .can_sleep(false)
-                        .additional_mass_properties(mp),
-                ),
-            );
-        }
-        let mut mb = None;
-        for (i, j) in model.joints().iter().enumerate() {
-            let parent = j.parent.map_or(base, |p| links[p]);
-            let a_rot = Rotation::from_rotation_arc(Vector::X, to_glam_vec(&j.axis.into_inner()));
-            let origin = to_glam_pose(&j.origin);
-            let mask = match j.kind {
-                JointKind::Prismatic => JointAxesMask::LOCKED_PRISMATIC_AXES,
-                _ => JointAxesMask::LOCKED_REVOLUTE_AXES,
-            };
-            let joint = GenericJointBuilder::new(mask)
-                .local_frame1(Pose::from_parts(
-                    origin.translation,
-                    origin.rotation * a_rot,
-                ))
-                .local_frame2(Pose::from_rotation(a_rot))
-                .contacts_enabled(false)
-                .build();
-            let h = multibody_joints
-                .insert(parent, links[i], joint, true)
-                .ok_or_else(|| RapierError::Joint(j.name.clone()))?;
-            mb = Some(h);
-        }
-        let mb = mb.ok_or(RapierError::Sim(SimError::NoJoints))?;
-        // the end-effector sphere (the contact spec), and the URDF collision geometry
-        let r = robot.contact.radius;
-        let cframe = &model.frames()[robot.contact.frame];
-        let cbody = cframe
-            .body
-            .ok_or(RapierError::Sim(SimError::ContactFrameFixed(
-                robot.contact.frame,
-            )))?;
-        let centre_in_body =
-            cframe.placement * nalgebra::Point3::from(crate::contact::sphere_centre_in_frame(r));
-        let sphere = colliders.insert_with_parent(
-            ColliderBuilder::ball(r)
-                .translation(to_glam_vec(&centre_in_body.coords))
-                .density(0.0)
-                .friction(env.friction.mu)
-                .restitution(settings.restitution),
-            links[cbody],
+        let arm = build_arm(
+            robot,
+            env.friction.mu,
+            settings,
             &mut bodies,
-        );
-        // the URDF collision geometry, and with the stage the visuals of every moving link
-        let stage_visuals = model
-            .visuals()
-            .iter()
-            .filter(|s| settings.stage_collisions && model.frames()[s.frame].body.is_some());
-        for s in model.collisions().iter().chain(stage_visuals) {
-            let f = &model.frames()[s.frame];
-            let pose = f.placement * s.origin;
-            let builder = match &s.geometry {
-                Geometry::Sphere { radius } => {
-                    if f.body == Some(cbody)
-                        && (radius - r).abs() < 1e-12
-                        && (pose.translation.vector - centre_in_body.coords).norm() < 1e-9
-                    {
-                        continue; // the contact sphere itself
-                    }
-                    ColliderBuilder::ball(*radius)
-                }
-                Geometry::Box { size } => {
-                    ColliderBuilder::cuboid(size.x / 2.0, size.y / 2.0, size.z / 2.0)
-                }
-                Geometry::Cylinder { radius, length } => {
-                    ColliderBuilder::cylinder(length / 2.0, *radius)
-                }
-                Geometry::Capsule { radius, length } => {
-                    ColliderBuilder::capsule_z(length / 2.0, *radius)
-                }
-                _ => continue,
-            };
-            // URDF cylinders and capsules are along z; rapier's cylinder is along y
-            let pose = match &s.geometry {
-                Geometry::Cylinder { .. } => {
-                    pose * nalgebra::Rotation3::from_axis_angle(
-                        &Vector3::x_axis(),
-                        std::f64::consts::FRAC_PI_2,
-                    )
-                }
-                _ => pose,
-            };
-            let parent = f.body.map_or(base, |b| links[b]);
-            // the robot's surfaces all have the scenario's μ (the sphere's), for every pair
-            colliders.insert_with_parent(
-                builder
-                    .position(to_glam_pose(&pose))
-                    .density(0.0)
-                    .friction(env.friction.mu)
-                    .restitution(settings.restitution),
-                parent,
-                &mut bodies,
-            );
-        }
+            &mut colliders,
+            &mut multibody_joints,
+            &nalgebra::IsometryMatrix3::identity(),
+            q0,
+            qdot0,
+        )?;
         // the plate
         let plate_body =
             bodies.insert(RigidBodyBuilder::fixed().pose(to_glam_pose(&env.plate.pose)));
@@ -224,39 +304,6 @@ impl Physics {
                 );
             }
         }
-
-        // initial state, no Rapier joint damping, no self contacts
-        let link_ids: Vec<(usize, usize)>;
-        {
-            let (m, _) = multibody_joints.get_mut(mb).expect("inserted above");
-            m.forward_kinematics(&bodies, true);
-            m.set_self_contacts_enabled(false);
-            m.damping_mut().fill(0.0);
-            let ids: Vec<(usize, usize)> = links
-                .iter()
-                .map(|h| {
-                    let l = m
-                        .links()
-                        .find(|l| l.rigid_body_handle() == *h)
-                        .expect("every link is in the multibody");
-                    (l.link_id(), l.assembly_id())
-                })
-                .collect();
-            let mut disp = vec![0.0; m.ndofs()];
-            for (i, &(_, a)) in ids.iter().enumerate() {
-                disp[a] = q0[i];
-            }
-            m.apply_displacements(&disp);
-            for (i, &(_, a)) in ids.iter().enumerate() {
-                m.generalized_velocity_mut()[a] = qdot0[i];
-            }
-            m.forward_kinematics(&bodies, false);
-            m.update_rigid_bodies(&mut bodies, true);
-            link_ids = ids;
-        }
-        for h in &links {
-            bodies[*h].recompute_mass_properties_from_colliders(&colliders);
-        }
         let params = IntegrationParameters {
             num_solver_iterations: settings.solver_iterations,
             // exact contact distances for the contact-start test (recycled points can be stale by centimetres)
@@ -276,12 +323,49 @@ impl Physics {
             soft_bodies: SoftBodySet::new(),
             ccd: CCDSolver::new(),
             params,
-            hooks: DropPlateContact { sphere, plate },
-            base,
-            links,
-            mb,
-            link_ids,
+            hooks: DropPlateContact {
+                sphere: arm.sphere,
+                plate,
+            },
+            base: arm.base,
+            links: arm.links,
+            mb: arm.mb,
+            link_ids: arm.link_ids,
         })
+    }
+
+    /// Exchange the Rapier sets (bodies, colliders, joints, pipeline, phases, islands) with `other`,
+    /// keeping each side's robot handles: a guest robot steps in its host's sets this way.
+    pub(super) fn swap_sets(&mut self, other: &mut Physics) {
+        std::mem::swap(&mut self.bodies, &mut other.bodies);
+        std::mem::swap(&mut self.colliders, &mut other.colliders);
+        std::mem::swap(&mut self.pipeline, &mut other.pipeline);
+        std::mem::swap(&mut self.islands, &mut other.islands);
+        std::mem::swap(&mut self.broad_phase, &mut other.broad_phase);
+        std::mem::swap(&mut self.narrow_phase, &mut other.narrow_phase);
+        std::mem::swap(&mut self.impulse_joints, &mut other.impulse_joints);
+        std::mem::swap(&mut self.multibody_joints, &mut other.multibody_joints);
+        std::mem::swap(&mut self.soft_bodies, &mut other.soft_bodies);
+        std::mem::swap(&mut self.ccd, &mut other.ccd);
+    }
+
+    /// Make this the physics of a guest robot whose multibody `arm` lives in another world's sets:
+    /// its own sets emptied, its handles `arm`'s, no plate.
+    pub(super) fn adopt(&mut self, arm: Arm) {
+        self.bodies = RigidBodySet::new();
+        self.colliders = ColliderSet::new();
+        self.multibody_joints = MultibodyJointSet::new();
+        self.narrow_phase = NarrowPhase::new();
+        self.broad_phase = BroadPhaseBvh::new();
+        self.islands = IslandManager::new();
+        self.hooks = DropPlateContact {
+            sphere: arm.sphere,
+            plate: ColliderHandle::invalid(),
+        };
+        self.base = arm.base;
+        self.links = arm.links;
+        self.mb = arm.mb;
+        self.link_ids = arm.link_ids;
     }
 
     /// Read the multibody's joint coordinates and velocities into `q`, `qd` (model order).

@@ -111,7 +111,7 @@ pub(super) struct CouplingWorkspace {
     pub(super) dv: DVector<f64>,
     /// Implicit coupling: the effective damping `c (1 − s) + τ_f'/2` of the step [N·m·s/rad].
     pub(super) damping: DVector<f64>,
-    /// Implicit coupling with Hunt–Crossley contact: the contact normal's joint row `Jᵀ n` [m].
+    /// Implicit coupling with Hunt–Crossley contact: the contact normal's joint row `Jᵀ n` \[m\].
     pub(super) normal_row: DVector<f64>,
 }
 
@@ -182,18 +182,21 @@ impl RapierWorld {
             rb.reset_forces(false);
             rb.reset_torques(false);
         }
+        // a guest robot's base may turn about the vertical: its joint axes into the world frame
+        let rot = self.base.map(|b| b.rotation);
+        let world = |v: Vector3<f64>| rot.map_or(v, |r| r * v);
         for (i, j) in model.joints().iter().enumerate() {
             let s = self.ws.data.motion_subspace[i];
             match j.kind {
                 JointKind::Prismatic => {
-                    let f = to_glam_vec(&(s.lin * tau[i]));
+                    let f = to_glam_vec(&world(s.lin * tau[i]));
                     ph.bodies[ph.links[i]].add_force(f, false);
                     if let Some(p) = j.parent {
                         ph.bodies[ph.links[p]].add_force(-f, false);
                     }
                 }
                 _ => {
-                    let t = to_glam_vec(&(s.ang * tau[i]));
+                    let t = to_glam_vec(&world(s.ang * tau[i]));
                     ph.bodies[ph.links[i]].add_torque(t, false);
                     if let Some(p) = j.parent {
                         ph.bodies[ph.links[p]].add_torque(-t, false);

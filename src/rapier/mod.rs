@@ -72,4 +72,5 @@ fn set_in_rapier_call(on: bool) {
 pub use monitor::{DEBOUNCE_S, ImpactMonitor, ImpactReport, MAX_FAILURES, MonitorError, SAMPLE_S};
 pub use world::{
     ContactMode, Coupling, DEFAULT_MAX_RECORD_SAMPLES, RapierError, RapierSettings, RapierWorld,
+    RobotId,
 };

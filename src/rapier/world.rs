@@ -199,12 +199,34 @@ pub enum RapierError {
         /// What is wrong, with the value.
         problem: String,
     },
+    /// A robot base pose that is not finite or tilts the vertical ([`RapierWorld::add_robot`]).
+    #[error("rapier world: robot {0}")]
+    RobotBase(String),
     /// A body id the world does not have.
     #[error("rapier world: no body {0}")]
     UnknownBody(usize),
     /// A contact-law parameter out of range (`RapierWorld::set_contact_law`).
     #[error("rapier world: contact law: {0}")]
     ContactLaw(#[from] crate::contact::ContactLawError),
+}
+
+/// A robot of a [`RapierWorld`]: `RobotId::FIRST` (0) is the world's own, the others come from
+/// [`RapierWorld::add_robot`] in order (1, 2, …).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize)]
+pub struct RobotId(pub usize);
+
+impl RobotId {
+    /// The world's own robot.
+    pub const FIRST: RobotId = RobotId(0);
+}
+
+/// What the pipeline steps of one period saw of the plate contact.
+#[derive(Clone, Copy, Debug, Default)]
+pub(super) struct SubSteps {
+    /// Whether the sphere touched the plate in any step.
+    touching: bool,
+    /// Point and normal of the first touching step.
+    contact_info: Option<(nalgebra::Vector3<f64>, nalgebra::Vector3<f64>)>,
 }
 
 /// Buffers of our kinematics inside the world.
@@ -255,6 +277,16 @@ pub struct RapierWorld {
     /// A command from outside that replaces the scenario's controller while set.
     command: Option<Command>,
     command_data: Data,
+    /// The world's other robots ([`RapierWorld::add_robot`]): their state, with empty sets of their
+    /// own; this world's sets are lent to them for their part of each step.
+    pub(super) guests: Vec<RapierWorld>,
+    /// A guest's plate contact over the period's steps (unused: a guest has no plate).
+    guest_substeps: SubSteps,
+    /// The pose of this robot's base in the world (`None`: the origin, the world's first robot).
+    pub(super) base: Option<nalgebra::IsometryMatrix3<f64>>,
+    /// Per user body, the links of this robot touching it at the end of the last period (a bit per
+    /// model body, up to 128).
+    pub(super) body_touching: Vec<u128>,
 }
 
 impl RapierWorld {
@@ -274,6 +306,96 @@ impl RapierWorld {
             &scenario.settings,
             settings,
         )
+    }
+
+    /// Add another robot to this world, its base at `base` (world frame: a translation and a
+    /// rotation about the vertical, so that its gravity is the world's), driven by `controller` from
+    /// `(q0, q̇0)` with the motors at equilibrium, on this world's rates and settings (Rapier's
+    /// contact). It collides with the first robot, the other robots and the user bodies; it has no
+    /// plate. Read it with [`RapierWorld::robot_at`], drive it with [`RapierWorld::robot_at_mut`].
+    pub fn add_robot(
+        &mut self,
+        robot: Robot,
+        controller: Controller,
+        q0: &DVector<f64>,
+        qdot0: &DVector<f64>,
+        base: &nalgebra::IsometryMatrix3<f64>,
+    ) -> Result<RobotId, RapierError> {
+        let z = base.rotation * nalgebra::Vector3::z();
+        if !base.to_homogeneous().iter().all(|x| x.is_finite())
+            || (z - nalgebra::Vector3::z()).norm() > 1e-9
+        {
+            return Err(RapierError::RobotBase(format!(
+                "{}: the base pose must be finite and keep the vertical (a translation and a rotation about z)",
+                robot.name
+            )));
+        }
+        // its own world first (every check of a new world), with an unreachable plate
+        let mut env = self.env.clone();
+        env.plate.pose.translation.vector.z = -1e6;
+        let settings = RapierSettings {
+            contact: ContactMode::Rapier,
+            ..self.settings
+        };
+        let mut guest = Self::new(robot, env, controller, q0, qdot0, &self.rates, settings)?;
+        guest.set_recording(false);
+        // then its multibody in this world's sets, at its base
+        let ph = &mut self.physics;
+        let arm = super::build::build_arm(
+            &guest.robot,
+            guest.env.friction.mu,
+            &guest.settings,
+            &mut ph.bodies,
+            &mut ph.colliders,
+            &mut ph.multibody_joints,
+            base,
+            q0,
+            qdot0,
+        )?;
+        guest.physics.adopt(arm);
+        guest.base = Some(*base);
+        guest.step = self.step;
+        self.guests.push(guest);
+        Ok(RobotId(self.guests.len()))
+    }
+
+    /// The robot `id` of this world: [`RobotId::FIRST`] is the world's own ([`RapierWorld::robot`]),
+    /// the others are added by [`RapierWorld::add_robot`]. Its `q()`, `qdot()`, `actuators()`,
+    /// `reports()`, `take_body_contacts()` and `joint_torque()` are that robot's.
+    pub fn robot_at(&self, id: RobotId) -> Option<&RapierWorld> {
+        match id.0 {
+            0 => Some(self),
+            k => self.guests.get(k - 1),
+        }
+    }
+
+    /// The robot `id` for commands ([`RapierWorld::set_command`]) and its reports
+    /// ([`RapierWorld::take_reports`]); `RobotId::FIRST` is this world itself.
+    pub fn robot_at_mut(&mut self, id: RobotId) -> Option<&mut RapierWorld> {
+        match id.0 {
+            0 => Some(self),
+            k => self.guests.get_mut(k - 1),
+        }
+    }
+
+    /// The robots in this world, the first included.
+    pub fn robot_count(&self) -> usize {
+        1 + self.guests.len()
+    }
+
+    /// Run `f` on guest `g` with this world's sets and user bodies lent to it.
+    fn with_guest<R>(
+        &mut self,
+        g: usize,
+        f: impl FnOnce(&mut RapierWorld) -> Result<R, RapierError>,
+    ) -> Result<R, RapierError> {
+        let guest = &mut self.guests[g];
+        self.physics.swap_sets(&mut guest.physics);
+        std::mem::swap(&mut self.user_bodies, &mut guest.user_bodies);
+        let r = f(guest);
+        std::mem::swap(&mut self.user_bodies, &mut guest.user_bodies);
+        self.physics.swap_sets(&mut guest.physics);
+        r
     }
 
     /// Check that `scenario` builds a world with `settings`, as [`RapierWorld::from_scenario`] would,
@@ -390,6 +512,10 @@ impl RapierWorld {
             body_monitor,
             command: None,
             command_data,
+            guests: Vec::new(),
+            guest_substeps: SubSteps::default(),
+            base: None,
+            body_touching: Vec::new(),
         })
     }
 
@@ -516,8 +642,70 @@ impl RapierWorld {
 
     /// Advance one physics period (1/physics_hz). Returns the contact event of the period, if any
     /// (the same [`Stop`] contract as the simulator); completed impact reports are queued
-    /// ([`RapierWorld::take_reports`]).
+    /// ([`RapierWorld::take_reports`]). The world's other robots ([`RapierWorld::add_robot`]) advance
+    /// with it, in the same pipeline steps.
     pub fn step(&mut self) -> Result<Option<Stop>, RapierError> {
+        let hc = self.settings.contact == ContactMode::HuntCrossley;
+        let (t, subs) = self.begin_period(None)?;
+        for g in 0..self.guests.len() {
+            self.with_guest(g, |guest| guest.begin_period(Some(subs)).map(|_| ()))?;
+        }
+        let h = 1.0 / (self.settings.physics_hz * subs as f64);
+        self.physics.params.dt = h;
+        let mut sub = SubSteps::default();
+        let gravity = to_glam_vec(&self.robot.model.gravity());
+        for k in 0..subs {
+            self.before_pipeline(hc, h);
+            for g in 0..self.guests.len() {
+                self.with_guest(g, |guest| {
+                    guest.before_pipeline(false, h);
+                    Ok(())
+                })?;
+            }
+            let ph = &mut self.physics;
+            super::set_in_rapier_call(true);
+            ph.pipeline.step(
+                gravity,
+                &ph.params,
+                &mut ph.islands,
+                &mut ph.broad_phase,
+                &mut ph.narrow_phase,
+                &mut ph.bodies,
+                &mut ph.colliders,
+                &mut ph.impulse_joints,
+                &mut ph.multibody_joints,
+                &mut ph.soft_bodies,
+                &mut ph.ccd,
+                &ph.hooks,
+                &(),
+            );
+            super::set_in_rapier_call(false);
+            self.after_pipeline(t, k, h, hc, &mut sub)?;
+            for g in 0..self.guests.len() {
+                self.with_guest(g, |guest| {
+                    let mut gs = guest.guest_substeps;
+                    let r = guest.after_pipeline(t, k, h, false, &mut gs);
+                    guest.guest_substeps = gs;
+                    r
+                })?;
+            }
+        }
+        let event = self.end_period(sub);
+        for g in 0..self.guests.len() {
+            self.with_guest(g, |guest| {
+                let gs = std::mem::take(&mut guest.guest_substeps);
+                guest.end_period(gs);
+                Ok(())
+            })?;
+        }
+        Ok(event)
+    }
+
+    /// The start of a physics period: the control, torque-loop and record instants that fall on it,
+    /// the pipeline steps it takes (`subs`: given by the world's first robot to the others), the
+    /// link state at its start (the ante-impact state if a contact starts in it). Returns its start
+    /// time and the step count.
+    fn begin_period(&mut self, subs: Option<usize>) -> Result<(f64, usize), RapierError> {
         let t = self.time();
         let due = self.schedule.due(self.step);
         if due.control {
@@ -546,107 +734,109 @@ impl RapierWorld {
             self.record_sample();
         }
         let hc = self.settings.contact == ContactMode::HuntCrossley;
-        let subs = if hc && self.in_contact && self.settings.adaptive_contact_substeps {
-            self.contact_substeps_for_period()
-        } else if hc && (self.in_contact || self.near) {
-            self.settings
-                .contact_substeps
-                .max(self.settings.coupling_substeps)
-        } else {
-            self.settings.coupling_substeps
-        };
-        let h = 1.0 / (self.settings.physics_hz * subs as f64);
-        self.physics.params.dt = h;
-        // the link state at the start of the period: the ante-impact state if a contact starts in it
+        let subs = subs.unwrap_or_else(|| {
+            if hc && self.in_contact && self.settings.adaptive_contact_substeps {
+                self.contact_substeps_for_period()
+            } else if hc && (self.in_contact || self.near) {
+                self.settings
+                    .contact_substeps
+                    .max(self.settings.coupling_substeps)
+            } else {
+                self.settings.coupling_substeps
+            }
+        });
         self.coupling.q_start.copy_from(&self.q);
         self.coupling.qd_start.copy_from(&self.qd);
-        let mut touching = false;
-        let mut contact_info = None;
         if !self.user_bodies.is_empty() {
             self.remember_body_velocities();
         }
-        let gravity = to_glam_vec(&self.robot.model.gravity());
-        for k in 0..subs {
-            // coupling: the link feels the spring of the motor state at the start of the step; the motor
-            // state is then integrated against the mid-step link state (see `Coupling`)
-            let leapfrog = self.settings.coupling == Coupling::Leapfrog;
-            let implicit = self.settings.coupling == Coupling::Implicit;
-            let c = &mut self.coupling;
-            c.qd_sync.copy_from(&self.qd);
-            if leapfrog {
-                // v_n = v_{n-1/2} + (v_{n-1/2} - v_{n-3/2}) / 2
-                c.qd_sync *= 1.5;
-                c.qd_sync.axpy(-0.5, &c.qd_prev, 1.0);
-            }
-            c.q_mid.copy_from(&self.q);
-            c.qd_mid.copy_from(&self.qd);
-            c.qd_prev.copy_from(&self.qd);
-            self.last_force = self.apply_forces(hc, implicit.then_some(h));
-            let ph = &mut self.physics;
-            super::set_in_rapier_call(true);
-            ph.pipeline.step(
-                gravity,
-                &ph.params,
-                &mut ph.islands,
-                &mut ph.broad_phase,
-                &mut ph.narrow_phase,
-                &mut ph.bodies,
-                &mut ph.colliders,
-                &mut ph.impulse_joints,
-                &mut ph.multibody_joints,
-                &mut ph.soft_bodies,
-                &mut ph.ccd,
-                &ph.hooks,
-                &(),
-            );
-            super::set_in_rapier_call(false);
-            self.physics
-                .read_state(&self.robot.model, &mut self.q, &mut self.qd);
-            if implicit {
-                self.advance_motors_implicit(h);
-            } else {
-                let c = &mut self.coupling;
-                c.q_mid += &self.q;
-                c.q_mid *= 0.5;
-                if leapfrog {
-                    c.qd_mid.copy_from(&self.qd);
-                } else {
-                    c.qd_mid += &self.qd;
-                    c.qd_mid *= 0.5;
-                }
-                self.advance_motors(h);
-            }
-            let geom = self.contact_geometry();
-            self.near = geom.is_some_and(|g| {
-                g.penetration
-                    > -(2.0 * (-g.normal_velocity()).max(0.0) / self.settings.physics_hz + 1e-7)
-            });
-            let now = if hc {
-                geom.is_some_and(|g| g.penetration > 0.0)
-            } else {
-                self.rapier_touching()
-            };
-            if now && !touching {
-                contact_info = geom.map(|g| (g.point, g.normal));
-            }
-            touching |= now;
-            self.update_contact_state(t + k as f64 * h, now, hc, h, geom);
-            if let Some(g) = geom {
-                self.last_penetration = g.penetration;
-            }
-            self.check()?;
+        Ok((t, subs))
+    }
+
+    /// Before a pipeline step of length `h`: the coupling's link velocity and mid-step state, and the
+    /// joint (and Hunt–Crossley) forces on the links.
+    fn before_pipeline(&mut self, hc: bool, h: f64) {
+        // coupling: the link feels the spring of the motor state at the start of the step; the motor
+        // state is then integrated against the mid-step link state (see `Coupling`)
+        let leapfrog = self.settings.coupling == Coupling::Leapfrog;
+        let implicit = self.settings.coupling == Coupling::Implicit;
+        let c = &mut self.coupling;
+        c.qd_sync.copy_from(&self.qd);
+        if leapfrog {
+            // v_n = v_{n-1/2} + (v_{n-1/2} - v_{n-3/2}) / 2
+            c.qd_sync *= 1.5;
+            c.qd_sync.axpy(-0.5, &c.qd_prev, 1.0);
         }
+        c.q_mid.copy_from(&self.q);
+        c.qd_mid.copy_from(&self.qd);
+        c.qd_prev.copy_from(&self.qd);
+        self.last_force = self.apply_forces(hc, implicit.then_some(h));
+    }
+
+    /// After pipeline step `k` (of length `h`, in the period starting at `t`): the link state, the
+    /// motor side, the contact state and the divergence check.
+    fn after_pipeline(
+        &mut self,
+        t: f64,
+        k: usize,
+        h: f64,
+        hc: bool,
+        sub: &mut SubSteps,
+    ) -> Result<(), RapierError> {
+        let leapfrog = self.settings.coupling == Coupling::Leapfrog;
+        let implicit = self.settings.coupling == Coupling::Implicit;
+        self.physics
+            .read_state(&self.robot.model, &mut self.q, &mut self.qd);
+        if implicit {
+            self.advance_motors_implicit(h);
+        } else {
+            let c = &mut self.coupling;
+            c.q_mid += &self.q;
+            c.q_mid *= 0.5;
+            if leapfrog {
+                c.qd_mid.copy_from(&self.qd);
+            } else {
+                c.qd_mid += &self.qd;
+                c.qd_mid *= 0.5;
+            }
+            self.advance_motors(h);
+        }
+        let geom = self.contact_geometry();
+        self.near = geom.is_some_and(|g| {
+            g.penetration
+                > -(2.0 * (-g.normal_velocity()).max(0.0) / self.settings.physics_hz + 1e-7)
+        });
+        let now = if hc {
+            geom.is_some_and(|g| g.penetration > 0.0)
+        } else {
+            self.rapier_touching()
+        };
+        if now && !sub.touching {
+            sub.contact_info = geom.map(|g| (g.point, g.normal));
+        }
+        sub.touching |= now;
+        self.update_contact_state(t + k as f64 * h, now, hc, h, geom);
+        if let Some(g) = geom {
+            self.last_penetration = g.penetration;
+        }
+        self.check()
+    }
+
+    /// The end of a physics period: the time, the body contacts, the plate contact's event and the
+    /// monitors.
+    fn end_period(&mut self, sub: SubSteps) -> Option<Stop> {
         self.step += 1;
         let t_after = self.time();
         if !self.user_bodies.is_empty() {
             self.scan_body_contacts(t_after);
         }
-        let event = match (self.in_contact, touching) {
+        let event = match (self.in_contact, sub.touching) {
             (false, true) => {
                 self.contact_starts += 1;
                 self.impact_time.get_or_insert(t_after);
-                let (p, n) =
-                    contact_info.unwrap_or((nalgebra::Vector3::zeros(), nalgebra::Vector3::z()));
+                let (p, n) = sub
+                    .contact_info
+                    .unwrap_or((nalgebra::Vector3::zeros(), nalgebra::Vector3::z()));
                 self.monitor.contact_started(
                     &self.robot,
                     t_after,
@@ -665,14 +855,14 @@ impl RapierWorld {
             }
             _ => None,
         };
-        self.in_contact = touching;
+        self.in_contact = sub.touching;
         if let Some(r) = self.monitor.sample(t_after, &self.q) {
             self.reports.push(r);
         }
         if !self.user_bodies.is_empty() {
             self.sample_body_monitor(t_after);
         }
-        Ok(event)
+        event
     }
 
     /// Advance until `t_end` \[s\] or until a contact starts or ends, whichever is first (the
