@@ -117,3 +117,76 @@ fn a_turned_second_robot_strikes_a_ball_in_the_world_frame() {
     // the ball moves along the guest's forward direction, +y in the world
     assert!(v_end.y > 0.1 && v_end.x.abs() < 0.02, "{v_end:?}");
 }
+
+/// Two Pandas meet: the second, turned to face the first and held by a joint impedance, has its
+/// sphere where the first's sphere passes. The contact start carries both robots' predictions (the
+/// two-robot map), and the second robot's simulated velocity jump, two periods later, points the
+/// way its predicted jump does.
+#[test]
+fn two_robots_touch_and_both_get_predictions() {
+    use impact_map::control::{Command, Controller};
+    use impact_map::rapier::RobotContactEvent;
+    let (sc, mut w) = world("panda_type01");
+    let mut far = sc.environment.plate.clone();
+    far.pose.translation.vector.z -= 2.0;
+    w.set_plate(&far).unwrap();
+    let model = &sc.robot.model;
+    let r = sc.robot.contact.radius;
+    let mut d = impact_map::dynamics::Data::new(model);
+    impact_map::dynamics::forward_kinematics(model, &mut d, &sc.q0).unwrap();
+    let c0 = impact_map::contact::sphere_centre_at(model, &d, sc.robot.contact.frame, r);
+    // the second sphere where the ball of the test above was
+    let target = Vector3::new(0.70, 0.0, 0.572);
+    let turn = Rotation3::from_axis_angle(&Vector3::z_axis(), std::f64::consts::PI);
+    let base = IsometryMatrix3::from_parts(Translation3::from(target - turn * c0), turn);
+    // gravity compensation from the start (a zero push), then a joint impedance holding q0
+    let hold = Controller::JointTorque(impact_map::control::JointTorque::new(
+        &sc.robot,
+        nalgebra::DVector::zeros(sc.q0.len()),
+        0.0,
+    ));
+    let id = w
+        .add_robot(sc.robot.clone(), hold, &sc.q0, &sc.qdot0, &base)
+        .unwrap();
+    let n = sc.q0.len();
+    w.robot_at_mut(id)
+        .unwrap()
+        .set_command(Some(Command::Impedance {
+            q: sc.q0.clone(),
+            qdot: nalgebra::DVector::zeros(n),
+            stiffness: nalgebra::DVector::from_element(n, 300.0),
+            damping: nalgebra::DVector::from_element(n, 30.0),
+        }))
+        .unwrap();
+    let mut start = None;
+    while w.time() < 0.45 && start.is_none() {
+        w.step().unwrap();
+        for e in w.take_robot_contacts() {
+            if let RobotContactEvent::Started(c) = e {
+                start.get_or_insert(*c);
+            }
+        }
+    }
+    let c = start.expect("the robots touch");
+    let sphere_link = model.frames()[sc.robot.contact.frame].body.unwrap();
+    assert_eq!(c.robots, [RobotId::FIRST, id]);
+    assert_eq!(c.links, [sphere_link, sphere_link]);
+    // head-on: the normal is along the first sphere's path (+x, 15° down), out of the second
+    assert!(c.normal.x < -0.9, "{:?}", c.normal);
+    let [pa, pb] = c.predicted_qdot_plus.clone().expect("an impact");
+    for _ in 0..2 {
+        w.step().unwrap();
+    }
+    let jump = |a: &[f64], b: &[f64]| {
+        nalgebra::DVector::from_iterator(n, a.iter().zip(b).map(|(x, y)| x - y))
+    };
+    let qb0 = &c.qdot_minus[1];
+    let simulated = jump(w.robot_at(id).unwrap().qdot().as_slice(), qb0);
+    let predicted = jump(&pb.theta, qb0);
+    let cos = simulated.dot(&predicted) / (simulated.norm() * predicted.norm());
+    // measured cos = 0.971; bound about 3× its distance from 1
+    assert!(cos > 0.91, "{cos}");
+    // the first robot slows along its path
+    let qa0 = &c.qdot_minus[0];
+    assert!(jump(&pa.theta, qa0).norm() > 0.0);
+}

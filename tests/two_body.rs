@@ -584,3 +584,46 @@ fn multi_contact_on_one_object_conserves_momentum_and_meets_complementarity() {
         "both contacts active in only {both_active} states"
     );
 }
+
+/// A point partner with a free object's inverse inertia at the contact, `W_o = m⁻¹ 𝟙₃ − [r]× I⁻¹
+/// [r]×`, and its point velocity gives `predict_two_body`'s answer (the two-robot map's partner is
+/// the same algebra), with the partner point's velocity after the object's.
+#[test]
+fn a_point_partner_with_an_objects_inverse_inertia_is_the_two_body_map() {
+    let robot = assets::panda().unwrap();
+    let model = &robot.model;
+    let mut data = PredictorData::new(&robot).unwrap();
+    let contact = Contact::end_effector(&robot, Unit::new_normalize(Vector3::new(0.1, -0.2, 1.0)));
+    let mut worst = 0.0f64;
+    for (k, (q, qd)) in panda_states(60, 8).into_iter().enumerate() {
+        let s = PredictorSettings {
+            mu: [0.0, 0.4][k % 2],
+            friction_law: [FrictionLaw::PaperSliding, FrictionLaw::Coulomb][(k / 2) % 2],
+            ..Default::default()
+        };
+        let p0 = predictor::predict(model, &mut data, &q, &qd, &contact, &s)
+            .unwrap()
+            .contact_point;
+        let object = free_box(&p0);
+        let two = predictor::predict_two_body(model, &mut data, &q, &qd, &contact, &object, &s)
+            .unwrap()
+            .clone();
+        let r = two.contact_point - object.com;
+        let rx = r.cross_matrix();
+        let w_o =
+            Matrix3::identity() / object.mass - rx * object.inertia.try_inverse().unwrap() * rx;
+        let partner = predictor::PointPartner {
+            inverse_inertia: w_o,
+            point_velocity: object.linear_velocity + object.angular_velocity.cross(&r),
+        };
+        let pt =
+            predictor::predict_against_point(model, &mut data, &q, &qd, &contact, &partner, &s)
+                .unwrap();
+        let scale = two.qdot_plus.norm();
+        worst = worst.max((&pt.qdot_plus - &two.qdot_plus).norm() / scale);
+        let (a, b) = (pt.object.unwrap(), two.object.unwrap());
+        worst = worst.max((a.point_velocity_plus - b.point_velocity_plus).norm());
+    }
+    // measured 1.9e-16 (W_o rounded another way); bound about 3×
+    assert!(worst < 6e-16, "{worst:e}");
+}

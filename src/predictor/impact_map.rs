@@ -16,7 +16,7 @@
 //! found by a scan and bisection over the direction `d` (mode `SlidingRedirected`): never a
 //! slip-reversing answer. With no ante-impact slip, the frictionless answer is checked the same way.
 
-use super::two_body::{ContactObject, Partner};
+use super::two_body::{Partner, Struck};
 use super::{
     BadContactPoint, Contact, ContactPoint, DELASSUS_RELATIVE_TOLERANCE, FrictionLaw, FrictionMode,
     ImpactPrediction, InertiaVariant, Outcome, PredictError, PredictorData, PredictorSettings,
@@ -56,7 +56,7 @@ pub(crate) fn predict_against<'a>(
     q: &DVector<f64>,
     qdot_minus: &DVector<f64>,
     contact: &Contact,
-    object: Option<&ContactObject>,
+    object: Option<Struck<'_>>,
     settings: &PredictorSettings,
 ) -> Result<&'a ImpactPrediction, PredictError> {
     validate_settings(settings)?;
@@ -67,7 +67,7 @@ pub(crate) fn predict_against<'a>(
     forward_kinematics_unchecked(model, &mut data.dynamics, q);
     let (body, p) = resolve_point(model, data, contact)?;
     let partner = match object {
-        Some(o) => Some(Partner::new(o, &p)?),
+        Some(o) => Some(Partner::of(o, &p)?),
         None => None,
     };
     crba_after_kinematics(model, &mut data.dynamics);

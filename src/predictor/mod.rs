@@ -38,7 +38,9 @@ pub use compare::{
 pub use impact_map::predict;
 pub use multi_contact::{MultiContactPrediction, predict_multi, predict_multi_with_objects};
 pub use sensitivity::{MapSensitivity, predict_with_sensitivity};
-pub use two_body::{ContactObject, ObjectImpact, predict_two_body};
+pub use two_body::{
+    ContactObject, ObjectImpact, PointPartner, predict_against_point, predict_two_body,
+};
 
 pub use crate::actuation::{InertiaVariant, PerVariant};
 use crate::dynamics::{Data, InputError};

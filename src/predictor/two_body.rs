@@ -105,6 +105,53 @@ impl ContactObject {
     }
 }
 
+/// Anything whose contact point answers an impulse linearly, seen at the contact: the inverse
+/// inertia at the point `W` (3 × 3, world frame: an impulse `Λ` on it changes the point's velocity
+/// by `W Λ`) and the point's velocity before the impact. For a second robot `b`,
+/// `W = J_b M_b⁻¹ J_bᵀ` with `J_b` its point Jacobian (linear rows) and `M_b` its inertia of the
+/// variant in use: the two-robot map, `W_o` of the module doc replaced by `W`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PointPartner {
+    /// `W` [1/kg], world frame: symmetric positive semi-definite.
+    pub inverse_inertia: Matrix3<f64>,
+    /// The partner's point velocity before the impact, world frame [m/s].
+    pub point_velocity: Vector3<f64>,
+}
+
+/// What a contact point strikes, beyond a fixed surface.
+#[derive(Clone, Copy, Debug)]
+pub(crate) enum Struck<'a> {
+    /// A rigid object.
+    Object(&'a ContactObject),
+    /// A point partner (a second robot).
+    Point(&'a PointPartner),
+}
+
+/// The two-robot map: the robot against a [`PointPartner`]; `data.prediction` holds the robot's
+/// side and, in [`ImpactPrediction::object`], the partner point's velocity after the impact (in
+/// `linear_velocity_plus` and `point_velocity_plus`; the angular velocity is zero). The impulse on
+/// the partner is minus the robot's. Allocation-free.
+#[multiversion::multiversion(targets("x86_64+avx+avx2"))]
+pub fn predict_against_point<'a>(
+    model: &Model,
+    data: &'a mut PredictorData,
+    q: &DVector<f64>,
+    qdot_minus: &DVector<f64>,
+    contact: &super::Contact,
+    partner: &PointPartner,
+    settings: &PredictorSettings,
+) -> Result<&'a ImpactPrediction, PredictError> {
+    super::impact_map::predict_against(
+        model,
+        data,
+        q,
+        qdot_minus,
+        contact,
+        Some(Struck::Point(partner)),
+        settings,
+    )
+}
+
 /// The object's side of a two-body prediction.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ObjectImpact {
@@ -134,7 +181,15 @@ pub fn predict_two_body<'a>(
     object: &ContactObject,
     settings: &PredictorSettings,
 ) -> Result<&'a ImpactPrediction, PredictError> {
-    super::impact_map::predict_against(model, data, q, qdot_minus, contact, Some(object), settings)
+    super::impact_map::predict_against(
+        model,
+        data,
+        q,
+        qdot_minus,
+        contact,
+        Some(Struck::Object(object)),
+        settings,
+    )
 }
 
 /// Check an object's values as [`predict_two_body`] does: a finite mass > 0 (or infinite for a
@@ -154,9 +209,46 @@ pub(crate) struct Partner {
     w: Vector3<f64>,
     /// `W_o` [1/kg], world frame.
     pub(crate) w_o: Matrix3<f64>,
+    /// A [`PointPartner`]: `v` is its point's velocity, `w_o` its `W`.
+    point: bool,
 }
 
 impl Partner {
+    /// Checks `struck` and prepares it for the contact point `p` (world frame).
+    pub(crate) fn of(struck: Struck<'_>, p: &Vector3<f64>) -> Result<Self, PredictError> {
+        match struck {
+            Struck::Object(o) => Self::new(o, p),
+            Struck::Point(pp) => {
+                let w = pp.inverse_inertia;
+                let scale = w.abs().max();
+                if !(w
+                    .iter()
+                    .chain(pp.point_velocity.iter())
+                    .all(|x| x.is_finite()))
+                    || (w - w.transpose()).abs().max() > 1e-9 * scale
+                {
+                    return Err(PredictError::BadObject {
+                        field: "inverse_inertia",
+                        problem: format!(
+                            "{:?} 1/kg with point velocity {:?} m/s: must be finite and symmetric",
+                            w.as_slice(),
+                            pp.point_velocity.as_slice()
+                        ),
+                    });
+                }
+                Ok(Self {
+                    r: Vector3::zeros(),
+                    inv_mass: 0.0,
+                    inv_inertia: Matrix3::zeros(),
+                    v: pp.point_velocity,
+                    w: Vector3::zeros(),
+                    w_o: (w + w.transpose()) * 0.5,
+                    point: true,
+                })
+            }
+        }
+    }
+
     /// Checks `object` and prepares it for the contact point `p` (world frame).
     pub(crate) fn new(object: &ContactObject, p: &Vector3<f64>) -> Result<Self, PredictError> {
         let bad = |field: &'static str, problem: String| PredictError::BadObject { field, problem };
@@ -180,6 +272,7 @@ impl Partner {
                 v,
                 w,
                 w_o: Matrix3::zeros(),
+                point: false,
             });
         }
         if !(object.mass.is_finite() && object.mass > 0.0) {
@@ -225,6 +318,7 @@ impl Partner {
             v,
             w,
             w_o,
+            point: false,
         })
     }
 
@@ -251,6 +345,16 @@ impl Partner {
 
     /// The object after it receives `−impulse` at the contact (`impulse`: on the robot, world, N·s).
     pub(crate) fn after(&self, impulse: &Vector3<f64>) -> ObjectImpact {
+        if self.point {
+            // the partner takes −Λ at its point: its velocity changes by −W Λ
+            let v = self.v - self.w_o * impulse;
+            return ObjectImpact {
+                linear_velocity_plus: v,
+                angular_velocity_plus: Vector3::zeros(),
+                point_velocity_minus: self.v,
+                point_velocity_plus: v,
+            };
+        }
         let (dv, dw) = self.twist_change(impulse);
         let v = self.v + dv;
         let w = self.w + dw;

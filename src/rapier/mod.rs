@@ -41,6 +41,7 @@ mod contact;
 mod coupling;
 mod edit;
 mod monitor;
+mod robot_contacts;
 mod stage;
 mod world;
 
@@ -49,6 +50,7 @@ pub use bodies::{
     MAX_BODIES, MAX_PENDING_EVENTS, MAX_TRIANGLES,
 };
 pub use contact::ContactState;
+pub use robot_contacts::{RobotContact, RobotContactEvent};
 pub use stage::Stage;
 
 thread_local! {

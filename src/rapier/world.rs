@@ -287,6 +287,9 @@ pub struct RapierWorld {
     /// Per user body, the links of this robot touching it at the end of the last period (a bit per
     /// model body, up to 128).
     pub(super) body_touching: Vec<u128>,
+    /// The robots' (robots, links) pairs touching at the end of the last period, and their events.
+    pub(super) robot_touching: Vec<([usize; 2], [usize; 2])>,
+    pub(super) robot_events: Vec<super::RobotContactEvent>,
 }
 
 impl RapierWorld {
@@ -516,6 +519,8 @@ impl RapierWorld {
             guest_substeps: SubSteps::default(),
             base: None,
             body_touching: Vec::new(),
+            robot_touching: Vec::new(),
+            robot_events: Vec::new(),
         })
     }
 
@@ -697,6 +702,10 @@ impl RapierWorld {
                 guest.end_period(gs);
                 Ok(())
             })?;
+        }
+        if !self.guests.is_empty() {
+            let t_after = self.time();
+            self.scan_robot_contacts(t_after);
         }
         Ok(event)
     }
