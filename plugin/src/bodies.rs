@@ -249,6 +249,12 @@ pub enum ImpactContactMessage {
 #[derive(Resource, Default)]
 pub(crate) struct PendingTriggers(Vec<ImpactContactMessage>);
 
+impl PendingTriggers {
+    pub(crate) fn push(&mut self, m: ImpactContactMessage) {
+        self.0.push(m);
+    }
+}
+
 fn dvec(v: DVec3) -> Vector3<f64> {
     Vector3::new(v.x, v.y, v.z)
 }

@@ -88,29 +88,35 @@ pub(crate) fn sync_commands(
         if !command.is_changed() && w.command_applied {
             continue;
         }
-        let rot = g.rotation().as_dquat().inverse();
-        let c = match &*command {
-            ImpactCommand::Scenario => None,
-            ImpactCommand::Torque(t) => Some(Command::Torque(DVector::from_column_slice(t))),
-            ImpactCommand::Impedance {
-                q,
-                qdot,
-                stiffness,
-                damping,
-            } => Some(Command::Impedance {
-                q: DVector::from_column_slice(q),
-                qdot: DVector::from_column_slice(qdot),
-                stiffness: DVector::from_column_slice(stiffness),
-                damping: DVector::from_column_slice(damping),
-            }),
-            ImpactCommand::CartesianForce(f) => {
-                let f = rot * f.as_dvec3();
-                Some(Command::CartesianForce(Vector3::new(f.x, f.y, f.z)))
-            }
-        };
+        let c = to_core(&command, g.rotation());
         w.command_applied = true;
         if let Err(e) = w.world.set_command(c) {
             status.error = Some(format!("command refused: {e}"));
+        }
+    }
+}
+
+/// The core's command for `command` on a robot whose frame has the world rotation `rotation` (a
+/// Cartesian force is given in the Bevy world frame).
+pub(crate) fn to_core(command: &ImpactCommand, rotation: Quat) -> Option<Command> {
+    let rot = rotation.as_dquat().inverse();
+    match command {
+        ImpactCommand::Scenario => None,
+        ImpactCommand::Torque(t) => Some(Command::Torque(DVector::from_column_slice(t))),
+        ImpactCommand::Impedance {
+            q,
+            qdot,
+            stiffness,
+            damping,
+        } => Some(Command::Impedance {
+            q: DVector::from_column_slice(q),
+            qdot: DVector::from_column_slice(qdot),
+            stiffness: DVector::from_column_slice(stiffness),
+            damping: DVector::from_column_slice(damping),
+        }),
+        ImpactCommand::CartesianForce(f) => {
+            let f = rot * f.as_dvec3();
+            Some(Command::CartesianForce(Vector3::new(f.x, f.y, f.z)))
         }
     }
 }
@@ -126,17 +132,21 @@ pub(crate) fn commands_pending(
 
 /// `Writeback` part: the robot's state.
 pub(crate) fn write_state(w: &ImpactWorld, state: &mut ImpactRobotState) {
-    write_state_of(&w.world, state);
+    write_state_of_world(&w.world, state);
 }
 
 /// The state of a freshly built world.
 pub(crate) fn state_of(world: &impact_map::rapier::RapierWorld) -> ImpactRobotState {
     let mut s = ImpactRobotState::default();
-    write_state_of(world, &mut s);
+    write_state_of_world(world, &mut s);
     s
 }
 
-fn write_state_of(rw: &impact_map::rapier::RapierWorld, state: &mut ImpactRobotState) {
+/// The state of the robot of `rw` (a world, or a robot of it: `RapierWorld::robot_at`).
+pub(crate) fn write_state_of_world(
+    rw: &impact_map::rapier::RapierWorld,
+    state: &mut ImpactRobotState,
+) {
     let v = |x: &DVector<f64>| x.iter().copied().collect::<Vec<f64>>();
     let act = rw.actuators();
     state.time = rw.time();

@@ -27,6 +27,10 @@
 //!   the body's entity (for observers) and an [`ImpactContactMessage`], with the refined map's three
 //!   predictions and, for a dynamic body, the two-body map's predicted velocity beside Rapier's. A
 //!   dynamic body's `Transform` and [`ImpactBodyVelocity`] follow the simulation.
+//! * **Robots sharing a world.** A robot with [`ImpactRobot::world`] set joins that robot's world:
+//!   the two collide, and each contact between their links is an [`ImpactRobotContactMessage`] with
+//!   both robots' predicted `q̇⁺` (the two-robot map). It keeps its own links, command, state and
+//!   reports ([`SharedWorldRobot`] holds its id there).
 //! * **Commands in, state out.** [`ImpactCommand`] on a robot replaces its scenario's controller
 //!   (joint torques, a joint impedance or a Cartesian force, on top of gravity compensation, at the
 //!   control rate); [`ImpactRobotState`] holds `q`, `q̇`, `θ`, `θ̇`, `τ_J` and the plate force after
@@ -88,7 +92,8 @@ pub mod prelude {
         ImpactContactEnded, ImpactContactMessage, ImpactContactStarted, ImpactGains, ImpactHistory,
         ImpactMapClock, ImpactMapControl, ImpactMapDiagnosticsPlugin, ImpactMapPlugin,
         ImpactMapStatus, ImpactMapSystems, ImpactPlate, ImpactReportMessage, ImpactRobot,
-        ImpactRobotState, ImpactShape, ImpactWorld, RestartWorld, RobotLink,
+        ImpactRobotContactMessage, ImpactRobotState, ImpactShape, ImpactWorld, RestartWorld,
+        RobotLink, SharedWorldRobot,
     };
 }
 
@@ -100,6 +105,7 @@ mod diagnostics;
 mod plate;
 #[cfg(feature = "render")]
 pub mod render;
+mod shared;
 mod systems;
 
 pub use assets::{AssetLoadError, RobotAsset, RobotLoader, ScenarioAsset, ScenarioLoader};
@@ -111,6 +117,7 @@ pub use clock::ImpactMapClock;
 pub use command::{ImpactCommand, ImpactGains, ImpactRobotState};
 pub use diagnostics::ImpactMapDiagnosticsPlugin;
 pub use plate::{ImpactPlate, PlateContact};
+pub use shared::{ImpactRobotContactMessage, SharedWorldRobot};
 
 use bevy::asset::uuid_handle;
 use bevy::ecs::schedule::{InternedScheduleLabel, ScheduleConfigs, ScheduleLabel};
@@ -279,6 +286,11 @@ pub struct ImpactRobot {
     /// An [`ImpactPlate`] entity to hit (its `Transform` is read as the plate's pose in this robot's
     /// frame; several robots may share one). `None`: a plate child is spawned from the scenario.
     pub plate: Option<Entity>,
+    /// Another [`ImpactRobot`] whose world this robot joins (the two then collide, with the
+    /// two-robot map at their contacts: [`ImpactRobotContactMessage`]); its base is its pose
+    /// relative to that robot, a translation and a rotation about the vertical. `None` (the
+    /// default): a world of its own, with its plate.
+    pub world: Option<Entity>,
 }
 
 impl Default for ImpactRobot {
@@ -288,6 +300,7 @@ impl Default for ImpactRobot {
             scenario: DEFAULT_SCENARIO,
             settings: RapierSettings::default(),
             plate: None,
+            world: None,
         }
     }
 }
@@ -352,6 +365,8 @@ pub struct ImpactWorld {
     command_applied: bool,
     /// The last `Step`: wall-clock seconds spent and simulated seconds advanced.
     last_step: Option<(f64, f64)>,
+    /// The robots that joined this world ([`ImpactRobot::world`]), by their id there − 1.
+    guests: Vec<Entity>,
     /// The [`ImpactGains`] last asked for (a refused set is not asked again).
     gains_requested: Option<ImpactGains>,
 }
@@ -377,6 +392,10 @@ impl ImpactWorld {
     /// Its link entities, in the model's frame order.
     pub fn links(&self) -> &[Entity] {
         &self.links
+    }
+    /// The robots that joined this world, in the order of their ids (`RobotId(1)`, …).
+    pub fn guests(&self) -> &[Entity] {
+        &self.guests
     }
     /// The [`ImpactBody`] entities in it, with their ids in [`world`](Self::world).
     pub fn bodies(&self) -> &[(Entity, impact_map::rapier::BodyId)] {
@@ -523,6 +542,7 @@ impl Plugin for ImpactMapPlugin {
             .add_message::<ImpactReportMessage>()
             .add_message::<RestartWorld>()
             .add_message::<ImpactContactMessage>()
+            .add_message::<ImpactRobotContactMessage>()
             .init_resource::<bodies::PendingTriggers>()
             .register_type::<ImpactBody>()
             .register_type::<ImpactBodyVelocity>()
@@ -549,11 +569,19 @@ impl Plugin for ImpactMapPlugin {
             .add_systems(Startup, systems::insert_default_assets)
             // worlds are built as soon as their assets are there, before the first run of the schedule
             // (and again in `Prepare`, for a schedule that runs before `PreUpdate`)
-            .add_systems(PreUpdate, build_worlds())
+            .add_systems(
+                PreUpdate,
+                (
+                    build_worlds(),
+                    shared::join_worlds_now.run_if(shared::joins_pending),
+                )
+                    .chain(),
+            )
             .add_systems(
                 schedule,
                 (
                     build_worlds(),
+                    shared::join_worlds_now.run_if(shared::joins_pending),
                     command::sync_gains.run_if(command::gains_changed),
                     systems::restart_worlds_now
                         .run_if(on_message::<RestartWorld>.or_eager(systems::loop_due)),
@@ -561,6 +589,7 @@ impl Plugin for ImpactMapPlugin {
                     plate::sync_plates.run_if(plate::plates_edited),
                     bodies::sync_bodies.run_if(bodies::bodies_present),
                     command::sync_commands.run_if(command::commands_pending),
+                    shared::sync_guest_commands.run_if(any_with_component::<SharedWorldRobot>),
                 )
                     .chain()
                     .in_set(ImpactMapSystems::Prepare),
@@ -570,6 +599,7 @@ impl Plugin for ImpactMapPlugin {
                 schedule,
                 (
                     systems::writeback,
+                    shared::write_guests.run_if(any_with_component::<SharedWorldRobot>),
                     bodies::trigger_contact_events.run_if(bodies::triggers_pending),
                 )
                     .chain()

@@ -41,7 +41,7 @@ fn make_world(scenario: &Scenario, settings: RapierSettings) -> Result<RapierWor
 }
 
 /// One link entity per model frame, children of `robot`, posed by the world's configuration.
-fn spawn_links(
+pub(crate) fn spawn_links(
     commands: &mut Commands,
     robot: Entity,
     scenario: &Scenario,
@@ -109,13 +109,17 @@ fn install(
     w.bodies.clear();
     w.command_applied = false;
     w.gains_requested = None;
+    // the robots that joined the old world join the new one (`join_worlds`)
+    for g in w.guests.drain(..) {
+        commands.entity(g).remove::<crate::SharedWorldRobot>();
+    }
     history.0.clear();
     trace.clear();
     status.restarts += 1;
     status.error = None;
 }
 
-fn load_failure(server: &AssetServer, id: impl Into<UntypedAssetId>) -> Option<String> {
+pub(crate) fn load_failure(server: &AssetServer, id: impl Into<UntypedAssetId>) -> Option<String> {
     match server.get_load_state(id) {
         Some(LoadState::Failed(e)) => Some(e.to_string()),
         _ => None,
@@ -144,7 +148,8 @@ pub(crate) fn worlds_need_building(
     robots: Query<(&ImpactRobot, Option<&ImpactWorld>, Option<&BuildFailed>)>,
 ) -> bool {
     robots.iter().any(|(spec, world, failed)| {
-        needs_build((spec.robot.id(), spec.scenario.id()), world, failed, false)
+        spec.world.is_none()
+            && needs_build((spec.robot.id(), spec.scenario.id()), world, failed, false)
     })
 }
 
@@ -181,6 +186,9 @@ pub(crate) fn build_worlds(
         }
     }
     for (entity, spec, world, failed, mut status, mut history, mut trace) in &mut robots {
+        if spec.world.is_some() {
+            continue; // it joins another robot's world (`join_worlds`)
+        }
         let ids = (spec.robot.id(), spec.scenario.id());
         let changed = modified_robots.contains(&ids.0) || modified_scenarios.contains(&ids.1);
         if !needs_build(ids, world.as_deref(), failed, changed) {
@@ -258,6 +266,7 @@ pub(crate) fn build_worlds(
                     command_applied: false,
                     last_step: None,
                     gains_requested: None,
+                    guests: Vec::new(),
                 });
             }
         }
@@ -360,7 +369,10 @@ pub(crate) fn restart_worlds_now(world: &mut World) -> Result {
 
 /// Run `system` as a cached one-shot system; its errors go to Bevy's error handler, as a scheduled
 /// system's would, and parameters that fail validation skip it, as they would skip a scheduled one.
-fn run_cached<M, S: IntoSystem<(), (), M> + 'static>(world: &mut World, system: S) -> Result {
+pub(crate) fn run_cached<M, S: IntoSystem<(), (), M> + 'static>(
+    world: &mut World,
+    system: S,
+) -> Result {
     match world.run_system_cached(system) {
         Ok(()) | Err(RegisteredSystemError::Skipped(_)) => Ok(()),
         Err(e) => Err(e.into()),
