@@ -120,8 +120,8 @@ fn a_turned_second_robot_strikes_a_ball_in_the_world_frame() {
 
 /// Two Pandas meet: the second, turned to face the first and held by a joint impedance, has its
 /// sphere where the first's sphere passes. The contact start carries both robots' predictions (the
-/// two-robot map), and the second robot's simulated velocity jump, two periods later, points the
-/// way its predicted jump does.
+/// two-robot map), the second robot's simulated velocity jump, two periods later, points the way
+/// its predicted jump does, and 100 ms later each robot reports the impact naming the other.
 #[test]
 fn two_robots_touch_and_both_get_predictions() {
     use impact_map::control::{Command, Controller};
@@ -189,4 +189,16 @@ fn two_robots_touch_and_both_get_predictions() {
     // the first robot slows along its path
     let qa0 = &c.qdot_minus[0];
     assert!(jump(&pa.theta, qa0).norm() > 0.0);
+    // 100 ms later both robots report the impact, each naming the other
+    w.run(c.time + 0.12).unwrap();
+    let first = w.take_reports();
+    let second = w.robot_at_mut(id).unwrap().take_reports();
+    let (a, b) = (
+        first.first().expect("a report"),
+        second.first().expect("a report"),
+    );
+    assert_eq!(a.other_robot, Some((id, sphere_link)));
+    assert_eq!(b.other_robot, Some((RobotId::FIRST, sphere_link)));
+    assert_eq!((a.time, b.time), (c.time, c.time));
+    assert_eq!(b.predicted_qdot_plus.theta, pb.theta);
 }

@@ -409,7 +409,8 @@ impl ImpactWorld {
 pub struct ImpactReportMessage {
     /// The [`ImpactRobot`] entity.
     pub robot: Entity,
-    /// The [`ImpactBody`] entity struck; `None`: the robot's plate.
+    /// The [`ImpactBody`] entity struck, or the other [`ImpactRobot`] of a contact between two
+    /// robots of one world; `None`: the robot's plate.
     pub other: Option<Entity>,
     /// The report (its velocities in the robot's frame).
     pub report: ImpactReport,

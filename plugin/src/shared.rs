@@ -199,9 +199,11 @@ pub(crate) fn write_guests(
 ) {
     for (e, mut shared, mut history, mut state) in &mut guests {
         let Some(id) = shared.id else { continue };
+        let host_entity = shared.host;
         let Ok((_, mut hw, hg)) = hosts.get_mut(shared.host) else {
             continue;
         };
+        let guests_of_host = hw.guests.clone();
         let host_pose = from_transform(&hg.compute_transform());
         let bodies = hw.bodies().to_vec();
         let Some(w) = hw.world.robot_at_mut(id) else {
@@ -212,7 +214,16 @@ pub(crate) fn write_guests(
             history.0.push(r.clone());
             let other = r
                 .body
-                .and_then(|b| bodies.iter().find(|(_, x)| *x == b).map(|(e, _)| *e));
+                .and_then(|b| bodies.iter().find(|(_, x)| *x == b).map(|(e, _)| *e))
+                .or_else(|| {
+                    r.other_robot.and_then(|(id, _)| {
+                        if id == RobotId::FIRST {
+                            Some(host_entity)
+                        } else {
+                            guests_of_host.get(id.0 - 1).copied()
+                        }
+                    })
+                });
             reports.write(ImpactReportMessage {
                 robot: e,
                 other,

@@ -468,7 +468,11 @@ pub(crate) fn writeback(
             history.0.push(r.clone());
             let other = r
                 .body
-                .and_then(|id| w.bodies.iter().find(|(_, b)| *b == id).map(|(e, _)| *e));
+                .and_then(|id| w.bodies.iter().find(|(_, b)| *b == id).map(|(e, _)| *e))
+                .or_else(|| {
+                    r.other_robot
+                        .and_then(|(id, _)| w.guests.get(id.0.wrapping_sub(1)).copied())
+                });
             out.write(ImpactReportMessage {
                 robot,
                 other,

@@ -8,7 +8,7 @@ use bevy_impact_map::ScenarioAsset;
 use bevy_impact_map::prelude::*;
 
 #[derive(Resource, Default)]
-struct Heard(Vec<ImpactRobotContactMessage>);
+struct Heard(Vec<ImpactRobotContactMessage>, Vec<ImpactReportMessage>);
 
 #[test]
 fn two_robots_in_one_world_touch_and_both_are_named() {
@@ -19,8 +19,11 @@ fn two_robots_in_one_world_touch_and_both_are_named() {
         .init_resource::<Heard>()
         .add_systems(
             FixedUpdate,
-            (|mut r: MessageReader<ImpactRobotContactMessage>, mut h: ResMut<Heard>| {
+            (|mut r: MessageReader<ImpactRobotContactMessage>,
+              mut reports: MessageReader<ImpactReportMessage>,
+              mut h: ResMut<Heard>| {
                 h.0.extend(r.read().cloned());
+                h.1.extend(reports.read().cloned());
             })
             .after(ImpactMapSystems::Writeback),
         );
@@ -80,7 +83,7 @@ fn two_robots_in_one_world_touch_and_both_are_named() {
         app.world().get::<ImpactWorld>(guest).is_none(),
         "no world of its own"
     );
-    for _ in 0..110 {
+    for _ in 0..140 {
         app.update();
     }
     let heard = &app.world().resource::<Heard>().0;
@@ -93,6 +96,11 @@ fn two_robots_in_one_world_touch_and_both_are_named() {
         assert_eq!(model.frames()[link.frame].body, Some(sphere));
     }
     assert!(m.contact.predicted_qdot_plus.is_some(), "{:?}", m.contact);
+    // 100 ms later both robots report the impact, each naming the other
+    let reports = &app.world().resource::<Heard>().1;
+    let of = |e: Entity| reports.iter().find(|r| r.robot == e).expect("a report");
+    assert_eq!(of(host).other, Some(guest));
+    assert_eq!(of(guest).other, Some(host));
     // the second robot's state is its world's
     let state = app.world().get::<ImpactRobotState>(guest).unwrap();
     let host_world = app.world().get::<ImpactWorld>(host).unwrap();

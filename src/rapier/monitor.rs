@@ -11,7 +11,7 @@
 //! [`DEBOUNCE_S`] of the end of the previous contact (contact chatter of a resting sphere), is not a new
 //! impact.
 
-use super::{BodyContact, BodyId};
+use super::{BodyContact, BodyId, RobotContact, RobotId};
 use crate::fit::{DEFAULT_FIT_DEGREE, DEFAULT_FIT_WINDOW, FitError, gross_velocity};
 use crate::predictor::{
     Contact, PerVariant, PredictError, PredictorData, PredictorSettings, compare_jump,
@@ -61,6 +61,10 @@ pub struct ImpactReport {
     /// scenario's plate.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub body: Option<BodyId>,
+    /// The other robot and its link, for a contact between two robots of one world
+    /// ([`RapierWorld::add_robot`](super::RapierWorld::add_robot); the two-robot map).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub other_robot: Option<(RobotId, usize)>,
     /// A dynamic body's predicted velocity after the impact per variant (two-body map), world
     /// frame [m/s].
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -106,6 +110,7 @@ struct Pending {
     samples: Vec<Vec<f64>>,
     link: usize,
     body: Option<BodyId>,
+    other_robot: Option<(RobotId, usize)>,
     predicted_object: Option<PerVariant<[f64; 3]>>,
     /// The struck body's velocity: followed while the contact lasts, frozen at its end.
     simulated_object: Option<[f64; 3]>,
@@ -145,6 +150,7 @@ impl Pending {
                 .collect(),
             link,
             body: None,
+            other_robot: None,
             predicted_object: None,
             simulated_object: None,
             object_frozen: false,
@@ -293,6 +299,46 @@ impl ImpactMonitor {
         true
     }
 
+    /// Robot `k` (0 or 1) of a robot–robot contact started with its predictions made (`c`, from
+    /// the world's scan) at its ante-impact positions `q`; the rules of
+    /// [`ImpactMonitor::body_contact_started`]. The report names the other robot and its link.
+    pub fn robot_contact_started(&mut self, c: &RobotContact, k: usize, q: &DVector<f64>) -> bool {
+        let chatter = self
+            .last_contact_end
+            .is_some_and(|te| c.time - te < DEBOUNCE_S);
+        self.in_contact = true;
+        if self.pending.is_some() || chatter {
+            return false;
+        }
+        if let Some(source) = &c.error {
+            self.fail(MonitorError::Predict {
+                time: c.time,
+                source: source.clone(),
+            });
+            return true;
+        }
+        let (Some(predicted), Some(impulse)) = (&c.predicted_qdot_plus, &c.predicted_impulse)
+        else {
+            return false;
+        };
+        // robot 1 takes the opposite impulse, along the opposite normal
+        let normal = if k == 0 { c.normal } else { -c.normal };
+        let mut p = Pending::new(
+            c.time,
+            q,
+            &DVector::from_column_slice(&c.qdot_minus[k]),
+            c.point,
+            normal,
+            predicted[k].map(|_, v| DVector::from_column_slice(v)),
+            *impulse,
+            c.mu,
+            c.links[k],
+        );
+        p.other_robot = Some((c.robots[1 - k], c.links[1 - k]));
+        self.pending = Some(p);
+        true
+    }
+
     /// The body whose velocity the pending report follows (a dynamic body in contact), if any.
     pub fn followed_body(&self) -> Option<BodyId> {
         let p = self.pending.as_ref()?;
@@ -371,6 +417,7 @@ impl ImpactMonitor {
             predicted_normal_impulse: p.impulse,
             link: p.link,
             body: p.body,
+            other_robot: p.other_robot,
             predicted_object_linear_velocity_plus: p.predicted_object,
             simulated_object_linear_velocity_plus: p.simulated_object,
         })

@@ -187,6 +187,14 @@ impl RapierWorld {
         if r == 0 { self } else { &self.guests[r - 1] }
     }
 
+    fn robot_mut(&mut self, r: usize) -> &mut RapierWorld {
+        if r == 0 {
+            self
+        } else {
+            &mut self.guests[r - 1]
+        }
+    }
+
     /// After a period ending at `t` (the guests' parts done): which links of different robots touch;
     /// a new contact gets both robots' predictions ([`RobotContactEvent::Started`]), a lost one
     /// [`RobotContactEvent::Ended`].
@@ -236,11 +244,26 @@ impl RapierWorld {
         for &(robots, links, _, p, n) in &now {
             if !was.contains(&(robots, links)) {
                 let c = self.robot_contact(t, robots, links, p, n);
+                // each robot's report, once the fit window has passed
+                for (k, &r) in robots.iter().enumerate() {
+                    let w = self.robot_mut(r);
+                    let q = w.coupling.q_start.clone();
+                    if w.body_monitor.robot_contact_started(&c, k, &q) {
+                        // the fit's first sample: the positions at the contact time itself
+                        let now = w.q.clone();
+                        if let Some(r) = w.body_monitor.sample(t, &now) {
+                            w.reports.push(r);
+                        }
+                    }
+                }
                 self.push_robot_event(RobotContactEvent::Started(Box::new(c)));
             }
         }
         for &(robots, links) in &was {
             if !now.iter().any(|e| (e.0, e.1) == (robots, links)) {
+                for &r in &robots {
+                    self.robot_mut(r).body_monitor.contact_ended(t);
+                }
                 self.push_robot_event(RobotContactEvent::Ended {
                     time: t,
                     robots: robots.map(RobotId),

@@ -868,7 +868,7 @@ impl RapierWorld {
         if let Some(r) = self.monitor.sample(t_after, &self.q) {
             self.reports.push(r);
         }
-        if !self.user_bodies.is_empty() {
+        if !self.user_bodies.is_empty() || self.body_monitor.is_sampling() {
             self.sample_body_monitor(t_after);
         }
         event
