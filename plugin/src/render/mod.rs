@@ -14,6 +14,7 @@ pub mod harness;
 mod hud;
 mod live_plot;
 mod plate_drag;
+mod stl;
 mod visuals;
 
 pub use camera::{OrbitCamera, OrbitCameraPlugin};
@@ -27,6 +28,7 @@ pub use live_plot::{LiveImpact, LivePlotError, draw_live_velocities};
 pub use plate_drag::{
     DragMode, Grab, PlateDrag, TILT_RAD_PER_PX, drag_plane_normal, ray_box_distance, vertical_drag,
 };
+pub use stl::{StlError, StlLoader, UrdfPackages, flat_mesh, is_stl};
 pub use visuals::{ImpactMapVisualsPlugin, VisualSettings};
 
 use crate::{ImpactHistory, ImpactMapStatus, ImpactMapTrace, ImpactWorld};

@@ -42,16 +42,19 @@ impl Default for VisualSettings {
 
 impl Plugin for ImpactMapVisualsPlugin {
     fn build(&self, app: &mut App) {
-        app.init_resource::<VisualSettings>().add_systems(
-            Update,
-            (
-                add_visibility,
-                add_link_meshes,
-                add_plate_mesh,
-                resize_plate_mesh,
-                contact_gizmos,
-            ),
-        );
+        app.init_resource::<VisualSettings>()
+            .init_resource::<super::UrdfPackages>()
+            .init_asset_loader::<super::StlLoader>()
+            .add_systems(
+                Update,
+                (
+                    add_visibility,
+                    add_link_meshes,
+                    add_plate_mesh,
+                    resize_plate_mesh,
+                    contact_gizmos,
+                ),
+            );
     }
 }
 
@@ -77,20 +80,69 @@ fn add_visibility(
     }
 }
 
+#[allow(clippy::too_many_arguments)]
 fn add_link_meshes(
     mut commands: Commands,
     links: Query<(Entity, &RobotLink), Added<RobotLink>>,
     worlds: Query<&ImpactWorld>,
+    shared: Query<&crate::SharedWorldRobot>,
     settings: Res<VisualSettings>,
+    packages: Res<super::UrdfPackages>,
+    server: Res<AssetServer>,
     mut meshes: ResMut<Assets<Mesh>>,
     mut materials: ResMut<Assets<StandardMaterial>>,
+    mut warned: Local<std::collections::HashSet<String>>,
 ) {
     for (entity, link) in &links {
-        let Ok(world) = worlds.get(link.robot) else {
-            continue;
+        // the robot's own world, or the scenario of a robot that joined another's
+        let model = match (worlds.get(link.robot), shared.get(link.robot)) {
+            (Ok(w), _) => &w.scenario().robot.model,
+            (_, Ok(s)) => match &s.scenario {
+                Some(sc) => &sc.robot.model,
+                None => continue,
+            },
+            _ => continue,
         };
-        let model = &world.scenario().robot.model;
         for shape in model.visuals().iter().filter(|s| s.frame == link.frame) {
+            // URDF mesh files: STL through the asset source, scaled; other formats are skipped with
+            // one warning per file
+            if let Geometry::Mesh { filename, scale } = &shape.geometry {
+                let path = packages.asset_path(filename).and_then(|p| {
+                    if super::is_stl(&p) {
+                        Ok(p)
+                    } else {
+                        Err(format!("{filename}: only STL meshes are loaded"))
+                    }
+                });
+                match path {
+                    Ok(p) => {
+                        let color = shape.rgba.map_or(settings.link_color, |c| {
+                            Color::srgba(c[0] as f32, c[1] as f32, c[2] as f32, c[3] as f32)
+                        });
+                        let mut t = crate::to_transform(&shape.origin);
+                        t.scale = Vec3::new(scale.x as f32, scale.y as f32, scale.z as f32);
+                        let child = commands
+                            .spawn((
+                                Mesh3d(server.load(p)),
+                                MeshMaterial3d(materials.add(StandardMaterial {
+                                    base_color: color,
+                                    perceptual_roughness: 0.55,
+                                    metallic: 0.1,
+                                    ..default()
+                                })),
+                                t,
+                            ))
+                            .id();
+                        commands.entity(entity).add_child(child);
+                    }
+                    Err(why) => {
+                        if warned.insert(filename.clone()) {
+                            warn!("URDF visual not drawn: {why}");
+                        }
+                    }
+                }
+                continue;
+            }
             let (mesh, extra): (Mesh, Quat) = match &shape.geometry {
                 Geometry::Box { size } => (
                     Cuboid::new(size.x as f32, size.y as f32, size.z as f32).into(),
@@ -105,7 +157,6 @@ fn add_link_meshes(
                     y_to_z(),
                 ),
                 Geometry::Sphere { radius } => (Sphere::new(*radius as f32).into(), Quat::IDENTITY),
-                // mesh files are not loaded: the project's assets use primitives only
                 _ => continue,
             };
             let color = shape.rgba.map_or(settings.link_color, |c| {
