@@ -1,7 +1,8 @@
 //! The sandbox: the Panda of `panda_type01` in a scene of your own bodies, under your commands. A
-//! floating aluminium ball sits on the sphere's path and a fixed box stands beside the plate; the
-//! scenario's push strikes the ball, and the keys drive the arm with a Cartesian force at the
-//! sphere. The debug render (`ImpactMapDebugRenderPlugin`) outlines every body and, at each contact,
+//! floating aluminium ball sits on the sphere's path, a fixed box stands beside the plate, and a
+//! second Panda that joined the first's world stands to its left, held by a joint impedance; the
+//! scenario's push strikes the ball, and the keys drive the first arm with a Cartesian force at the
+//! sphere (steer it into the box or the second arm). The debug render (`ImpactMapDebugRenderPlugin`) outlines every body and, at each contact,
 //! draws its normal, the ball's predicted velocity after (green, `M + B_θ`) and the simulated one at
 //! separation (magenta).
 //!
@@ -41,7 +42,7 @@ fn main() -> AppExit {
         "impact-map sandbox: your bodies, your commands",
     ))
     .add_plugins((physics, ImpactMapRenderPlugins, ImpactMapDebugRenderPlugin))
-    .add_systems(Startup, setup)
+    .add_systems(PostStartup, setup)
     .add_systems(Update, (keys, log_contacts));
     args.add_to(&mut app);
     app.run()
@@ -51,6 +52,8 @@ fn setup(
     mut commands: Commands,
     mut meshes: ResMut<Assets<Mesh>>,
     mut materials: ResMut<Assets<StandardMaterial>>,
+    mut scenarios: ResMut<Assets<bevy_impact_map::ScenarioAsset>>,
+    robots: Query<Entity, With<ImpactRobot>>,
 ) {
     spawn_camera_and_lights(
         &mut commands,
@@ -87,13 +90,31 @@ fn setup(
         MeshMaterial3d(materials.add(Color::srgb(0.3, 0.5, 0.8))),
         Transform::from_xyz(0.45, 0.35, 0.45),
     ));
+    // a second Panda in the first's world, 1.1 m to its left and facing it, held where it starts
+    if let (Ok(first), Ok(sc)) = (
+        robots.single(),
+        impact_map::assets::embedded_scenario("panda_type01"),
+    ) {
+        let hold = ImpactCommand::hold(sc.q0.as_slice(), 300.0, 30.0);
+        commands.spawn((
+            Name::new("second"),
+            ImpactRobot {
+                world: Some(first),
+                ..ImpactRobot::from_scenario(scenarios.add(bevy_impact_map::ScenarioAsset(sc)))
+            },
+            Transform::from_xyz(0.6, 1.1, 0.0)
+                .with_rotation(Quat::from_rotation_z(-std::f32::consts::FRAC_PI_2)),
+            hold,
+        ));
+    }
 }
 
 /// Arrows, PageUp/PageDown: a Cartesian force at the sphere; H: hold; Backspace: the scenario; R:
 /// restart.
 fn keys(
     input: Res<ButtonInput<KeyCode>>,
-    mut robots: Query<(Entity, &mut ImpactCommand, &ImpactRobotState)>,
+    // the first robot only: the second holds still
+    mut robots: Query<(Entity, &mut ImpactCommand, &ImpactRobotState), Without<SharedWorldRobot>>,
     mut restart: MessageWriter<RestartWorld>,
 ) {
     let axis = |plus: KeyCode, minus: KeyCode| {
