@@ -92,7 +92,10 @@ pub enum BodyShape {
         normal: Vector3<f64>,
     },
     /// A triangle mesh: vertices \[m\] (body frame) and triangles as vertex indices; fixed and
-    /// kinematic bodies, or dynamic with [`BodyMass::Given`].
+    /// kinematic bodies, or dynamic with [`BodyMass::Given`]. Caveat: Rapier reports the robot
+    /// sphere's contact with a triangle mesh one physics period later than with a solid shape in
+    /// the same place, so the ante-impact state the prediction starts from can already hold part of
+    /// the impulse.
     TriMesh {
         /// Vertices \[m\], body frame.
         vertices: Vec<Point3<f64>>,
