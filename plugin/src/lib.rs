@@ -52,11 +52,8 @@
 //! window, no GPU). An app that only simulates runs faster with every schedule on Bevy's
 //! `SingleThreadedExecutor` (`Schedules::iter_mut`, `Schedule::set_executor`; the example
 //! `headless_report` does it): on a 2-core virtual machine the multi-threaded executor's hand-offs to
-//! worker threads cost time. The paused app's update took 161 µs (median) against 16–36 µs single-threaded
-//! on 2026-12-22, and the app with physics ran at 0.83 of the single-threaded rate that day (0.57–0.96
-//! unpinned on 2026-12-21). Most of that is work handed between the two CPUs: with the process pinned to
-//! one CPU (`taskset -c 0`) the multi-threaded app ran at 0.83–1.03 of the single-threaded rate in six runs
-//! (README, section Performance). The plugin hands over as few systems as it can: the systems it adds to
+//! worker threads cost time, mostly as work handed between the two CPUs (`headless_report` times both
+//! executors side by side; README, section Performance). The plugin hands over as few systems as it can: the systems it adds to
 //! its schedule need no sync point (`ApplyDeferred`; building and restarting worlds are exclusive systems,
 //! which apply their own commands; the `render` module's HUD chain in `Update` has one), and run
 //! conditions, evaluated without a hand-off, skip building, restarts, the control and the plate sync in the

@@ -73,8 +73,8 @@ impl RapierWorld {
     /// (steps: `⌈max(ω, γ) T / 0.25⌉`, 8× inside). The implicit coupling takes the force into its solve
     /// by backward Euler, stable at any step, and resolves the contact's fastest rate to one radian per
     /// step (`⌈max(ω, γ, γ_t) T⌉` with the explicit friction's rate `γ_t = μ f_N / (v_s m)`: the
-    /// Hunt–Crossley gross q̇⁺ of `panda_type01` moves from 0.018 to 0.043 °/s against the simulator's,
-    /// 2026-12-21; 0.079 with half as many, 0.138 with a quarter). Here `ω = √(k/m)`,
+    /// Hunt–Crossley gross q̇⁺ of `panda_type01` is within 0.043 °/s of the simulator's; 0.079 with half
+    /// as many steps, 0.138 with a quarter). Here `ω = √(k/m)`,
     /// `γ = c/m`. From eq (6) at the deepest penetration the period can reach,
     /// `δ* = δ + max(δ̇, 0) T`: the stiffness `k = η k_c δ*^(η−1) (1 + (d_c/k_c) max(δ̇, 0))`, the damping
     /// `c = d_c δ*^η`, and the link-side mass the contact sees along its normal,

@@ -34,7 +34,7 @@
 //! Rapier is given the resulting `τ_J − τ_f` as an ordinary torque, so its contact impulses act on top;
 //! after its step the motor row is solved again with the velocity change Rapier actually produced (the
 //! links keep the torque of the predicted change: paying them the difference in the next step was
-//! tried and agreed worse with the simulator, on 2026-12-21 with Rapier's rigid contact, the gross q̇⁺
+//! tried and agreed worse with the simulator: with Rapier's rigid contact, the gross q̇⁺
 //! of `panda_type01` 0.21 against 0.065 °/s from the simulator's at most per joint), and
 //! the sensor low-pass `τ̇_m = ω_c (K(θ − q) − τ_m)` is integrated exactly for a spring torque linear
 //! over the step. One pipeline step per physics period suffices in free flight.

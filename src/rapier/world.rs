@@ -42,8 +42,8 @@ pub enum Coupling {
     /// the contact impulse for one step; not yet resolved.
     Leapfrog,
     /// Rapier's velocity read as the velocity at the step's start, and the motor side against
-    /// `((q_n + q_{n+1})/2, (v_{n−1/2} + v_{n+1/2})/2)`: first order (the default until 2026-12-21,
-    /// with 4 coupling sub-steps: [`RapierSettings::explicit`]).
+    /// `((q_n + q_{n+1})/2, (v_{n−1/2} + v_{n+1/2})/2)`: first order, with 4 coupling sub-steps
+    /// per period ([`RapierSettings::explicit`]).
     Classic,
     /// The joint springs, dampers and friction taken implicitly over each step, links and motors
     /// together (Newmark's average-acceleration spring, trapezoidal damping; the math is in the
@@ -58,7 +58,7 @@ pub enum Coupling {
 /// (12.5 µs) near contact and in contact as many as the contact's stiffness needs (at most 20), Rapier
 /// contact, restitution 0. The control and record rates and the divergence bound come from the
 /// scenario's `[simulation]` ([`SimSettings`]). [`RapierSettings::explicit`]: the explicit coupling
-/// with 4 sub-steps (the default until 2026-12-21).
+/// with 4 sub-steps.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct RapierSettings {
@@ -74,8 +74,7 @@ pub struct RapierSettings {
     pub contact_substeps: usize,
     /// In Hunt–Crossley contact, choose the steps of each period from the contact's stiffness and
     /// damping (see `RapierWorld::contact_substeps_for_period`): as many as the impact needs, fewer while the
-    /// sphere rests on the plate; default true (false: always `contact_substeps`, the scheme until
-    /// 2026-12-16).
+    /// sphere rests on the plate; default true (false: always `contact_substeps`).
     pub adaptive_contact_substeps: bool,
     /// Contact law; default Rapier's.
     pub contact: ContactMode,
@@ -115,8 +114,8 @@ impl Default for RapierSettings {
 }
 
 impl RapierSettings {
-    /// The default until 2026-12-21: the explicit [`Coupling::Classic`] with 4 coupling sub-steps per
-    /// period (kept to bench and test the two schemes side by side).
+    /// The explicit [`Coupling::Classic`] with 4 coupling sub-steps per period (benched and tested
+    /// beside the implicit default).
     pub fn explicit() -> Self {
         Self {
             coupling: Coupling::Classic,

@@ -13,8 +13,8 @@ pub use super::joint_friction::{JointFriction, JointFrictionError, SigmoidFricti
 /// 3(2) steps while in or about to be in contact (the contact start located to 12.5 µs), with the
 /// multirate link dynamics ([`ForwardDynamics::FrozenMidpoint`], the slow terms once per 4 base
 /// steps); 1 kHz control and recording, divergence bound
-/// 100 rad/s. [`SimSettings::exact_stages`] is the same with ABA at every stage (the default until
-/// 2026-12-16), [`SimSettings::classic`] the earliest scheme (dt 5e-5 s, 4 RK4 sub-steps of 12.5 µs in
+/// 100 rad/s. [`SimSettings::exact_stages`] is the same with ABA at every stage,
+/// [`SimSettings::classic`] the first scheme (dt 5e-5 s, 4 RK4 sub-steps of 12.5 µs in
 /// contact, CRBA + Cholesky at every stage); both are kept for comparison.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -52,8 +52,8 @@ pub struct SimSettings {
     pub forward_dynamics: ForwardDynamics,
     /// Base steps per evaluation of the multirate scheme's slow terms ([`ForwardDynamics::FrozenMidpoint`]:
     /// `M`, its factor, the bias and the sphere centre's Jacobian, at the predicted midpoint of a window
-    /// of this many base steps) \[-\], 1..=64 ([`MAX_FROZEN_STEPS`]). Default 4 (1 ms; 1: the scheme until
-    /// 2026-12-21).
+    /// of this many base steps) \[-\], 1..=64 ([`MAX_FROZEN_STEPS`]). Default 4 (1 ms; 1: the slow terms at every
+    /// base step).
     pub frozen_steps: usize,
 }
 
@@ -126,7 +126,7 @@ impl Default for SimSettings {
 
 impl SimSettings {
     /// The torque-loop scheme with the link dynamics exact at every stage (ABA per derivative
-    /// evaluation): the default until 2026-12-16, kept so that it is benched and tested beside the
+    /// evaluation), benched and tested beside the
     /// multirate default ([`ForwardDynamics::FrozenMidpoint`]).
     pub fn exact_stages() -> Self {
         Self {
