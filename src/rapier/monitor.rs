@@ -211,9 +211,7 @@ impl ImpactMonitor {
         mu: f64,
         restitution: f64,
     ) -> bool {
-        let chatter = self.last_contact_end.is_some_and(|te| t - te < DEBOUNCE_S);
-        self.in_contact = true;
-        if self.pending.is_some() || chatter {
+        if !self.admit(t) {
             return false;
         }
         let contact = Contact::end_effector(robot, Unit::new_normalize(normal));
@@ -251,92 +249,92 @@ impl ImpactMonitor {
         true
     }
 
+    /// A contact starts at `t` \[s\]: whether it is a new impact to report (no report being sampled,
+    /// not chatter within [`DEBOUNCE_S`] of the last contact's end). The one rule of every kind of
+    /// contact.
+    fn admit(&mut self, t: f64) -> bool {
+        let chatter = self.last_contact_end.is_some_and(|te| t - te < DEBOUNCE_S);
+        self.in_contact = true;
+        self.pending.is_none() && !chatter
+    }
+
+    /// A contact whose predictions the world's scan already made: a failed prediction is kept as a
+    /// failure, one without an impact (`pending` gives `None`) starts nothing. Returns whether it is
+    /// a new impact.
+    fn start_predicted(
+        &mut self,
+        t: f64,
+        error: Option<&PredictError>,
+        pending: impl FnOnce() -> Option<Pending>,
+    ) -> bool {
+        if !self.admit(t) {
+            return false;
+        }
+        if let Some(source) = error {
+            self.fail(MonitorError::Predict {
+                time: t,
+                source: source.clone(),
+            });
+            return true;
+        }
+        self.pending = pending();
+        self.pending.is_some()
+    }
+
     /// A link–body contact started with its predictions already made (`c`, from the world's scan)
     /// at the ante-impact positions `q`; the same rules as [`ImpactMonitor::contact_started`] (one
     /// report at a time, chatter within [`DEBOUNCE_S`] of the last end ignored). Returns whether
     /// it is a new impact. A contact without a prediction (not approaching, or failed) is none.
     pub fn body_contact_started(&mut self, c: &BodyContact, q: &DVector<f64>) -> bool {
-        let chatter = self
-            .last_contact_end
-            .is_some_and(|te| c.time - te < DEBOUNCE_S);
-        self.in_contact = true;
-        if self.pending.is_some() || chatter {
-            return false;
-        }
-        if let Some(source) = &c.error {
-            self.fail(MonitorError::Predict {
-                time: c.time,
-                source: source.clone(),
+        self.start_predicted(c.time, c.error.as_ref(), || {
+            let (predicted, impulse) = (c.predicted_qdot_plus.as_ref()?, c.predicted_impulse?);
+            let mut p = Pending::new(
+                c.time,
+                q,
+                &DVector::from_column_slice(&c.qdot_minus),
+                c.point,
+                c.normal,
+                predicted.map(|_, v| DVector::from_column_slice(v)),
+                impulse,
+                c.mu,
+                c.link,
+            );
+            p.body = Some(c.body);
+            p.predicted_object = c.predicted_object.map(|o| {
+                o.map(|_, x| {
+                    let v = x.linear_velocity_plus;
+                    [v.x, v.y, v.z]
+                })
             });
-            return true;
-        }
-        let (Some(predicted), Some(impulse)) = (&c.predicted_qdot_plus, &c.predicted_impulse)
-        else {
-            return false;
-        };
-        let mut p = Pending::new(
-            c.time,
-            q,
-            &DVector::from_column_slice(&c.qdot_minus),
-            c.point,
-            c.normal,
-            predicted.map(|_, v| DVector::from_column_slice(v)),
-            *impulse,
-            c.mu,
-            c.link,
-        );
-        p.body = Some(c.body);
-        p.predicted_object = c.predicted_object.map(|o| {
-            o.map(|_, x| {
-                let v = x.linear_velocity_plus;
-                [v.x, v.y, v.z]
-            })
-        });
-        p.simulated_object = c
-            .simulated_object_velocity_plus
-            .map(|(v, _)| [v.x, v.y, v.z]);
-        self.pending = Some(p);
-        true
+            p.simulated_object = c
+                .simulated_object_velocity_plus
+                .map(|(v, _)| [v.x, v.y, v.z]);
+            Some(p)
+        })
     }
 
     /// Robot `k` (0 or 1) of a robot–robot contact started with its predictions made (`c`, from
     /// the world's scan) at its ante-impact positions `q`; the rules of
     /// [`ImpactMonitor::body_contact_started`]. The report names the other robot and its link.
     pub fn robot_contact_started(&mut self, c: &RobotContact, k: usize, q: &DVector<f64>) -> bool {
-        let chatter = self
-            .last_contact_end
-            .is_some_and(|te| c.time - te < DEBOUNCE_S);
-        self.in_contact = true;
-        if self.pending.is_some() || chatter {
-            return false;
-        }
-        if let Some(source) = &c.error {
-            self.fail(MonitorError::Predict {
-                time: c.time,
-                source: source.clone(),
-            });
-            return true;
-        }
-        let (Some(predicted), Some(impulse)) = (&c.predicted_qdot_plus, &c.predicted_impulse)
-        else {
-            return false;
-        };
-        // robot 1 takes the opposite impulse, along the opposite normal
-        let normal = if k == 0 { c.normal } else { -c.normal };
-        let mut p = Pending::new(
-            c.time,
-            q,
-            &DVector::from_column_slice(&c.qdot_minus[k]),
-            c.point,
-            normal,
-            predicted[k].map(|_, v| DVector::from_column_slice(v)),
-            *impulse,
-            c.mu,
-            c.links[k],
-        );
-        p.other_robot = Some((c.robots[1 - k], c.links[1 - k]));
-        self.pending = Some(p);
-        true
+        self.start_predicted(c.time, c.error.as_ref(), || {
+            let (predicted, impulse) = (c.predicted_qdot_plus.as_ref()?, c.predicted_impulse?);
+            // robot 1 takes the opposite impulse, along the opposite normal
+            let normal = if k == 0 { c.normal } else { -c.normal };
+            let mut p = Pending::new(
+                c.time,
+                q,
+                &DVector::from_column_slice(&c.qdot_minus[k]),
+                c.point,
+                normal,
+                predicted[k].map(|_, v| DVector::from_column_slice(v)),
+                impulse,
+                c.mu,
+                c.links[k],
+            );
+            p.other_robot = Some((c.robots[1 - k], c.links[1 - k]));
+            Some(p)
+        })
     }
 
     /// The body whose velocity the pending report follows (a dynamic body in contact), if any.

@@ -70,7 +70,7 @@ pub enum RobotContactEvent {
 
 /// A touching pair of links in one scan: the robots, the links, the deepest point's distance \[m\],
 /// the point on the first robot's link and the normal out of the second's (world).
-type Touch = ([usize; 2], [usize; 2], f64, Vector3<f64>, Vector3<f64>);
+pub(super) type Touch = ([usize; 2], [usize; 2], f64, Vector3<f64>, Vector3<f64>);
 
 /// One robot's side of a robot–robot contact: its model, base, state at the period's start, and
 /// the contact point in its link's frame.
@@ -201,7 +201,9 @@ impl RapierWorld {
     pub(super) fn scan_robot_contacts(&mut self, t: f64) {
         // (robots, links) touching now, with the deepest point on the first robot's link and the
         // normal out of the second's
-        let mut now: Vec<Touch> = Vec::new();
+        // the buffer of the last scan, reused (no allocation once it has grown)
+        let mut now = std::mem::take(&mut self.robot_scan);
+        now.clear();
         for pair in self.physics.narrow_phase.contact_pairs() {
             let (Some(x), Some(y)) = (
                 self.robot_link_of(pair.collider1),
@@ -240,7 +242,7 @@ impl RapierWorld {
                 }
             }
         }
-        let was = std::mem::take(&mut self.robot_touching);
+        let mut was = std::mem::take(&mut self.robot_touching);
         for &(robots, links, _, p, n) in &now {
             if !was.contains(&(robots, links)) {
                 let c = self.robot_contact(t, robots, links, p, n);
@@ -271,7 +273,10 @@ impl RapierWorld {
                 });
             }
         }
-        self.robot_touching = now.iter().map(|e| (e.0, e.1)).collect();
+        was.clear();
+        was.extend(now.iter().map(|e| (e.0, e.1)));
+        self.robot_touching = was;
+        self.robot_scan = now;
     }
 
     fn push_robot_event(&mut self, e: RobotContactEvent) {

@@ -289,6 +289,8 @@ pub struct RapierWorld {
     /// The robots' (robots, links) pairs touching at the end of the last period, and their events.
     pub(super) robot_touching: Vec<([usize; 2], [usize; 2])>,
     pub(super) robot_events: Vec<super::RobotContactEvent>,
+    /// The robot–robot contact scan's buffer.
+    pub(super) robot_scan: Vec<super::robot_contacts::Touch>,
 }
 
 impl RapierWorld {
@@ -520,6 +522,7 @@ impl RapierWorld {
             body_touching: Vec::new(),
             robot_touching: Vec::new(),
             robot_events: Vec::new(),
+            robot_scan: Vec::new(),
         })
     }
 
