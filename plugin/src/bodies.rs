@@ -437,65 +437,77 @@ pub(crate) fn write_bodies(
         }
     }
     for event in w.world.take_body_contacts() {
-        let entity_of = |id: BodyId| w.bodies.iter().find(|(_, b)| *b == id).map(|(e, _)| *e);
-        let message = match event {
-            BodyContactEvent::Started(c) => {
-                let Some(body) = entity_of(c.body) else {
-                    continue;
-                };
-                let (link, link_name) = link_entity(w, c.link);
-                ImpactContactMessage::Started(Box::new(ImpactContactStarted {
-                    body,
-                    robot,
-                    link,
-                    link_name,
-                    time: c.time,
-                    point: to_dvec(&(robot_pose * nalgebra::Point3::from(c.point)).coords),
-                    normal: to_dvec(&(rot * c.normal)),
-                    mu: c.mu,
-                    restitution: c.restitution,
-                    qdot_minus: c.qdot_minus.clone(),
-                    predicted_qdot_plus: c.predicted_qdot_plus.clone(),
-                    predicted_body_velocity: c.predicted_object.map(|p| {
-                        p.map(|_, o| twist(&rot, (o.linear_velocity_plus, o.angular_velocity_plus)))
-                    }),
-                    simulated_body_velocity: c
-                        .simulated_object_velocity_plus
-                        .map(|x| twist(&rot, x)),
-                    error: c.error.as_ref().map(|e| e.to_string()),
-                }))
-            }
-            BodyContactEvent::Ended {
-                time,
-                body,
-                link,
-                object_velocity,
-            } => {
-                let Some(body) = entity_of(body) else {
-                    continue;
-                };
-                let (link, link_name) = link_entity(w, link);
-                ImpactContactMessage::Ended(ImpactContactEnded {
-                    body,
-                    robot,
-                    link,
-                    link_name,
-                    time,
-                    body_velocity: object_velocity.map(|x| twist(&rot, x)),
-                })
-            }
-        };
-        out.write(message.clone());
-        triggers.0.push(message);
+        let model = &w.scenario.robot.model;
+        if let Some(m) = contact_message(robot, robot_pose, event, &w.bodies, model, &w.links) {
+            out.write(m.clone());
+            triggers.0.push(m);
+        }
     }
 }
 
-/// The entity and name of the link of model body `b`: its first frame (the joint's child link).
-fn link_entity(w: &ImpactWorld, b: usize) -> (Entity, String) {
-    let model = &w.scenario().robot.model;
+/// A core link–body contact event of `robot` as the plugin's message: the body's and the link's
+/// entities (`bodies` of the world, `links` of the robot, in `model`'s frame order), and points,
+/// normals and velocities from the core world's frame into Bevy's (`world_pose`: the core world's
+/// pose, the pose of the robot that owns it). `None` for a body no longer in the scene.
+pub(crate) fn contact_message(
+    robot: Entity,
+    world_pose: &IsometryMatrix3<f64>,
+    event: BodyContactEvent,
+    bodies: &[(Entity, BodyId)],
+    model: &impact_map::Model,
+    links: &[Entity],
+) -> Option<ImpactContactMessage> {
+    let rot = world_pose.rotation;
+    let entity_of = |id: BodyId| bodies.iter().find(|(_, b)| *b == id).map(|(e, _)| *e);
+    Some(match event {
+        BodyContactEvent::Started(c) => {
+            let body = entity_of(c.body)?;
+            let (link, link_name) = link_of(model, links, c.link);
+            ImpactContactMessage::Started(Box::new(ImpactContactStarted {
+                body,
+                robot,
+                link,
+                link_name,
+                time: c.time,
+                point: to_dvec(&(world_pose * nalgebra::Point3::from(c.point)).coords),
+                normal: to_dvec(&(rot * c.normal)),
+                mu: c.mu,
+                restitution: c.restitution,
+                qdot_minus: c.qdot_minus.clone(),
+                predicted_qdot_plus: c.predicted_qdot_plus.clone(),
+                predicted_body_velocity: c.predicted_object.map(|p| {
+                    p.map(|_, o| twist(&rot, (o.linear_velocity_plus, o.angular_velocity_plus)))
+                }),
+                simulated_body_velocity: c.simulated_object_velocity_plus.map(|x| twist(&rot, x)),
+                error: c.error.as_ref().map(|e| e.to_string()),
+            }))
+        }
+        BodyContactEvent::Ended {
+            time,
+            body,
+            link,
+            object_velocity,
+        } => {
+            let body = entity_of(body)?;
+            let (link, link_name) = link_of(model, links, link);
+            ImpactContactMessage::Ended(ImpactContactEnded {
+                body,
+                robot,
+                link,
+                link_name,
+                time,
+                body_velocity: object_velocity.map(|x| twist(&rot, x)),
+            })
+        }
+    })
+}
+
+/// The entity and name of the link of model body `b`: its first frame (the joint's child link),
+/// `links` in `model`'s frame order.
+pub(crate) fn link_of(model: &impact_map::Model, links: &[Entity], b: usize) -> (Entity, String) {
     match model.frames().iter().position(|f| f.body == Some(b)) {
         Some(i) => (
-            w.links().get(i).copied().unwrap_or(Entity::PLACEHOLDER),
+            links.get(i).copied().unwrap_or(Entity::PLACEHOLDER),
             model.frames()[i].name.clone(),
         ),
         None => (Entity::PLACEHOLDER, format!("body {b}")),

@@ -4,9 +4,7 @@
 //! its own entity, links, [`ImpactCommand`], [`ImpactRobotState`], reports and body contacts; its
 //! base is its pose relative to the host robot (a translation and a rotation about the vertical).
 
-use crate::bodies::{
-    ImpactContactEnded, ImpactContactMessage, ImpactContactStarted, PendingTriggers,
-};
+use crate::bodies::{ImpactContactMessage, PendingTriggers};
 use crate::command::{ImpactCommand, ImpactRobotState};
 use crate::{
     ImpactHistory, ImpactMapStatus, ImpactReportMessage, ImpactRobot, ImpactWorld, RobotAsset,
@@ -14,7 +12,7 @@ use crate::{
 };
 use bevy::prelude::*;
 use impact_map::dynamics::{self, Data};
-use impact_map::rapier::{BodyContactEvent, RobotContactEvent, RobotId};
+use impact_map::rapier::{RobotContactEvent, RobotId};
 use impact_map::sim::Scenario;
 
 /// On a robot that joined another robot's world: the host and its id there (`None` until joined,
@@ -203,9 +201,10 @@ pub(crate) fn write_guests(
         let Ok((_, mut hw, hg)) = hosts.get_mut(shared.host) else {
             continue;
         };
-        let guests_of_host = hw.guests.clone();
         let host_pose = from_transform(&hg.compute_transform());
-        let bodies = hw.bodies().to_vec();
+        // disjoint fields of the host's world: its bodies and robots, and the guest's own world
+        let hw = &mut *hw;
+        let (bodies, guests_of_host) = (&hw.bodies, &hw.guests);
         let Some(w) = hw.world.robot_at_mut(id) else {
             continue;
         };
@@ -236,68 +235,12 @@ pub(crate) fn write_guests(
         };
         let model = &sc.robot.model;
         for ev in w.take_body_contacts() {
-            let link_of = |b: usize| -> (Entity, String) {
-                match model.frames().iter().position(|f| f.body == Some(b)) {
-                    Some(i) => (
-                        shared.links.get(i).copied().unwrap_or(Entity::PLACEHOLDER),
-                        model.frames()[i].name.clone(),
-                    ),
-                    None => (Entity::PLACEHOLDER, format!("body {b}")),
-                }
-            };
-            let entity_of = |b| bodies.iter().find(|(_, x)| *x == b).map(|(e, _)| *e);
-            let rot = host_pose.rotation;
-            let tw = |(v, w): (nalgebra::Vector3<f64>, nalgebra::Vector3<f64>)| crate::BodyTwist {
-                linear: dv(&(rot * v)),
-                angular: dv(&(rot * w)),
-            };
-            let m = match ev {
-                BodyContactEvent::Started(c) => {
-                    let Some(body) = entity_of(c.body) else {
-                        continue;
-                    };
-                    let (link, link_name) = link_of(c.link);
-                    ImpactContactMessage::Started(Box::new(ImpactContactStarted {
-                        body,
-                        robot: e,
-                        link,
-                        link_name,
-                        time: c.time,
-                        point: dv(&(host_pose * nalgebra::Point3::from(c.point)).coords),
-                        normal: dv(&(rot * c.normal)),
-                        mu: c.mu,
-                        restitution: c.restitution,
-                        qdot_minus: c.qdot_minus.clone(),
-                        predicted_qdot_plus: c.predicted_qdot_plus.clone(),
-                        predicted_body_velocity: c.predicted_object.map(|p| {
-                            p.map(|_, o| tw((o.linear_velocity_plus, o.angular_velocity_plus)))
-                        }),
-                        simulated_body_velocity: c.simulated_object_velocity_plus.map(tw),
-                        error: c.error.as_ref().map(|e| e.to_string()),
-                    }))
-                }
-                BodyContactEvent::Ended {
-                    time,
-                    body,
-                    link,
-                    object_velocity,
-                } => {
-                    let Some(body) = entity_of(body) else {
-                        continue;
-                    };
-                    let (link, link_name) = link_of(link);
-                    ImpactContactMessage::Ended(ImpactContactEnded {
-                        body,
-                        robot: e,
-                        link,
-                        link_name,
-                        time,
-                        body_velocity: object_velocity.map(tw),
-                    })
-                }
-            };
-            contacts.write(m.clone());
-            triggers.push(m);
+            if let Some(m) =
+                crate::bodies::contact_message(e, &host_pose, ev, bodies, model, &shared.links)
+            {
+                contacts.write(m.clone());
+                triggers.push(m);
+            }
         }
         // link transforms: the guest's base frame within its own entity's frame
         if dynamics::forward_kinematics(model, data, w.q()).is_ok() {
@@ -346,12 +289,7 @@ pub(crate) fn write_guests(
                         .expect("a robot")
                         .robot()
                         .model;
-                    model
-                        .frames()
-                        .iter()
-                        .position(|f| f.body == Some(c.links[k]))
-                        .and_then(|i| links.get(i).copied())
-                        .unwrap_or(Entity::PLACEHOLDER)
+                    crate::bodies::link_of(model, links, c.links[k]).0
                 };
                 let links = [link_entity(0), link_entity(1)];
                 robot_contacts.write(ImpactRobotContactMessage {
@@ -362,8 +300,4 @@ pub(crate) fn write_guests(
             }
         }
     }
-}
-
-fn dv(v: &nalgebra::Vector3<f64>) -> bevy::math::DVec3 {
-    bevy::math::DVec3::new(v.x, v.y, v.z)
 }

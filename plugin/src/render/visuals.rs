@@ -58,6 +58,23 @@ impl Plugin for ImpactMapVisualsPlugin {
     }
 }
 
+/// A link visual's material: its URDF colour, or the settings' link colour.
+fn link_material(
+    shape: &impact_map::model::Shape,
+    settings: &VisualSettings,
+    materials: &mut Assets<StandardMaterial>,
+) -> MeshMaterial3d<StandardMaterial> {
+    let color = shape.rgba.map_or(settings.link_color, |c| {
+        Color::srgba(c[0] as f32, c[1] as f32, c[2] as f32, c[3] as f32)
+    });
+    MeshMaterial3d(materials.add(StandardMaterial {
+        base_color: color,
+        perceptual_roughness: 0.55,
+        metallic: 0.1,
+        ..default()
+    }))
+}
+
 /// Bevy's cylinders and capsules run along local +Y, URDF's along +Z.
 fn y_to_z() -> Quat {
     Quat::from_rotation_x(std::f32::consts::FRAC_PI_2)
@@ -116,23 +133,10 @@ fn add_link_meshes(
                 });
                 match path {
                     Ok(p) => {
-                        let color = shape.rgba.map_or(settings.link_color, |c| {
-                            Color::srgba(c[0] as f32, c[1] as f32, c[2] as f32, c[3] as f32)
-                        });
                         let mut t = crate::to_transform(&shape.origin);
                         t.scale = Vec3::new(scale.x as f32, scale.y as f32, scale.z as f32);
-                        let child = commands
-                            .spawn((
-                                Mesh3d(server.load(p)),
-                                MeshMaterial3d(materials.add(StandardMaterial {
-                                    base_color: color,
-                                    perceptual_roughness: 0.55,
-                                    metallic: 0.1,
-                                    ..default()
-                                })),
-                                t,
-                            ))
-                            .id();
+                        let material = link_material(shape, &settings, &mut materials);
+                        let child = commands.spawn((Mesh3d(server.load(p)), material, t)).id();
                         commands.entity(entity).add_child(child);
                     }
                     Err(why) => {
@@ -159,23 +163,10 @@ fn add_link_meshes(
                 Geometry::Sphere { radius } => (Sphere::new(*radius as f32).into(), Quat::IDENTITY),
                 _ => continue,
             };
-            let color = shape.rgba.map_or(settings.link_color, |c| {
-                Color::srgba(c[0] as f32, c[1] as f32, c[2] as f32, c[3] as f32)
-            });
             let mut t = crate::to_transform(&shape.origin);
             t.rotation *= extra;
-            let child = commands
-                .spawn((
-                    Mesh3d(meshes.add(mesh)),
-                    MeshMaterial3d(materials.add(StandardMaterial {
-                        base_color: color,
-                        perceptual_roughness: 0.55,
-                        metallic: 0.1,
-                        ..default()
-                    })),
-                    t,
-                ))
-                .id();
+            let material = link_material(shape, &settings, &mut materials);
+            let child = commands.spawn((Mesh3d(meshes.add(mesh)), material, t)).id();
             commands.entity(entity).add_child(child);
         }
     }
