@@ -15,33 +15,7 @@ use std::path::Path;
 
 /// Random approaching Panda states (the sphere's velocity has a downward component).
 fn approaching_states(n: usize, seed: u64) -> Vec<(DVector<f64>, DVector<f64>)> {
-    let robot = assets::panda().unwrap();
-    let mut data = PredictorData::new(&robot).unwrap();
-    let contact = Contact::end_effector_on_horizontal(&robot);
-    let mut rng = Rng(seed);
-    let mut out = Vec::new();
-    while out.len() < n {
-        let q = rng.q(&robot.model);
-        let mut qd = rng.vec(7, 1.0);
-        let p = predictor::predict(
-            &robot.model,
-            &mut data,
-            &q,
-            &qd,
-            &contact,
-            &PredictorSettings::default(),
-        )
-        .unwrap();
-        let vn = p.contact_velocity_minus.z;
-        if vn.abs() < 1e-3 {
-            continue;
-        }
-        if vn > 0.0 {
-            qd = -qd;
-        }
-        out.push((q, qd));
-    }
-    out
+    common::approaching_panda_states(n, seed, 1e-3)
 }
 
 #[test]

@@ -34,6 +34,15 @@ fn first_start(w: &mut RapierWorld, t_end: f64) -> BodyContact {
     panic!("no body contact before {t_end} s (dt {dt})");
 }
 
+/// The first plate report of `sc` in the Rapier world alone (its impact instant, ante-impact state
+/// and predictions).
+fn plate_report(sc: &impact_map::sim::Scenario) -> impact_map::rapier::ImpactReport {
+    let mut w = RapierWorld::from_scenario(sc, RapierSettings::default()).unwrap();
+    w.set_recording(false);
+    w.run(0.45).unwrap();
+    w.reports().first().cloned().expect("a plate report")
+}
+
 /// A fixed box with the plate's pose and size, the plate moved away: the link–body path finds the
 /// same impact as the sphere–plate monitor (same period, link, normal) and predicts the same q̇⁺
 /// for every variant, though the contact point is taken another way (Rapier's manifold point
@@ -41,14 +50,7 @@ fn first_start(w: &mut RapierWorld, t_end: f64) -> BodyContact {
 #[test]
 fn a_fixed_box_in_the_plates_place_gives_the_plates_prediction() {
     let sc = assets::embedded_scenario("panda_type01").unwrap();
-    let mut reference = RapierWorld::from_scenario(&sc, RapierSettings::default()).unwrap();
-    reference.set_recording(false);
-    reference.run(0.45).unwrap();
-    let r = reference
-        .reports()
-        .first()
-        .cloned()
-        .expect("a plate report");
+    let r = plate_report(&sc);
 
     let (_, mut w) = world_without_plate();
     let plate = sc.environment.plate.clone();
@@ -124,14 +126,7 @@ fn a_fixed_box_in_the_plates_place_gives_the_plates_prediction() {
 fn a_struck_free_ball_moves_off_as_the_two_body_map_predicts() {
     // where and how fast the sphere meets the plate in the unmodified scenario
     let sc = assets::embedded_scenario("panda_type01").unwrap();
-    let mut reference = RapierWorld::from_scenario(&sc, RapierSettings::default()).unwrap();
-    reference.set_recording(false);
-    reference.run(0.45).unwrap();
-    let r = reference
-        .reports()
-        .first()
-        .cloned()
-        .expect("a plate report");
+    let r = plate_report(&sc);
     let robot = &sc.robot;
     let model = &robot.model;
     let mut d = impact_map::dynamics::Data::new(model);

@@ -4,7 +4,6 @@
 
 mod common;
 
-use common::Rng;
 use impact_map::model::from_urdf_str;
 use impact_map::predictor::{
     self, Contact, ContactObject, ContactPoint, FrictionLaw, InertiaVariant, Outcome, PredictError,
@@ -31,26 +30,7 @@ fn free_box(p: &Vector3<f64>) -> ContactObject {
 
 /// Random Panda states whose sphere moves down faster than 5 cm/s.
 fn panda_states(n: usize, seed: u64) -> Vec<(DVector<f64>, DVector<f64>)> {
-    let robot = assets::panda().unwrap();
-    let mut data = PredictorData::new(&robot).unwrap();
-    let contact = Contact::end_effector_on_horizontal(&robot);
-    let mut rng = Rng(seed);
-    let mut out = Vec::new();
-    while out.len() < n {
-        let q = rng.q(&robot.model);
-        let mut qd = rng.vec(7, 1.0);
-        let s = PredictorSettings::default();
-        let p = predictor::predict(&robot.model, &mut data, &q, &qd, &contact, &s).unwrap();
-        let vn = p.contact_velocity_minus.z;
-        if vn.abs() < 0.05 {
-            continue;
-        }
-        if vn > 0.0 {
-            qd = -qd;
-        }
-        out.push((q, qd));
-    }
-    out
+    common::approaching_panda_states(n, seed, 0.05)
 }
 
 /// The robot's generalised impulse `M_θ Δq̇` equals `Jᵀ Λ` with `J` from `dynamics::point_jacobian`,

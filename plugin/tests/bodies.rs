@@ -71,6 +71,15 @@ fn observe(app: &mut App, e: Entity) {
         });
 }
 
+/// The first plate report of `sc` in the Rapier world alone (its impact instant, ante-impact state
+/// and predictions).
+fn plate_report(sc: &impact_map::sim::Scenario) -> impact_map::rapier::ImpactReport {
+    let mut w = RapierWorld::from_scenario(sc, RapierSettings::default()).unwrap();
+    w.set_recording(false);
+    w.run(0.45).unwrap();
+    w.reports().first().cloned().expect("a plate report")
+}
+
 /// A fixed 4 × 4 × 0.5 cm pad spawned by the user where the sphere lands, its top at the plate's
 /// top, the plate moved away (the sphere starts low beside the landing point: a pad standing on the
 /// plate is touched on its side at once). The sphere strikes it, its observer hears the contact
@@ -79,14 +88,7 @@ fn observe(app: &mut App, e: Entity) {
 #[test]
 fn a_user_spawned_fixed_box_is_struck_and_its_observer_hears_it() {
     let sc = impact_map::assets::embedded_scenario("panda_type01").unwrap();
-    let mut reference = RapierWorld::from_scenario(&sc, RapierSettings::default()).unwrap();
-    reference.set_recording(false);
-    reference.run(0.45).unwrap();
-    let r = reference
-        .reports()
-        .first()
-        .cloned()
-        .expect("a plate report");
+    let r = plate_report(&sc);
     let mut app = app();
     let plate = &sc.environment.plate;
     let n = plate.pose.rotation * nalgebra::Vector3::z();
@@ -179,14 +181,7 @@ fn a_user_spawned_fixed_box_is_struck_and_its_observer_hears_it() {
 #[test]
 fn a_struck_ball_is_written_back_and_leaves_at_the_two_body_prediction() {
     let sc = impact_map::assets::embedded_scenario("panda_type01").unwrap();
-    let mut reference = RapierWorld::from_scenario(&sc, RapierSettings::default()).unwrap();
-    reference.set_recording(false);
-    reference.run(0.45).unwrap();
-    let r = reference
-        .reports()
-        .first()
-        .cloned()
-        .expect("a plate report");
+    let r = plate_report(&sc);
     let model = &sc.robot.model;
     let mut d = impact_map::dynamics::Data::new(model);
     let q = nalgebra::DVector::from_vec(r.q.clone());

@@ -59,3 +59,34 @@ pub fn garble(text: &str, edits: &[(usize, u8, u8)]) -> String {
     }
     String::from_utf8_lossy(&bytes).into_owned()
 }
+
+/// `n` random Panda states (seeded) whose end-effector sphere moves down onto a horizontal surface
+/// faster than `min_speed` [m/s]: joint positions within the limits, velocities in [-1, 1) rad/s,
+/// negated when the sphere would rise.
+pub fn approaching_panda_states(
+    n: usize,
+    seed: u64,
+    min_speed: f64,
+) -> Vec<(DVector<f64>, DVector<f64>)> {
+    use impact_map::predictor::{self, Contact, PredictorData, PredictorSettings};
+    let robot = impact_map::assets::panda().unwrap();
+    let mut data = PredictorData::new(&robot).unwrap();
+    let contact = Contact::end_effector_on_horizontal(&robot);
+    let mut rng = Rng(seed);
+    let mut out = Vec::new();
+    while out.len() < n {
+        let q = rng.q(&robot.model);
+        let mut qd = rng.vec(7, 1.0);
+        let s = PredictorSettings::default();
+        let p = predictor::predict(&robot.model, &mut data, &q, &qd, &contact, &s).unwrap();
+        let vn = p.contact_velocity_minus.z;
+        if vn.abs() < min_speed {
+            continue;
+        }
+        if vn > 0.0 {
+            qd = -qd;
+        }
+        out.push((q, qd));
+    }
+    out
+}
