@@ -202,3 +202,31 @@ fn two_robots_touch_and_both_get_predictions() {
     assert_eq!((a.time, b.time), (c.time, c.time));
     assert_eq!(b.predicted_qdot_plus.theta, pb.theta);
 }
+
+/// A base that tilts the vertical (the robot's gravity would not be the world's) or is not finite
+/// is refused, naming the robot, and the world keeps one robot.
+#[test]
+fn a_tilted_or_non_finite_base_is_refused() {
+    let (sc, mut w) = world("panda_type01");
+    let tilt = Rotation3::from_axis_angle(&Vector3::x_axis(), 0.1);
+    for base in [
+        IsometryMatrix3::from_parts(Translation3::new(0.0, 2.0, 0.0), tilt),
+        IsometryMatrix3::from_parts(Translation3::new(f64::NAN, 2.0, 0.0), Default::default()),
+    ] {
+        let e = w
+            .add_robot(
+                sc.robot.clone(),
+                sc.build_controller().unwrap(),
+                &sc.q0,
+                &sc.qdot0,
+                &base,
+            )
+            .unwrap_err();
+        assert!(
+            matches!(e, impact_map::rapier::RapierError::RobotBase(_)),
+            "{e}"
+        );
+        assert!(e.to_string().contains(&sc.robot.name), "{e}");
+    }
+    assert_eq!(w.robot_count(), 1);
+}

@@ -1,7 +1,8 @@
 //! # bevy_impact_map
 //!
 //! A thin Bevy adapter over [`impact_map::rapier::RapierWorld`]: torque-controlled flexible-joint robots
-//! hitting plates, each robot an entity with its own f64 Rapier world, stepped in a schedule of your
+//! hitting plates and the scene's bodies, each robot an entity with its own f64 Rapier world (or
+//! sharing another robot's), stepped in a schedule of your
 //! choice on the plugin's own physics clock; every [`ImpactReport`] is delivered as a Bevy message that
 //! names its robot, and kept on the robot in [`ImpactHistory`].
 //!
