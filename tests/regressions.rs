@@ -440,7 +440,7 @@ fn regex_replace(text: &str, from: &str, to: &str) -> String {
     format!(
         "{}{to}{}",
         &text[..i - from.len()],
-        &text[j + 1..].trim_start()
+        text[j + 1..].trim_start()
     )
 }
 
