@@ -84,10 +84,20 @@ fn hostile_number() -> impl Strategy<Value = String> {
     ]
 }
 
+/// One line per problem: a single problem is one line; several (`ModelError::Several`) are a
+/// `FILE: N problems` line, then one non-empty line each.
 fn one_line(e: &impl std::fmt::Display) -> Result<(), TestCaseError> {
     let s = e.to_string();
     prop_assert!(!s.trim().is_empty(), "empty error message");
-    prop_assert!(!s.contains('\n'), "multi-line error: {s}");
+    let lines: Vec<&str> = s.lines().collect();
+    if lines.len() > 1 {
+        prop_assert!(lines[0].ends_with(" problems"), "multi-line error: {s}");
+        prop_assert!(
+            lines.iter().all(|l| !l.trim().is_empty()),
+            "empty line: {s}"
+        );
+        prop_assert!(!s.ends_with('\n'), "trailing newline: {s}");
+    }
     Ok(())
 }
 

@@ -70,24 +70,35 @@ fn unsupported_joint_types() {
     }
 }
 
+/// `GOOD` with link `l2` stripped of its `<inertial>`.
+fn without_l2_inertial() -> String {
+    let start = GOOD.find(r#"<link name="l2">"#).unwrap();
+    let end = start + GOOD[start..].find("</link>").unwrap() + "</link>".len();
+    format!("{}<link name=\"l2\"/>{}", &GOOD[..start], &GOOD[end..])
+}
+
 #[test]
-fn missing_mass_on_moving_body() {
-    let text = GOOD.replace(r#"<mass value="0.5"/>"#, r#"<mass value="0"/>"#);
-    match load(&text) {
-        Err(ModelError::NonPositiveMass { link, joint, .. }) => {
-            assert_eq!((link.as_str(), joint.as_str()), ("l2", "j2"))
+fn a_joint_that_moves_no_mass_is_refused_by_name() {
+    match load(&without_l2_inertial()) {
+        Err(ModelError::SingularMassMatrix { joint, line, q, .. }) => {
+            assert_eq!(joint, "j2");
+            assert_eq!(line.0, Some(11));
+            assert_eq!(q.len(), 2);
         }
         other => panic!("{other:?}"),
     }
-    // no <inertial> at all
-    let start = GOOD.find(r#"<link name="l2">"#).unwrap();
-    let end = start + GOOD[start..].find("</link>").unwrap() + "</link>".len();
-    let text = format!("{}<link name=\"l2\"/>{}", &GOOD[..start], &GOOD[end..]);
-    assert!(
-        matches!(load(&text), Err(ModelError::NonPositiveMass { .. })),
-        "{:?}",
-        load(&text)
-    );
+}
+
+/// Pinocchio keeps the tensor of a zero-mass link (Bolt's feet): so does the loader, and the joint it
+/// hangs from then moves that rotational inertia.
+#[test]
+fn a_zero_mass_link_keeps_its_tensor() {
+    let text = GOOD.replace(r#"<mass value="0.5"/>"#, r#"<mass value="0"/>"#);
+    let m = load(&text).unwrap();
+    let b = &m.bodies()[1];
+    assert_eq!(b.mass, 0.0);
+    // the tensor (0.002, 0.003, 0.004) turned by rpy (0.3, 0.2, 0.1): its trace is kept
+    assert!((b.inertia.trace() - 0.009).abs() < 1e-15, "{}", b.inertia);
 }
 
 #[test]
@@ -100,7 +111,7 @@ fn negative_mass() {
 fn inertia_not_positive_definite() {
     let text = GOOD.replace(r#"ixx="0.002" ixy="0""#, r#"ixx="-0.002" ixy="0""#);
     assert!(
-        matches!(load(&text), Err(ModelError::InvalidInertia { link, reason: "is not positive definite", .. }) if link == "l2")
+        matches!(load(&text), Err(ModelError::InvalidInertia { link, reason: "is not positive semi-definite", .. }) if link == "l2")
     );
 }
 
@@ -206,11 +217,16 @@ fn huge_finite_axis_normalises_without_overflow() {
 }
 
 #[test]
-fn error_messages_name_the_file() {
-    let text = GOOD.replace(r#"<mass value="0.5"/>"#, r#"<mass value="0"/>"#);
+fn error_messages_name_the_file_and_line() {
+    let msg = load(&without_l2_inertial()).unwrap_err().to_string();
+    assert!(
+        msg.starts_with("test.urdf:11: ") && msg.contains("'j2'"),
+        "{msg}"
+    );
+    let text = GOOD.replace(r#"<mass value="0.5"/>"#, r#"<mass value="-0.5"/>"#);
     let msg = load(&text).unwrap_err().to_string();
     assert!(
-        msg.starts_with("test.urdf:") && msg.contains("'l2'") && msg.contains("'j2'"),
+        msg.starts_with("test.urdf:8: ") && msg.contains("'l2'"),
         "{msg}"
     );
 }
@@ -399,20 +415,31 @@ fn urdf_errors_locate_the_problem() {
         m.contains("ends inside <") && m.contains("opened at line"),
         "{m}"
     );
-    let m = parse_message(
-        &GOOD
-            .replace("<link name=\"l2\">", "<lnk name=\"l2\">")
-            .replacen(
-                "</link>\n  <link name=\"tool\"/>",
-                "</lnk>\n  <link name=\"tool\"/>",
-                1,
-            ),
-    );
-    assert!(
-        m.contains("unknown element <lnk>") && m.contains("line 7"),
-        "{m}"
-    );
-    assert!(!m.contains('\n'));
+    // a misspelt element is ignored, and a failed load names it among its problems, one per line
+    let text = GOOD
+        .replace("<link name=\"l2\">", "<lnk name=\"l2\">")
+        .replacen(
+            "</link>\n  <link name=\"tool\"/>",
+            "</lnk>\n  <link name=\"tool\"/>",
+            1,
+        );
+    match load(&text) {
+        Err(ModelError::Several { errors, more, .. }) => {
+            assert_eq!((errors.len(), more), (3, 0));
+            let all = errors.iter().map(|e| e.to_string()).collect::<Vec<_>>();
+            assert!(all.iter().all(|m| !m.contains('\n')), "{all:?}");
+            assert!(
+                all[0].contains("joint 'j2' names child link 'l2'"),
+                "{all:?}"
+            );
+            assert!(
+                all[1].contains("joint 'jt' names parent link 'l2'"),
+                "{all:?}"
+            );
+            assert!(all[2].contains("<lnk> at line 7"), "{all:?}");
+        }
+        other => panic!("{other:?}"),
+    }
 }
 
 /// Regression (found by tests/fuzz.rs): a link mass of 1e308 loaded and gave M(q) = inf; every URDF

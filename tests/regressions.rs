@@ -496,5 +496,13 @@ fn a_urdf_name_with_a_newline_gives_a_one_line_error() {
         .expect_err("an undefined child link")
         .to_string();
     assert!(!e.contains('\n'), "{e}");
-    assert!(e.contains("panda\\nlink1"), "{e}");
+    // XML normalises a newline in an attribute value to a space; other control characters (escaped
+    // as character references) are escaped in the message by `shown`
+    assert!(e.contains("'panda link1'"), "{e}");
+    let mut bad = urdf.clone();
+    bad.replace_range(first..first + 25, "<child link=\"panda&#10;link1\"");
+    let e = impact_map::model::from_urdf_str(&bad, Path::new("nl.urdf"))
+        .expect_err("an undefined child link")
+        .to_string();
+    assert!(!e.contains('\n') && e.contains("panda\\nlink1"), "{e}");
 }

@@ -132,4 +132,33 @@ mod tests {
             }
         }
     }
+
+    /// Cross-algorithm check: CRBA against the load-time check's `Σ Jᵀ diag(m, I) J`
+    /// (`model::mass_check`), on the Panda and on a branched tree with prismatic joints. Measured
+    /// difference 6.6e-16 relative to the largest entry at worst; the bound is 2e-15.
+    #[test]
+    fn crba_equals_the_sum_over_body_jacobians() {
+        let panda = include_str!("../../assets/panda.urdf");
+        let tree = r#"<robot name="tree"><link name="b"/>
+          <link name="a"><inertial><origin xyz="0.1 0 0.2" rpy="0.3 0.1 0"/><mass value="2"/><inertia ixx="0.02" ixy="0.001" ixz="0" iyy="0.03" iyz="0" izz="0.04"/></inertial></link>
+          <link name="c"><inertial><origin xyz="0 0.1 0"/><mass value="1"/><inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial></link>
+          <link name="d"><inertial><origin xyz="0 0 0.1"/><mass value="0.5"/><inertia ixx="0.002" ixy="0" ixz="0" iyy="0.003" iyz="0" izz="0.004"/></inertial></link>
+          <joint name="ja" type="continuous"><parent link="b"/><child link="a"/><axis xyz="0 0 1"/></joint>
+          <joint name="jc" type="prismatic"><parent link="a"/><child link="c"/><origin xyz="0 0 0.3" rpy="0.5 0 0"/><axis xyz="1 0 1"/><limit lower="-1" upper="1"/></joint>
+          <joint name="jd" type="revolute"><parent link="a"/><child link="d"/><origin xyz="0.2 0 0"/><axis xyz="0 1 0"/><limit lower="-2" upper="2"/></joint>
+        </robot>"#;
+        for text in [panda, tree] {
+            let model = from_urdf_str(text, std::path::Path::new("m.urdf")).unwrap();
+            let mut data = Data::new(&model);
+            for s in [0.0, 0.4, -1.3] {
+                let q = DVector::from_fn(model.nv(), |i, _| s * (1.0 - 0.2 * i as f64));
+                crba(&model, &mut data, &q).unwrap();
+                let other = crate::model::mass_matrix_by_jacobians(&model, q.as_slice());
+                let scale = data.mass_matrix.amax();
+                let diff = (&data.mass_matrix - &other).amax() / scale;
+                eprintln!("{} at s = {s}: {diff:e}", model.name());
+                assert!(diff < 2e-15, "{} at q = {q}: {diff:e}", model.name());
+            }
+        }
+    }
 }

@@ -10,12 +10,19 @@
 //! addressable as a [`Frame`].
 
 mod error;
+mod mass_check;
 mod origin;
 mod urdf;
+mod urdf_xml;
 
-pub use error::ModelError;
+pub use error::{Line, MAX_LISTED_PROBLEMS, ModelError};
+#[cfg(test)]
+pub(crate) use mass_check::mass_matrix_by_jacobians;
 pub(crate) use origin::{KinematicStep, OriginRotation};
-pub use urdf::{MAX_ABS_VALUE, MAX_JOINTS, MAX_XML_DEPTH, from_urdf_file, from_urdf_str};
+pub use urdf::{
+    INERTIA_TOLERANCE, InertiaCheck, MASS_CHECK_SAMPLES, MAX_ABS_VALUE, MAX_JOINTS, MAX_XML_DEPTH,
+    UrdfOptions, from_urdf_file, from_urdf_file_with, from_urdf_str, from_urdf_str_with,
+};
 
 use nalgebra::{IsometryMatrix3, Matrix3, Unit, Vector3};
 
@@ -70,11 +77,13 @@ pub struct Joint {
 /// Mass properties of a body (the link moved by a joint plus all links fixed to it), in the body frame.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Body {
-    /// Mass \[kg\], > 0.
+    /// Mass \[kg\], ≥ 0 (0 for a massless body; the model's mass matrix is still positive definite).
     pub mass: f64,
-    /// Centre of mass in the body frame \[m\].
+    /// Centre of mass in the body frame \[m\] (the origin for a massless body).
     pub com: Vector3<f64>,
-    /// Barycentric inertia tensor [kg·m²], axes of the body frame (symmetric positive definite).
+    /// Barycentric inertia tensor [kg·m²], axes of the body frame (symmetric positive semi-definite,
+    /// principal moments meeting the triangle inequality, unless loaded with
+    /// [`InertiaCheck::Warn`]).
     pub inertia: Matrix3<f64>,
 }
 
@@ -158,6 +167,10 @@ pub struct Model {
     pub(crate) serial_chain: bool,
     /// What forward kinematics does for each joint (same index as `joints`).
     pub(crate) kinematic_step: Vec<KinematicStep>,
+    /// What the loader ignored or accepted with a caveat, one line each.
+    pub(crate) warnings: Vec<String>,
+    /// The parent frame of each frame (the parent link of its URDF joint; `None` for the root).
+    pub(crate) frame_parents: Vec<Option<usize>>,
 }
 
 impl Model {
@@ -168,6 +181,11 @@ impl Model {
     /// Where the URDF came from (a path, or `<embedded …>`).
     pub fn source(&self) -> &str {
         &self.source
+    }
+    /// What the URDF loader ignored (unknown elements, once per kind) or accepted with a caveat (mimic
+    /// joints, inertias under [`InertiaCheck::Warn`]), one line each; empty for a clean file.
+    pub fn load_warnings(&self) -> &[String] {
+        &self.warnings
     }
     /// Number of joint coordinates (= moving joints = bodies).
     pub fn nv(&self) -> usize {
@@ -213,6 +231,11 @@ impl Model {
     /// Index of a moving joint by name.
     pub fn joint_index(&self, name: &str) -> Option<usize> {
         self.joints.iter().position(|j| j.name == name)
+    }
+    /// The parent frame of frame `i` (the parent link of the joint, moving or fixed, that attaches
+    /// it); `None` for the root link.
+    pub fn frame_parent(&self, i: usize) -> Option<usize> {
+        self.frame_parents.get(i).copied().flatten()
     }
     /// Index of a frame (link) by name.
     pub fn frame_index(&self, name: &str) -> Option<usize> {

@@ -6,6 +6,7 @@
 //! urdf = "panda.urdf"              # relative to this file
 //! contact_frame = "contact_point"  # frame at the sphere's tip, +z out of the sphere
 //! end_effector_radius = 0.03       # m; the sphere centre is this far behind the frame along -z
+//! inertia_check = "refuse"         # optional: "warn" loads an impossible link inertia with a warning
 //!
 //! [actuator_defaults]              # optional; per-joint keys override
 //! sensor_cutoff_hz = 300.0         # torque low-pass cut-off \[Hz\] (default 300)
@@ -23,7 +24,7 @@ use super::RobotFileError;
 use crate::actuation::{
     ActuatorParams, DEFAULT_SENSOR_CUTOFF_HZ, DEFAULT_TORQUE_LOOP_HZ, JointActuator,
 };
-use crate::model::{Model, from_urdf_str};
+use crate::model::{InertiaCheck, Model, UrdfOptions, from_urdf_str_with};
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 
@@ -34,6 +35,8 @@ struct RobotFile {
     urdf: String,
     contact_frame: String,
     end_effector_radius: f64,
+    #[serde(default)]
+    inertia_check: InertiaCheck,
     #[serde(default)]
     actuator_defaults: ActuatorDefaults,
     #[serde(default)]
@@ -136,7 +139,8 @@ impl Robot {
             message: e.to_string().trim_end().replace('\n', " | "),
         })?;
         let (urdf_text, urdf_path) = resolve_urdf(&rf.urdf)?;
-        let model = from_urdf_str(&urdf_text, &urdf_path)?;
+        let options = UrdfOptions::default().with_inertia_check(rf.inertia_check);
+        let model = from_urdf_str_with(&urdf_text, &urdf_path, &options)?;
         let file_buf = file.to_path_buf();
         let bad_value =
             |parameter: &'static str, value: f64, reason: &str| RobotFileError::InvalidValue {
