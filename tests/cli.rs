@@ -683,3 +683,50 @@ fn predict_with_an_object_gives_its_twist_and_names_bad_fields() {
         assert!(e.contains(needle), "case {k}: {e}");
     }
 }
+
+/// `robot init`: a file with several problems exits 2 with one line each; `--out` writes a robot file
+/// that `model` accepts, and is not replaced without `--force`.
+#[test]
+fn robot_init_writes_reports_and_keeps_files() {
+    let dir = std::env::temp_dir().join(format!("impact-map-robot-init-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let bad = dir.join("bad.urdf");
+    std::fs::write(
+        &bad,
+        "<robot name=\"b\">\n<link name=\"a\"/>\n<link name=\"b\"><inertial><mass value=\"x\"/><inertia ixx=\"1\" ixy=\"0\" ixz=\"0\" iyy=\"1\" iyz=\"0\" izz=\"y\"/></inertial></link>\n<joint name=\"j\" type=\"revolute\"><parent link=\"a\"/><child link=\"b\"/></joint>\n</robot>\n",
+    )
+    .unwrap();
+    let (code, out, err) = cli(&["robot", "init", bad.to_str().unwrap()], None);
+    assert_eq!(code, 2);
+    assert!(out.is_empty());
+    let lines: Vec<&str> = err.trim().lines().collect();
+    assert_eq!(lines.len(), 3, "{err}");
+    assert!(lines[0].ends_with("bad.urdf: 2 problems"), "{err}");
+    assert!(lines[1].contains("line 3: <mass value=\"x\">"), "{err}");
+    assert!(lines[2].contains("line 3: <inertia izz=\"y\">"), "{err}");
+
+    let urdf = dir.join("panda.urdf");
+    std::fs::write(&urdf, impact_map::assets::PANDA_URDF).unwrap();
+    let out_file = dir.join("robot.toml");
+    let _ = std::fs::remove_file(&out_file);
+    let args = [
+        "robot",
+        "init",
+        urdf.to_str().unwrap(),
+        "--out",
+        out_file.to_str().unwrap(),
+    ];
+    let (code, _, err) = cli(&args, None);
+    assert_eq!(code, 0, "{err}");
+    let q = "0,0,0,-1.571,0,1.571,0.785";
+    let (code, out, err) = cli(
+        &["model", "--robot", out_file.to_str().unwrap(), "--q", q],
+        None,
+    );
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("mass_matrix"));
+    let (code, _, err) = cli(&args, None);
+    assert_eq!(code, 2);
+    assert!(err.contains("exists; pass --force"), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -219,3 +219,39 @@ fn a_mimic_joint_is_named_in_the_warnings() {
     );
 }
 
+/// `robot init`'s file for the Panda's URDF loads as written, lists the 7 joints with placeholders and
+/// picks the deepest leaf (the sphere's contact point, 7 joints from the base).
+#[test]
+fn robot_init_writes_a_file_that_loads() {
+    use impact_map::Robot;
+    use impact_map::robot::{PLACEHOLDER_STIFFNESS, deepest_leaf, robot_file_text};
+    let urdf = include_str!("../assets/panda.urdf");
+    let model = from_urdf_str(urdf, Path::new("panda.urdf")).unwrap();
+    let (leaf, depth) = deepest_leaf(&model).unwrap();
+    assert_eq!(
+        (model.frames()[leaf].name.as_str(), depth),
+        ("contact_point", 7)
+    );
+    let text = robot_file_text(&model, "panda.urdf", None, Path::new("panda.urdf")).unwrap();
+    assert_eq!(text.matches("[[joint]]").count(), 7);
+    assert!(text.contains("# contact_frame: the deepest leaf link (7 moving joints"));
+    let robot = Robot::from_toml_str(&text, Path::new("robot.toml"), |_| {
+        Ok((urdf.to_string(), "panda.urdf".into()))
+    })
+    .unwrap();
+    assert_eq!(robot.model.nv(), 7);
+    assert!(
+        robot
+            .actuators
+            .stiffness()
+            .iter()
+            .all(|&k| k == PLACEHOLDER_STIFFNESS)
+    );
+    let e = robot_file_text(
+        &model,
+        "panda.urdf",
+        Some("panda_link0"),
+        Path::new("panda.urdf"),
+    );
+    assert!(e.unwrap_err().to_string().contains("fixed to the base"));
+}

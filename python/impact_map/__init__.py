@@ -9,6 +9,7 @@ The native core is the Rust crate ``impact-map``; this package is its Python fac
   for one state or a batch (N, nv) computed in parallel.
 * ``simulate``: the flexible-joint simulator (Model A, eqs 1-6) or the rigid model (8).
 * ``rapier``: the Rapier world and its impact reports.
+* ``robot_init``: a robot file for a URDF, with placeholder actuator values.
 * ``analyze`` / ``analyze_csv``: Sec. IV on a recorded impact, with the errors of eq (17).
 * ``campaign``: the simulated campaign of Tables III/IV beside the paper's numbers.
 * ``identify``: K_T (or per-joint b_theta), mu and restitution from recorded impacts, with
@@ -28,6 +29,7 @@ from ._native import (
     campaign,
     identify,
     rapier,
+    robot_init,
     scenario_names,
     simulate,
 )
@@ -43,6 +45,7 @@ __all__ = [
     "campaign",
     "identify",
     "rapier",
+    "robot_init",
     "scenario_names",
     "simulate",
 ]

@@ -111,6 +111,9 @@ class Robot:
     def from_file(path: PathLike) -> Robot:
         """A robot file (TOML naming its URDF, resolved relative to the file)."""
     @property
+    def load_warnings(self) -> list[str]:
+        """What the URDF loader ignored or accepted with a caveat, one line each."""
+    @property
     def name(self) -> str: ...
     @property
     def nv(self) -> int:
@@ -213,6 +216,9 @@ class Scenario:
     @property
     def settings(self) -> dict[str, Any]:
         """The simulator settings, by the names `simulate(**settings)` takes."""
+
+def robot_init(urdf: PathLike, contact_frame: str | None = None) -> str:
+    """A robot file's text for a URDF: every moving joint with placeholder actuator values."""
 
 def scenario_names() -> list[str]:
     """The embedded scenarios."""

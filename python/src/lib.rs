@@ -28,6 +28,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(analysis::analyze_csv, m)?)?;
     m.add_function(wrap_pyfunction!(analysis::campaign, m)?)?;
     m.add_function(wrap_pyfunction!(analysis::identify, m)?)?;
+    m.add_function(wrap_pyfunction!(robot::robot_init, m)?)?;
     m.add_function(wrap_pyfunction!(robot::_internal_panic_for_tests, m)?)?;
     m.add_function(wrap_pyfunction!(
         robot::_internal_panic_in_thread_for_tests,

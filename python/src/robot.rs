@@ -199,6 +199,13 @@ impl PyRobot {
         Self::new(Robot::from_file(&path).map_err(value_error)?)
     }
 
+    /// What the URDF loader ignored (unknown elements, once per kind) or accepted with a caveat (mimic
+    /// joints, inertias under inertia_check = "warn"), one line each.
+    #[getter]
+    fn load_warnings(&self) -> Vec<String> {
+        self.robot.model.load_warnings().to_vec()
+    }
+
     /// Robot name.
     #[getter]
     fn name(&self) -> &str {
@@ -801,4 +808,25 @@ pub fn _internal_panic_in_thread_for_tests(py: Python<'_>) -> usize {
             })
             .sum()
     })
+}
+
+/// The text of a robot file for a URDF, as `impact-map robot init` writes it: every moving joint with
+/// placeholder actuator values (marked PLACEHOLDER: the paper's Table I), the contact frame (default:
+/// the deepest leaf link) and the URDF named by its file name (save the text beside the URDF).
+#[pyfunction]
+#[pyo3(signature = (urdf, contact_frame = None))]
+pub fn robot_init(urdf: PathBuf, contact_frame: Option<String>) -> PyResult<String> {
+    if !urdf.exists() {
+        return Err(not_found(format!(
+            "{}: cannot read: No such file or directory",
+            urdf.display()
+        )));
+    }
+    let model = impact_map::model::from_urdf_file(&urdf).map_err(value_error)?;
+    let name = urdf
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    impact_map::robot::robot_file_text(&model, &name, contact_frame.as_deref(), &urdf)
+        .map_err(value_error)
 }

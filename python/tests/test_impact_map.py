@@ -476,3 +476,18 @@ def test_identify_errors():
         im.identify(q, q, np.zeros((2, 7)))
     with pytest.raises(ValueError, match="same inertia"):
         im.identify(q, q, q, params=["kt", "btheta-per-joint"])
+
+
+def test_robot_init_equals_the_cli_and_loads(cli, tmp_path):
+    urdf = ASSETS / "panda.urdf"
+    text = im.robot_init(urdf)
+    assert text == cli("robot", "init", str(urdf))
+    assert "PLACEHOLDER" in text
+    # beside the URDF's copy, the file loads as written and gives the embedded Panda's M
+    (tmp_path / "panda.urdf").write_text(urdf.read_text())
+    (tmp_path / "robot.toml").write_text(text)
+    robot = im.Robot.from_file(tmp_path / "robot.toml")
+    assert robot.nv == 7 and robot.load_warnings == []
+    np.testing.assert_array_equal(robot.mass_matrix(READY), im.Robot.panda().mass_matrix(READY))
+    with pytest.raises(ValueError, match="contact_frame 'nope' is not a link"):
+        im.robot_init(urdf, contact_frame="nope")

@@ -4,12 +4,16 @@ use impact_map::{Robot, assets};
 use nalgebra::{DMatrix, DVector};
 use std::path::PathBuf;
 
-/// Load `--robot FILE`, or the embedded Panda.
+/// Load `--robot FILE`, or the embedded Panda; the URDF loader's warnings go to stderr, one line each.
 pub fn load_robot(path: &Option<PathBuf>) -> Result<Robot, String> {
-    match path {
-        Some(p) => Robot::from_file(p).map_err(|e| e.to_string()),
-        None => assets::panda().map_err(|e| e.to_string()),
+    let robot = match path {
+        Some(p) => Robot::from_file(p).map_err(|e| e.to_string())?,
+        None => assets::panda().map_err(|e| e.to_string())?,
+    };
+    for w in robot.model.load_warnings() {
+        eprintln!("warning: {}: {w}", robot.model.source());
     }
+    Ok(robot)
 }
 
 /// Parse a comma-separated joint vector of the robot's length.

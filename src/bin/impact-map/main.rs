@@ -26,6 +26,7 @@ mod model_cmd;
 mod predict_cmd;
 #[cfg(feature = "rapier")]
 mod rapier_cmd;
+mod robot_cmd;
 mod simulate_cmd;
 
 use clap::{Parser, Subcommand};
@@ -68,6 +69,8 @@ enum Command {
     /// print one impact report per impact: predictions vs the engine's velocity jump.
     #[cfg(feature = "rapier")]
     Rapier(rapier_cmd::RapierArgs),
+    /// Robot files: `robot init ROBOT.urdf` writes one for a URDF, with placeholder actuator values.
+    Robot(robot_cmd::Args),
 }
 
 /// Where to report an internal error.
@@ -155,6 +158,7 @@ fn run() -> ExitCode {
         Command::Identify(a) => identify_cmd::run(&a),
         #[cfg(feature = "rapier")]
         Command::Rapier(a) => rapier_cmd::run(&a),
+        Command::Robot(a) => robot_cmd::run(&a),
     };
     match result {
         Ok(code) => code,
