@@ -21,12 +21,19 @@ use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 struct Counting;
 
 static COUNTING: AtomicBool = AtomicBool::new(false);
+
+thread_local! {
+    /// Whether this thread is the one whose steps are counted: the allocator is the whole binary's, and
+    /// the test harness's own thread allocates now and then (4 allocations at step 30 of a CI run,
+    /// counted as ours before this flag).
+    static STEPPING_THREAD: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
 static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
 static RAPIER_ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
 
 /// Count one allocation: Rapier's when inside its pipeline step, else ours.
 fn count() {
-    if COUNTING.load(Ordering::Relaxed) {
+    if COUNTING.load(Ordering::Relaxed) && STEPPING_THREAD.try_with(|t| t.get()).unwrap_or(false) {
         if impact_map::rapier::in_rapier_call() {
             RAPIER_ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
         } else {
@@ -54,6 +61,7 @@ static GLOBAL: Counting = Counting;
 
 #[test]
 fn rapier_world_step_allocates_nothing_once_built() {
+    STEPPING_THREAD.with(|t| t.set(true));
     for mode in [ContactMode::Rapier, ContactMode::HuntCrossley] {
         let sc = assets::embedded_scenario("panda_type01").unwrap();
         let mut w = RapierWorld::from_scenario(
