@@ -246,9 +246,13 @@ fn one_direction_leaves_per_joint_inertias_undetermined_and_says_so() {
             || !id.identifiability.poorly_determined.is_empty(),
         "a one-direction campaign must leave a combination undetermined or poorly determined"
     );
+    // measured: the fit stops at its iteration cap with b_theta[3] at 0, which the verdict says
+    let v = &id.identifiability.verdict;
     assert!(
-        id.identifiability.verdict.starts_with("NOT IDENTIFIABLE")
-            || id.identifiability.verdict.starts_with("POORLY")
+        ["NOT IDENTIFIABLE", "POORLY", "NOT CONVERGED", "AT A BOUND"]
+            .iter()
+            .any(|p| v.starts_with(p)),
+        "{v}"
     );
     for e in &id.estimates {
         if !e.determined {
@@ -512,4 +516,78 @@ fn calibration_refuses_what_it_cannot_invert() {
     .unwrap_err()
     .to_string();
     assert!(e.contains("per-joint b_theta"), "{e}");
+}
+
+/// Regression (issue 34): one recording gave a zero-width "95 % interval" beside a standard error of
+/// 0.38 and "identifiable". Fewer than `MIN_BOOTSTRAP_GROUPS` groups give no interval, and the verdict
+/// says why; ten groups give one.
+#[test]
+fn too_few_groups_give_no_interval_and_say_so() {
+    let robot = assets::panda().unwrap();
+    let mut data = exact_map_impacts(3.0, 0.3);
+    let settings = IdentifySettings::default();
+    let id = analysis::identify(&robot, &data, &settings).unwrap();
+    assert!(
+        id.estimates.iter().all(|e| e.interval_95.is_some()),
+        "{id:?}"
+    );
+    assert_eq!(id.bootstrap_groups, 10);
+    for (k, s) in data.iter_mut().enumerate() {
+        s.group = format!("g{}", k % (analysis::MIN_BOOTSTRAP_GROUPS - 1));
+    }
+    let id = analysis::identify(&robot, &data, &settings).unwrap();
+    assert!(
+        id.estimates.iter().all(|e| e.interval_95.is_none()),
+        "{id:?}"
+    );
+    assert_eq!(id.bootstrap_fits, 0);
+    assert!(
+        id.identifiability
+            .verdict
+            .contains("no bootstrap interval: 4 group(s) of impacts, at least 5 needed"),
+        "{}",
+        id.identifiability.verdict
+    );
+}
+
+/// Regression (issue 34): a fit that stopped at its iteration cap, or a parameter held by its bound,
+/// was still called "determined". Data made with B_θ = 33 B_ρ (K_T = −0.97, beyond the bound −0.95)
+/// push K_T to its bound; one iteration does not converge.
+#[test]
+fn a_bound_or_the_iteration_cap_is_never_determined() {
+    let robot = assets::panda().unwrap();
+    let data = exact_map_impacts(-0.97, 0.3);
+    let id = analysis::identify(&robot, &data, &IdentifySettings::default()).unwrap();
+    let kt = &id.estimates[0];
+    assert!(kt.at_bound && !kt.determined && kt.value == -0.95, "{kt:?}");
+    assert!(
+        id.identifiability
+            .verdict
+            .starts_with("AT A BOUND: K_T = -0.95"),
+        "{}",
+        id.identifiability.verdict
+    );
+    let capped = IdentifySettings {
+        max_iterations: 1,
+        bootstrap: 0,
+        ..Default::default()
+    };
+    let id = analysis::identify(&robot, &exact_map_impacts(3.0, 0.3), &capped).unwrap();
+    assert!(
+        !id.converged && id.estimates.iter().all(|e| !e.determined),
+        "{id:?}"
+    );
+    assert!(
+        id.identifiability.verdict.starts_with("NOT CONVERGED"),
+        "{}",
+        id.identifiability.verdict
+    );
+    let huge = IdentifySettings {
+        bootstrap: analysis::MAX_BOOTSTRAP + 1,
+        ..Default::default()
+    };
+    let e = analysis::identify(&robot, &data, &huge)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("bootstrap") && e.contains("100000"), "{e}");
 }

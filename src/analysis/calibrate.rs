@@ -313,6 +313,7 @@ pub fn identify_calibrated(
                 std_error: Some(cov[(a, a)].sqrt()),
                 interval_95: interval,
                 determined: true,
+                at_bound: false,
             }
         })
         .collect();

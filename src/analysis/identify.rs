@@ -150,8 +150,11 @@ pub struct Estimate {
     pub std_error: Option<f64>,
     /// 95 % bootstrap interval (`None` when not determined or without bootstrap).
     pub interval_95: Option<(f64, f64)>,
-    /// Whether the data determine it (no component above 0.1 in an undetermined direction).
+    /// Whether the data determine it: no component above 0.1 in an undetermined direction, not at a
+    /// bound, and the fit converged.
     pub determined: bool,
+    /// Whether it ended at a bound of its range (`K_T ≥ 0`, `0 ≤ b_θ ≤ b_ρ`, `μ ≥ 0`, `0 ≤ e ≤ 1`).
+    pub at_bound: bool,
 }
 
 /// What the data determine.
@@ -195,6 +198,10 @@ pub struct Identification {
     pub identifiability: Identifiability,
     /// Bootstrap resamples that converged (of [`IdentifySettings::bootstrap`]).
     pub bootstrap_fits: usize,
+    /// Groups of impacts the bootstrap resamples; below [`MIN_BOOTSTRAP_GROUPS`] it does not run.
+    pub bootstrap_groups: usize,
+    /// Whether the fit converged before [`IdentifySettings::max_iterations`].
+    pub converged: bool,
     /// The estimate of each converged bootstrap resample (`bootstrap_fits` vectors, in the order of
     /// [`Identification::estimates`]); for intervals of functions of the parameters
     /// ([`super::identify_calibrated`]). Not serialised.
@@ -446,14 +453,16 @@ impl Problem<'_> {
         Ok((r, jac))
     }
 
-    /// Bounded Levenberg–Marquardt from `start` over `which`; the estimate and the iterations taken.
+    /// Bounded Levenberg–Marquardt from `start` over `which`: the estimate, the iterations taken and
+    /// whether it converged (no step lowers the cost, or the last gained less than 1e-12 of it)
+    /// rather than stopping at `max_iterations`.
     fn fit(
         &self,
         data: &mut PredictorData,
         start: &[f64],
         which: &[usize],
         max_iterations: usize,
-    ) -> Result<(Vec<f64>, usize), IdentifyError> {
+    ) -> Result<(Vec<f64>, usize, bool), IdentifyError> {
         let l = &self.layout;
         let p = start.len();
         let mut theta = start.to_vec();
@@ -461,6 +470,7 @@ impl Problem<'_> {
         let mut cost = r.norm_squared();
         let mut lambda = 1e-3;
         let mut it = 0;
+        let mut converged = false;
         while it < max_iterations {
             it += 1;
             let jtj = jac.transpose() * &jac;
@@ -489,6 +499,7 @@ impl Problem<'_> {
                 }
             }
             if !improved {
+                converged = true;
                 break;
             }
             let (rn, jn) = self.evaluate(data, &theta, which, true)?;
@@ -498,12 +509,20 @@ impl Problem<'_> {
             jac = jn;
             cost = new_cost;
             if gain <= 1e-12 * cost.max(1e-300) {
+                converged = true;
                 break;
             }
         }
-        Ok((theta, it))
+        Ok((theta, it, converged))
     }
 }
+
+/// Fewest groups of impacts from which the bootstrap gives an interval: with fewer the resamples
+/// repeat a handful of data sets (one group gives one, and a zero-width "interval").
+pub const MIN_BOOTSTRAP_GROUPS: usize = 5;
+
+/// Most bootstrap resamples ([`IdentifySettings::bootstrap`]): each is a fit (about 1 ms to 1 s).
+pub const MAX_BOOTSTRAP: usize = 100_000;
 
 /// SplitMix64, for the bootstrap's resampling.
 struct Rng(u64);
@@ -537,6 +556,13 @@ pub fn identify(
     settings: &IdentifySettings,
 ) -> Result<Identification, IdentifyError> {
     let n = robot.model.nv();
+    if settings.bootstrap > MAX_BOOTSTRAP {
+        return Err(IdentifyError::BadSetting {
+            setting: "bootstrap",
+            value: settings.bootstrap as f64,
+            expected: "at most MAX_BOOTSTRAP = 100000 resamples",
+        });
+    }
     let layout = layout(robot, settings)?;
     let p = layout.names.len();
     if impacts.is_empty() || impacts.len() * n <= p {
@@ -591,7 +617,8 @@ pub fn identify(
     let all: Vec<usize> = (0..impacts.len()).collect();
     let start = problem.layout.start.clone();
     let (r0, _) = problem.evaluate(&mut data, &start, &all, false)?;
-    let (theta, iterations) = problem.fit(&mut data, &start, &all, settings.max_iterations)?;
+    let (theta, iterations, converged) =
+        problem.fit(&mut data, &start, &all, settings.max_iterations)?;
     let (r, jac) = problem.evaluate(&mut data, &theta, &all, true)?;
     let m = r.len();
 
@@ -693,14 +720,16 @@ pub fn identify(
             }
         }
     }
-    for _ in 0..settings.bootstrap {
+    // with fewer groups the resamples repeat a handful of data sets: no interval, and say so
+    let resample = groups.len() >= MIN_BOOTSTRAP_GROUPS;
+    for _ in 0..if resample { settings.bootstrap } else { 0 } {
         let which: Vec<usize> = (0..groups.len())
             .flat_map(|_| groups[rng.below(groups.len())].iter().copied())
             .collect();
         if which.len() * n <= p {
             continue;
         }
-        if let Ok((t, _)) = problem.fit(&mut data, &theta, &which, 30) {
+        if let Ok((t, _, _)) = problem.fit(&mut data, &theta, &which, 30) {
             fits += 1;
             for i in 0..p {
                 samples[i].push(t[i]);
@@ -708,9 +737,17 @@ pub fn identify(
             replicates.push(t);
         }
     }
+    let l = &problem.layout;
+    let at_bound: Vec<bool> = (0..p)
+        .map(|i| {
+            let tol = 1e-9 * l.scale[i].max(theta[i].abs());
+            theta[i] - l.lower[i] <= tol || l.upper[i] - theta[i] <= tol
+        })
+        .collect();
     let estimates: Vec<Estimate> = (0..p)
         .map(|i| {
-            let determined = !undetermined_param[i];
+            // a value held by its bound, or by a fit that did not converge, is not what the data say
+            let determined = !undetermined_param[i] && !at_bound[i] && converged;
             let interval = if determined && samples[i].len() >= 20 {
                 let mut s = samples[i].clone();
                 s.sort_by(f64::total_cmp);
@@ -725,6 +762,7 @@ pub fn identify(
                 std_error: determined.then(|| cov[(i, i)].sqrt()),
                 interval_95: interval,
                 determined,
+                at_bound: at_bound[i],
             }
         })
         .collect();
@@ -741,7 +779,11 @@ pub fn identify(
     let mae_joint: Vec<f64> = (0..n)
         .map(|j| (0..impacts.len()).map(|k| r[k * n + j].abs()).sum::<f64>() / count)
         .collect();
-    let verdict = if !undetermined.is_empty() {
+    let bounded: Vec<String> = (0..p)
+        .filter(|&i| at_bound[i])
+        .map(|i| format!("{} = {}", names[i], theta[i]))
+        .collect();
+    let not_identifiable = (!undetermined.is_empty()).then(|| {
         format!(
             "NOT IDENTIFIABLE: {} direction(s) of the parameters are not determined by these impacts ({}); record impacts that move the joints and directions involved",
             undetermined.len(),
@@ -755,6 +797,20 @@ pub fn identify(
                 .collect::<Vec<_>>()
                 .join("; ")
         )
+    });
+    let at_a_bound = (!bounded.is_empty()).then(|| {
+        format!(
+            "AT A BOUND: {} (the data push it past its physical range; it is not determined)",
+            bounded.join(", ")
+        )
+    });
+    let mut verdict = if !converged {
+        format!(
+            "NOT CONVERGED: the fit stopped at its iteration cap ({}); no parameter is reported as determined",
+            settings.max_iterations
+        )
+    } else if let Some(v) = not_identifiable.clone().or(at_a_bound.clone()) {
+        v
     } else if !poorly.is_empty() {
         format!(
             "POORLY SEPARATED: every parameter is determined, but {} combination(s) only weakly (relative singular value < {POORLY_DETERMINED}); the intervals show how weakly",
@@ -763,6 +819,19 @@ pub fn identify(
     } else {
         "identifiable: every parameter is determined by these impacts".to_string()
     };
+    // the other findings, after the first
+    for extra in [not_identifiable, at_a_bound].into_iter().flatten() {
+        if !verdict.starts_with(&extra) {
+            verdict += "; ";
+            verdict += &extra;
+        }
+    }
+    if settings.bootstrap > 0 && !resample {
+        verdict += &format!(
+            "; no bootstrap interval: {} group(s) of impacts, at least {MIN_BOOTSTRAP_GROUPS} needed",
+            groups.len()
+        );
+    }
     Ok(Identification {
         estimates,
         impacts: impacts.len(),
@@ -784,6 +853,8 @@ pub fn identify(
             verdict,
         },
         bootstrap_fits: fits,
+        bootstrap_groups: groups.len(),
+        converged,
         bootstrap_estimates: replicates,
     })
 }

@@ -33,7 +33,8 @@ pub use ground_truth::{
 };
 pub use identify::{
     Estimate, Identifiability, Identification, IdentifyError, IdentifySettings, ImpactSample,
-    POORLY_DETERMINED, ParameterSet, Profile, UNDETERMINED, identify, profiles,
+    MAX_BOOTSTRAP, MIN_BOOTSTRAP_GROUPS, POORLY_DETERMINED, ParameterSet, Profile, UNDETERMINED,
+    identify, profiles,
 };
 pub use plots::{
     PlotError, Trace, joint_color, plot_identify_profile, plot_impact, plot_rigid_comparison,

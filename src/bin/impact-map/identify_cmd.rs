@@ -40,6 +40,9 @@ pub struct IdentifyArgs {
     /// Print one JSON object.
     #[arg(long)]
     json: bool,
+    /// List each recording skipped for having no detected impact (default: one summary line).
+    #[arg(long)]
+    verbose: bool,
     /// Write the profile plot (rms error against K_T and mu, PNG and SVG) into this directory.
     #[arg(long)]
     plot: Option<PathBuf>,
@@ -93,6 +96,39 @@ fn group_of(path: &std::path::Path) -> String {
     }
 }
 
+/// Refuse a recording given twice, by path (`./x` and its absolute path are one file) or by contents
+/// (a copy): each would count as one more independent impact and shrink the standard errors.
+fn refuse_duplicates(paths: &[PathBuf]) -> Result<(), String> {
+    use std::collections::HashMap;
+    use std::hash::{Hash, Hasher};
+    let mut by_path: HashMap<PathBuf, &PathBuf> = HashMap::new();
+    let mut by_content: HashMap<(u64, u64), &PathBuf> = HashMap::new();
+    for p in paths {
+        let canonical = p
+            .canonicalize()
+            .map_err(|e| format!("{}: cannot read: {e}", p.display()))?;
+        if let Some(first) = by_path.insert(canonical, p) {
+            return Err(format!(
+                "{} and {} are the same file: give each recording once",
+                first.display(),
+                p.display()
+            ));
+        }
+        let bytes = impact_map::util::read_text(p)
+            .map_err(|e| format!("{}: cannot read: {e}", p.display()))?;
+        let mut h = std::collections::hash_map::DefaultHasher::new();
+        bytes.hash(&mut h);
+        if let Some(first) = by_content.insert((h.finish(), bytes.len() as u64), p) {
+            return Err(format!(
+                "{} and {} have the same contents: give each recording once",
+                first.display(),
+                p.display()
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// Most recordings one call reads (each is analysed in memory, one at a time).
 const MAX_RECORDINGS: usize = 100_000;
 
@@ -120,12 +156,20 @@ pub fn run(a: &IdentifyArgs) -> Result<ExitCode, String> {
             format!("--params: {p:?} is not one of kt, btheta-per-joint, mu, restitution")
         })?);
     }
+    if a.bootstrap > analysis::MAX_BOOTSTRAP {
+        return Err(format!(
+            "--bootstrap {}: at most {} resamples",
+            a.bootstrap,
+            analysis::MAX_BOOTSTRAP
+        ));
+    }
     if a.recordings.len() > MAX_RECORDINGS {
         return Err(format!(
             "{} recordings given, at most {MAX_RECORDINGS}",
             a.recordings.len()
         ));
     }
+    refuse_duplicates(&a.recordings)?;
     let bar = ProgressBar::new(a.recordings.len() as u64);
     bar.set_style(
         ProgressStyle::with_template("analysing [{bar:40}] {pos}/{len} recordings ({elapsed})")
@@ -140,7 +184,9 @@ pub fn run(a: &IdentifyArgs) -> Result<ExitCode, String> {
                 Ok(an) => an,
                 // a recording in which the detector finds no impact holds no sample: skipped, and said
                 Err(e @ analysis::AnalysisError::Detect(_)) => {
-                    bar.suspend(|| eprintln!("impact-map: skipped {}: {e}", path.display()));
+                    if a.verbose {
+                        bar.suspend(|| eprintln!("impact-map: skipped {}: {e}", path.display()));
+                    }
                     skipped.push(path.display().to_string());
                     bar.inc(1);
                     continue;
@@ -157,6 +203,12 @@ pub fn run(a: &IdentifyArgs) -> Result<ExitCode, String> {
         bar.inc(1);
     }
     bar.finish_and_clear();
+    if !skipped.is_empty() && !a.verbose {
+        eprintln!(
+            "impact-map: skipped {} recording(s) in which no impact was detected (--verbose lists them)",
+            skipped.len()
+        );
+    }
     let settings = IdentifySettings {
         parameters,
         bootstrap: a.bootstrap,
@@ -264,6 +316,7 @@ pub fn run(a: &IdentifyArgs) -> Result<ExitCode, String> {
     for e in &id.estimates {
         let se = e.std_error.map_or("-".into(), |s| format!("{s:.4}"));
         let iv = match (e.determined, e.interval_95) {
+            (false, _) if e.at_bound => "AT ITS BOUND".to_string(),
             (false, _) => "NOT DETERMINED".to_string(),
             (true, Some((lo, hi))) => format!("[{lo:.4}, {hi:.4}]"),
             (true, None) => "-".into(),
