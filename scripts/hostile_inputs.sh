@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Replay a corpus of bad inputs against the release CLI (issue 14). Fails on an exit code other than
 # 0 or 2, on more than 3 lines of stderr, on NaN / inf / null in stdout, or on a run over 20 s.
+# Then SIGTERM, SIGHUP and SIGINT mid-run: exit 143, 129 and 130 with no temporary file left.
 # Prints a summary: cases, exit codes seen, and the peak RSS of the large cases.
 #
 #   scripts/hostile_inputs.sh [BINARY]      (default: target/release/impact-map, built when missing)
@@ -93,6 +94,11 @@ put("rec_dup.csv", "t,q1,q1\n0,1,2\n0.001,1,2\n")
 put("rec_nan.csv", hdr + "\n0," + ",".join(["nan"] * 7) + "\n")
 put("rec_back.csv", hdr + "\n" + "\n".join(",".join([repr((i if i != 50 else 40) * 1e-3)] + ["0"] * 7) for i in range(100)) + "\n")
 put("rec_ragged.csv", hdr + "\n0,1,2\n")
+# third pass (issue 34): a 300 004-column header (was quadratic: over 60 s), a huge plate mu (hung),
+# an unbounded max_steps
+put("rec_wide.csv", "t," + ",".join("c%d" % j for j in range(300003)) + "\n")
+put("sc_mu_huge.toml", re.sub(r"^mu = .*$", "mu = 1e9", sc, count=1, flags=re.M) if re.search(r"^mu = ", sc, flags=re.M) else sc.replace("[plate]", "[plate]\nmu = 1e9"))
+put("sc_max_steps.toml", sc + "\n[simulation]\nmax_steps = 1000000000000\n" if "[simulation]" not in sc else sc.replace("[simulation]", "[simulation]\nmax_steps = 1000000000000"))
 EOF
 mkfifo "$W/fifo"
 
@@ -164,6 +170,13 @@ campaign --kt-factor 0 --out out_kt
 identify rec_flat.csv
 identify missing.csv
 identify rec_huge.csv --params stiffness
+identify rec_flat.csv --bootstrap 1000000000
+identify rec_flat.csv ./rec_flat.csv
+campaign --types 1,1 --out out_dup_types
+rapier planar_rrr_30deg --duration 1e-300
+simulate sc_mu_huge.toml
+simulate sc_max_steps.toml
+analyze rec_wide.csv
 EOF
 for f in "$W"/trunc.urdf "$W"/float.urdf "$W"/nan_mass.urdf "$W"/huge_mass.urdf "$W"/axis.urdf \
     "$W"/zero_axis.urdf "$W"/deep.urdf "$W"/unknown.urdf "$W"/empty.urdf "$W"/binary.urdf "$W"/garbled*.urdf; do
@@ -203,6 +216,22 @@ done <<< "$CORPUS"
 for line in "${LARGE[@]}"; do
     (cd "$W" && /usr/bin/time -f "%M" -o "$W/rss" "$BIN" $line > /dev/null 2>&1)
     echo "peak RSS $(cat "$W/rss" | tail -1) kB: impact-map $line"
+done
+# SIGTERM and SIGHUP mid-run are handled like SIGINT: temporary files removed, exit 143 and 129
+for sig in TERM HUP INT; do
+    total=$((total + 1))
+    (cd "$W" && exec "$BIN" rapier planar_rrr_30deg --duration 100 > /dev/null 2> "$W/err") &
+    pid=$!
+    sleep 1
+    kill -s "$sig" "$pid"
+    wait "$pid"
+    rc=$?
+    want=$((128 + $(kill -l "$sig")))
+    codes[$rc]=$(( ${codes[$rc]:-0} + 1 ))
+    if [ "$rc" -ne "$want" ] || ls -a "$W" | grep -q '\.tmp'; then
+        fail=$((fail + 1))
+        echo "FAIL: SIG$sig during rapier: exit $rc (want $want) or a temporary file left"
+    fi
 done
 summary=""
 for c in "${!codes[@]}"; do summary="$summary exit $c: ${codes[$c]};"; done

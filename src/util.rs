@@ -68,11 +68,15 @@ pub fn read_text(path: &Path) -> std::io::Result<String> {
     read_text_from(std::fs::File::open(path)?)
 }
 
-/// Read UTF-8 text of at most [`MAX_INPUT_BYTES`] from `reader` (e.g. stdin).
+/// Read UTF-8 text of at most [`MAX_INPUT_BYTES`] from `reader` (e.g. stdin). A leading byte-order
+/// mark (U+FEFF, which spreadsheet programs write) is dropped.
 pub fn read_text_from(reader: impl std::io::Read) -> std::io::Result<String> {
     use std::io::Read;
     let mut s = String::new();
     reader.take(MAX_INPUT_BYTES + 1).read_to_string(&mut s)?;
+    if s.starts_with('\u{feff}') {
+        s.drain(..'\u{feff}'.len_utf8());
+    }
     if s.len() as u64 > MAX_INPUT_BYTES {
         return Err(std::io::Error::new(
             std::io::ErrorKind::InvalidData,
@@ -105,11 +109,7 @@ pub fn write_atomic(path: &Path, contents: &[u8]) -> std::io::Result<()> {
         }
         _ => {}
     }
-    let tmp = dir.join(format!(
-        ".{}.tmp{}",
-        name.to_string_lossy(),
-        std::process::id()
-    ));
+    let tmp = dir.join(temp_name(&name.to_string_lossy(), std::process::id()));
     pending().push(tmp.clone());
     let result = (|| {
         let mut f = std::fs::File::create(&tmp)?;
@@ -122,6 +122,25 @@ pub fn write_atomic(path: &Path, contents: &[u8]) -> std::io::Result<()> {
     }
     pending().retain(|p| p != &tmp);
     result
+}
+
+/// The temporary file name beside `name` for process `pid`: `.NAME.tmpPID`; a name over 200 bytes is
+/// cut there (at a character boundary) and followed by a hash of the whole, so that the result fits
+/// the 255-byte limit of common file systems for any legal name (a 254-byte name once failed with
+/// "File name too long").
+fn temp_name(name: &str, pid: u32) -> String {
+    if name.len() <= 200 {
+        return format!(".{name}.tmp{pid}");
+    }
+    let mut cut = 200;
+    while !name.is_char_boundary(cut) {
+        cut -= 1;
+    }
+    // two long names with one prefix stay apart
+    use std::hash::{Hash, Hasher};
+    let mut h = std::collections::hash_map::DefaultHasher::new();
+    name.hash(&mut h);
+    format!(".{}.{:016x}.tmp{pid}", &name[..cut], h.finish())
 }
 
 /// Temporary files of [`write_atomic`] calls in progress.

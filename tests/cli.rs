@@ -730,3 +730,50 @@ fn robot_init_writes_reports_and_keeps_files() {
     assert!(err.contains("exists; pass --force"), "{err}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Regressions (issue 34): a closed stdout (`>&-`) exited 0 with the output lost; `identify` counted
+/// a file given twice (as `./x` beside `x`) as two impacts; `campaign --types 1,1` ran each repetition
+/// twice.
+#[test]
+fn lost_output_and_duplicate_inputs_are_refused() {
+    let bin = env!("CARGO_BIN_EXE_impact-map");
+    let out = Command::new("sh")
+        .args([
+            "-c",
+            "exec \"$0\" model --q 0,0,0,-1.571,0,1.571,0.785 >&-",
+            bin,
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("standard output is closed"));
+
+    let dir = std::env::temp_dir().join(format!("impact-map-dups-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let rec = dir.join("a.csv");
+    std::fs::write(&rec, "t,q1\n0,0\n0.001,0\n").unwrap();
+    std::fs::write(dir.join("copy.csv"), "t,q1\n0,0\n0.001,0\n").unwrap();
+    let p = rec.to_str().unwrap();
+    let dotted = format!("{}/./a.csv", dir.display());
+    let (code, _, err) = cli(&["identify", p, &dotted], None);
+    assert_eq!(code, 2);
+    assert!(err.contains("are the same file"), "{err}");
+    let copy = dir.join("copy.csv");
+    let (code, _, err) = cli(&["identify", p, copy.to_str().unwrap()], None);
+    assert_eq!(code, 2);
+    assert!(err.contains("have the same contents"), "{err}");
+    let out_dir = dir.join("out");
+    let (code, _, err) = cli(
+        &[
+            "campaign",
+            "--types",
+            "1,1",
+            "--out",
+            out_dir.to_str().unwrap(),
+        ],
+        None,
+    );
+    assert_eq!(code, 2);
+    assert!(err.contains("type 1 is given twice"), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

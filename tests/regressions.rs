@@ -506,3 +506,53 @@ fn a_urdf_name_with_a_newline_gives_a_one_line_error() {
         .to_string();
     assert!(!e.contains('\n') && e.contains("panda\\nlink1"), "{e}");
 }
+
+/// Regression (issue 34): a UTF-8 byte-order mark (spreadsheet exports) made a CSV fail with "missing
+/// column 't'"; every text input drops it.
+#[test]
+fn a_byte_order_mark_is_dropped() {
+    let dir = std::env::temp_dir().join(format!("impact-map-bom-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("bom.csv");
+    std::fs::write(&path, "\u{feff}t,q1\n0,0\n").unwrap();
+    assert_eq!(impact_map::util::read_text(&path).unwrap(), "t,q1\n0,0\n");
+    let e = impact_map::analysis::JointRecording::from_csv_file(&path);
+    assert!(!format!("{e:?}").contains("MissingColumn"), "{e:?}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Regression (issue 34): the CSV header parser was quadratic in its width (a 300 004-column header
+/// took over 60 s) and its error quoted the whole header. A 10⁶-column header parses in one pass (the
+/// time is measured by `benches/parse.rs`, not here) and the message stays short.
+#[test]
+fn a_million_column_header_parses_in_one_pass() {
+    let mut text = String::from("t");
+    for j in 0..1_000_000 {
+        text += &format!(",c{j}");
+    }
+    text += "\n";
+    let e = impact_map::analysis::JointRecording::from_csv_str(&text, Path::new("wide.csv"))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("q1") && e.contains("(1000001 columns)") && e.len() < 400,
+        "{e}"
+    );
+}
+
+/// Regression (issue 34): a legal 254-byte file name failed ("File name too long"): its temporary
+/// name added 5 bytes and more.
+#[test]
+fn a_254_byte_file_name_is_written() {
+    let dir = std::env::temp_dir().join(format!("impact-map-longname-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("a".repeat(254));
+    impact_map::util::write_atomic(&path, b"x").unwrap();
+    assert_eq!(std::fs::read(&path).unwrap(), b"x");
+    assert_eq!(
+        std::fs::read_dir(&dir).unwrap().count(),
+        1,
+        "a temporary file was left"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

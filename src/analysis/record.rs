@@ -241,20 +241,34 @@ impl JointRecording {
             .split(',')
             .map(|s| s.trim().to_string())
             .collect();
-        let col = |name: &str| header.iter().position(|h| h == name);
-        let found = header.join(",");
-        // a repeated column (two `q1`) would silently shadow one of them
-        if let Some((k, dup)) = header
-            .iter()
-            .enumerate()
-            .find(|(k, h)| header[..*k].contains(h))
-        {
-            return Err(RecordingError::DuplicateColumn {
-                file: f(),
-                column: dup.clone(),
-                position: k + 1,
-            });
+        // one index of the header: every lookup below is O(1), so parsing is linear in its width (a
+        // 300 004-column header took over 60 s with a scan per lookup)
+        let mut index: std::collections::HashMap<&str, usize> =
+            std::collections::HashMap::with_capacity(header.len());
+        for (k, h) in header.iter().enumerate() {
+            // a repeated column (two `q1`) would silently shadow one of them
+            if index.insert(h.as_str(), k).is_some() {
+                return Err(RecordingError::DuplicateColumn {
+                    file: f(),
+                    column: h.clone(),
+                    position: k + 1,
+                });
+            }
         }
+        let col = |name: &str| index.get(name).copied();
+        // the header as an error message shows it: at most 200 bytes of it, then its width
+        let found = {
+            let all = header.join(",");
+            let mut cut = all.len().min(200);
+            while !all.is_char_boundary(cut) {
+                cut -= 1;
+            }
+            if cut < all.len() {
+                format!("{}... ({} columns)", &all[..cut], header.len())
+            } else {
+                all
+            }
+        };
         let t_col = col("t").ok_or_else(|| RecordingError::MissingColumn {
             file: f(),
             column: "t".into(),
@@ -292,7 +306,7 @@ impl JointRecording {
         let dq_cols = group("dq")?;
         let tau_cols = group("tau")?;
         // a (n+1)-th q column would have been counted; check that no q-index gap hides a joint
-        let used: Vec<usize> = std::iter::once(t_col)
+        let used: std::collections::HashSet<usize> = std::iter::once(t_col)
             .chain(q_cols.iter().copied())
             .chain(dq_cols.iter().flatten().copied())
             .chain(tau_cols.iter().flatten().copied())

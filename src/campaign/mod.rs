@@ -218,9 +218,9 @@ impl WorldVariation {
             })
         };
         if let Some(mu) = self.plate_mu
-            && !(mu.is_finite() && mu >= 0.0)
+            && !(mu.is_finite() && (0.0..=crate::contact::MAX_MU).contains(&mu))
         {
-            return bad("plate_mu", mu, "must be finite and >= 0");
+            return bad("plate_mu", mu, "must be in [0, contact::MAX_MU = 10]");
         }
         if let Some(k) = self.torque_gain
             && !(k.is_finite() && (0.0..=crate::robot::MAX_ACTUATOR_VALUE).contains(&k))

@@ -14,4 +14,4 @@ pub use end_effector::{
 };
 pub use friction::RegularizedCoulomb;
 pub use hunt_crossley::{ContactLawError, HuntCrossley};
-pub use plate::{Plate, PlateContact};
+pub use plate::{MAX_MU, Plate, PlateContact};

@@ -2,6 +2,11 @@
 //! a closed form checked against parry3d-f64 (penetration δ, outward normal, contact point).
 
 use crate::convert::{from_glam_vec, to_glam_pose, to_glam_vec};
+
+/// The largest Coulomb friction coefficient μ the scenarios and worlds accept: ten times that of
+/// rubber on dry concrete (≈ 1). Beyond it the error-controlled contact step stalls (μ = 1e9 hung the
+/// planar world just before contact).
+pub const MAX_MU: f64 = 10.0;
 use nalgebra::{IsometryMatrix3, Rotation3, Translation3, Vector3};
 use parry3d_f64::shape::{Ball, Cuboid};
 

@@ -55,11 +55,11 @@ impl RapierWorld {
         Ok(())
     }
 
-    /// Change the Coulomb friction coefficient μ (finite, ≥ 0 [-]) of the sphere–plate pair: Rapier's
+    /// Change the Coulomb friction coefficient μ (in [0, [`crate::contact::MAX_MU`]] [-]) of the sphere–plate pair: Rapier's
     /// colliders, the Hunt–Crossley tangential law and the monitor's prediction.
     pub fn set_friction(&mut self, mu: f64) -> Result<(), RapierError> {
-        if !(mu.is_finite() && mu >= 0.0) {
-            return Err(bad("plate.mu", mu, "must be finite and >= 0"));
+        if !(mu.is_finite() && (0.0..=crate::contact::MAX_MU).contains(&mu)) {
+            return Err(bad("plate.mu", mu, "must be in [0, contact::MAX_MU = 10]"));
         }
         let h = self.physics.hooks;
         self.physics.colliders[h.plate].set_friction(mu);

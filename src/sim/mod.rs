@@ -40,8 +40,8 @@ pub use rigid::{RigidImpact, RigidSimulator};
 pub use scenario::{ControllerSpec, PlateSpec, Scenario, ScenarioError, SimulationSpec};
 pub use settings::{
     ContactMethod, DEFAULT_MAX_STEPS, Environment, ForwardDynamics, JointFriction,
-    JointFrictionError, MAX_CONTACT_SUBSTEPS, MAX_FROZEN_STEPS, SigmoidFriction, SimError,
-    SimSettings, Stop,
+    JointFrictionError, MAX_CONTACT_SUBSTEPS, MAX_FROZEN_STEPS, MAX_MAX_STEPS, SigmoidFriction,
+    SimError, SimSettings, Stop,
 };
 pub use simulator::Simulator;
 #[cfg(feature = "rapier")]

@@ -277,8 +277,12 @@ impl Scenario {
         if qdot.len() != n || qdot.iter().any(|x| !x.is_finite()) {
             return Err(bad(format!("initial.qdot needs {n} finite values")));
         }
-        if !(sf.duration.is_finite() && sf.duration > 0.0) {
-            return Err(bad(format!("duration = {} must be > 0 s", sf.duration)));
+        if !(sf.duration.is_finite() && sf.duration >= sf.simulation.dt) {
+            return Err(bad(format!(
+                "duration = {} s must be at least one base step of {} s",
+                crate::util::Num(sf.duration),
+                crate::util::Num(sf.simulation.dt)
+            )));
         }
         sf.simulation
             .validate()
@@ -310,8 +314,12 @@ impl Scenario {
                 p.rpy
             )));
         }
-        if !(p.mu.is_finite() && p.mu >= 0.0) {
-            return Err(bad(format!("plate.mu = {} must be >= 0", p.mu)));
+        if !(p.mu.is_finite() && (0.0..=crate::contact::MAX_MU).contains(&p.mu)) {
+            return Err(bad(format!(
+                "plate.mu = {} must be in [0, {}] (contact::MAX_MU)",
+                crate::util::Num(p.mu),
+                crate::contact::MAX_MU
+            )));
         }
         let d = HuntCrossley::default();
         let law = HuntCrossley {

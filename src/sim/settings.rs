@@ -152,6 +152,9 @@ impl SimSettings {
 
 /// Default [`SimSettings::max_steps`].
 pub const DEFAULT_MAX_STEPS: u64 = 10_000_000;
+/// The largest [`SimSettings::max_steps`] [`SimSettings::validate`] accepts: 10× the default (a
+/// recording grows by about 20 MB per simulated second of the Panda).
+pub const MAX_MAX_STEPS: u64 = 100_000_000;
 /// The largest [`SimSettings::frozen_steps`] [`SimSettings::validate`] accepts.
 pub const MAX_FROZEN_STEPS: usize = 64;
 /// The most contact sub-steps per base step [`SimSettings::validate`] accepts.
@@ -207,6 +210,19 @@ pub enum SimError {
         value: f64,
         /// The bound.
         bound: f64,
+    },
+    /// The error-controlled contact step fell below its floor: the contact is too stiff for the
+    /// tolerance.
+    #[error(
+        "t = {time:.6} s: the contact step fell to {step:.3e} s, below its floor of {floor:.3e} s (the contact is too stiff for contact_tolerance: lower the plate's mu or the contact stiffness, or raise contact_tolerance)"
+    )]
+    ContactStepTooSmall {
+        /// Simulated time \[s\].
+        time: f64,
+        /// The step the error control asked for \[s\].
+        step: f64,
+        /// The floor \[s\].
+        floor: f64,
     },
     /// A rate that is not a whole number of base steps.
     #[error(
@@ -343,11 +359,11 @@ impl SimSettings {
                 expected: "must be in 1..=64",
             });
         }
-        if self.max_steps == 0 {
+        if self.max_steps == 0 || self.max_steps > MAX_MAX_STEPS {
             return Err(SimError::BadSetting {
                 setting: "max_steps",
-                value: 0.0,
-                expected: "must be >= 1",
+                value: self.max_steps as f64,
+                expected: "must be in 1..=100000000 (sim::MAX_MAX_STEPS)",
             });
         }
         Ok(())

@@ -740,11 +740,10 @@ impl Simulator {
                 copy(&mut self.y, &self.ws.y0);
                 self.h_contact = h * (0.9 * err.powf(-pair.exponent)).clamp(0.2, 1.0);
                 if self.h_contact < h_min {
-                    return Err(SimError::Diverged {
+                    return Err(SimError::ContactStepTooSmall {
                         time: t + done,
-                        quantity: "contact step".into(),
-                        value: self.h_contact,
-                        bound: h_min,
+                        step: self.h_contact,
+                        floor: h_min,
                     });
                 }
             }

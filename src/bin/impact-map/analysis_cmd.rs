@@ -91,6 +91,11 @@ fn parse_types(s: &str) -> Result<Vec<u32>, String> {
         if a < 1 || b > 10 || a > b {
             return Err(format!("--types: {part:?} must lie in 1-10"));
         }
+        // a type given twice would run each repetition twice and double its count (--merge refuses
+        // the same duplicates)
+        if let Some(t) = (a..=b).find(|t| out.contains(t)) {
+            return Err(format!("--types: type {t} is given twice"));
+        }
         out.extend(a..=b);
     }
     Ok(out)

@@ -99,9 +99,28 @@ fn main() -> ExitCode {
             );
         }));
     }
-    // Ctrl-C: outputs are only ever replaced whole (write_atomic), so nothing partial is left; remove
-    // a temporary file being written and exit 130 (the shell's convention for SIGINT)
-    #[cfg(not(target_arch = "wasm32"))]
+    // SIGINT, SIGTERM, SIGHUP: outputs are only ever replaced whole (write_atomic), so nothing partial
+    // is left; remove a temporary file being written and exit 128 + the signal (130, 143, 129: the
+    // shell's convention)
+    #[cfg(unix)]
+    {
+        use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
+        if let Ok(mut signals) = signal_hook::iterator::Signals::new([SIGINT, SIGTERM, SIGHUP]) {
+            std::thread::spawn(move || {
+                if let Some(sig) = signals.forever().next() {
+                    impact_map::util::remove_pending_temp_files();
+                    let name = match sig {
+                        SIGTERM => "terminated (SIGTERM)",
+                        SIGHUP => "hung up (SIGHUP)",
+                        _ => "interrupted",
+                    };
+                    eprintln!("impact-map: {name}");
+                    std::process::exit(128 + sig);
+                }
+            });
+        }
+    }
+    #[cfg(windows)]
     let _ = ctrlc::set_handler(|| {
         impact_map::util::remove_pending_temp_files();
         eprintln!("impact-map: interrupted");
@@ -139,11 +158,47 @@ fn clap_error(e: clap::Error) -> ExitCode {
     ExitCode::from(2)
 }
 
+/// Whether the process started with its standard output closed (`>&-`). Rust's runtime reopens a
+/// closed standard descriptor on `/dev/null`, read-write, before `main`, so every write would succeed
+/// and the results be lost with exit 0; a shell's `> /dev/null` opens it write-only.
+#[cfg(unix)]
+fn stdout_was_closed() -> bool {
+    // SAFETY: fcntl(F_GETFL) and fstat only read the descriptor's flags and status into `st`
+    unsafe {
+        let flags = libc::fcntl(1, libc::F_GETFL);
+        if flags == -1 {
+            return true;
+        }
+        if flags & libc::O_ACCMODE != libc::O_RDWR {
+            return false;
+        }
+        let mut st: libc::stat = std::mem::zeroed();
+        if libc::fstat(1, &mut st) != 0 {
+            return true;
+        }
+        use std::os::unix::fs::MetadataExt;
+        std::fs::metadata("/dev/null").is_ok_and(|null| {
+            null.rdev() == st.st_rdev as u64 && (st.st_mode & libc::S_IFMT) == libc::S_IFCHR
+        })
+    }
+}
+
+#[cfg(not(unix))]
+fn stdout_was_closed() -> bool {
+    false
+}
+
 fn run() -> ExitCode {
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
         Err(e) => return clap_error(e),
     };
+    if stdout_was_closed() {
+        eprintln!(
+            "impact-map: error: standard output is closed, so the results could not be written"
+        );
+        return ExitCode::from(2);
+    }
     if std::env::var_os("IMPACT_MAP_TEST_INTERNAL_ERROR").is_some() {
         // a deliberate internal error, for the test of the panic hook only
         panic!("deliberate internal error (IMPACT_MAP_TEST_INTERNAL_ERROR is set)");

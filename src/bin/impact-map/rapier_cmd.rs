@@ -4,6 +4,7 @@ use crate::simulate_cmd::load_scenario;
 use impact_map::rapier::{ContactMode, RapierSettings, RapierWorld};
 use impact_map::sim::Stop;
 use impact_map::sim::schedule::{self, BaseStepper};
+use impact_map::util::Num;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use serde_json::json;
 use std::path::PathBuf;
@@ -40,7 +41,8 @@ pub fn run(a: &RapierArgs) -> Result<ExitCode, String> {
     let duration = a.duration.unwrap_or(sc.duration);
     if !(duration.is_finite() && duration > 0.0) {
         return Err(format!(
-            "--duration {duration}: must be a positive number of seconds"
+            "--duration {}: must be a positive number of seconds",
+            Num(duration)
         ));
     }
     let mut world = RapierWorld::from_scenario(
@@ -54,11 +56,20 @@ pub fn run(a: &RapierArgs) -> Result<ExitCode, String> {
     let start = std::time::Instant::now();
     // refused up front when over the step bound; then in 1000 chunks with a progress bar (shown on a
     // terminal after 1 s), the last `run` recording the final sample
-    let steps = (duration * world.settings().physics_hz).ceil();
+    let physics_hz = world.settings().physics_hz;
+    if duration * physics_hz < 1.0 {
+        return Err(format!(
+            "--duration {}: shorter than one physics step of {} s",
+            Num(duration),
+            Num(1.0 / physics_hz)
+        ));
+    }
+    let steps = (duration * physics_hz).ceil();
     if steps > world.max_steps() as f64 {
         return Err(format!(
-            "{}: a run to t = {duration} s takes {steps:.3e} physics steps, more than max_steps = {} ([simulation] max_steps raises the bound)",
+            "{}: a run to t = {} s takes {steps:.3e} physics steps, more than max_steps = {} ([simulation] max_steps raises the bound)",
             sc.source.display(),
+            Num(duration),
             world.max_steps()
         ));
     }
@@ -67,7 +78,7 @@ pub fn run(a: &RapierArgs) -> Result<ExitCode, String> {
         ProgressStyle::with_template("{msg} [{bar:40}] {percent}% ({elapsed})")
             .expect("valid template"),
     );
-    bar.set_message(format!("rapier {duration} s"));
+    bar.set_message(format!("rapier {} s", Num(duration)));
     for k in 1..1000u64 {
         let t = duration * k as f64 / 1000.0;
         while !matches!(
@@ -103,9 +114,10 @@ pub fn run(a: &RapierArgs) -> Result<ExitCode, String> {
         );
     } else {
         out!(
-            "scenario {} in Rapier ({} contact), {duration} s simulated in {wall:.2} s; {} contact starts, {} impact reports",
+            "scenario {} in Rapier ({} contact), {} s simulated in {wall:.2} s; {} contact starts, {} impact reports",
             sc.name,
             a.contact,
+            Num(duration),
             world.contact_starts(),
             reports.len()
         );
