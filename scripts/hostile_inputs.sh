@@ -173,6 +173,8 @@ identify rec_huge.csv --params stiffness
 identify rec_flat.csv --bootstrap 1000000000
 identify rec_flat.csv ./rec_flat.csv
 campaign --types 1,1 --out out_dup_types
+campaign --types 1 --reps 1 --out rec_flat.csv
+campaign --types 1 --reps 1 --out out_rec --recordings out_rec/recs
 rapier planar_rrr_30deg --duration 1e-300
 simulate sc_mu_huge.toml
 simulate sc_max_steps.toml

@@ -143,6 +143,98 @@ fn temp_name(name: &str, pid: u32) -> String {
     format!(".{}.{:016x}.tmp{pid}", &name[..cut], h.finish())
 }
 
+/// `name` followed by `suffix`, within the 255-byte limit of a file name: a name too long for both is
+/// cut at 200 bytes and followed by a hash of the whole.
+fn fitted(name: &str, suffix: &str) -> String {
+    if name.len() + suffix.len() <= 255 {
+        return format!("{name}{suffix}");
+    }
+    let mut cut = 200;
+    while !name.is_char_boundary(cut) {
+        cut -= 1;
+    }
+    use std::hash::{Hash, Hasher};
+    let mut h = std::collections::hash_map::DefaultHasher::new();
+    name.hash(&mut h);
+    format!("{}.{:016x}{suffix}", &name[..cut], h.finish())
+}
+
+/// A file written as a stream and put in place whole: the bytes go to a temporary sibling (as for
+/// [`write_atomic`]), and [`AtomicFile::commit`] flushes it to disk and renames it over the target.
+/// Dropped without a commit (an error), the temporary file is removed; an interrupt removes it too
+/// ([`remove_pending_temp_files`]).
+#[derive(Debug)]
+pub struct AtomicFile {
+    path: std::path::PathBuf,
+    tmp: std::path::PathBuf,
+    file: Option<std::io::BufWriter<std::fs::File>>,
+}
+
+impl AtomicFile {
+    /// Start writing `path` (refused when it exists and is not a regular file).
+    pub fn create(path: &Path) -> std::io::Result<Self> {
+        let dir = match path.parent() {
+            Some(d) if !d.as_os_str().is_empty() => d,
+            _ => Path::new("."),
+        };
+        let name = path.file_name().ok_or_else(|| {
+            std::io::Error::new(std::io::ErrorKind::InvalidInput, "path has no file name")
+        })?;
+        if let Ok(m) = std::fs::symlink_metadata(path)
+            && !m.file_type().is_file()
+        {
+            return Err(std::io::Error::new(
+                std::io::ErrorKind::InvalidInput,
+                "exists and is not a regular file (a directory, FIFO, device or symlink); refusing to replace it",
+            ));
+        }
+        let tmp = dir.join(temp_name(&name.to_string_lossy(), std::process::id()));
+        pending().push(tmp.clone());
+        match std::fs::File::create(&tmp) {
+            Ok(f) => Ok(Self {
+                path: path.to_path_buf(),
+                tmp,
+                file: Some(std::io::BufWriter::with_capacity(1 << 16, f)),
+            }),
+            Err(e) => {
+                pending().retain(|p| p != &tmp);
+                Err(e)
+            }
+        }
+    }
+
+    /// The writer.
+    pub fn writer(&mut self) -> &mut impl std::io::Write {
+        self.file.as_mut().expect("open until commit")
+    }
+
+    /// Flush to disk and rename over the target.
+    pub fn commit(mut self) -> std::io::Result<()> {
+        let file = self.file.take().expect("open until commit");
+        let result = (|| {
+            let f = file.into_inner().map_err(|e| e.into_error())?;
+            f.sync_all()?;
+            std::fs::rename(&self.tmp, &self.path)
+        })();
+        if result.is_err() {
+            let _ = std::fs::remove_file(&self.tmp);
+        }
+        let tmp = self.tmp.clone();
+        pending().retain(|p| p != &tmp);
+        result
+    }
+}
+
+impl Drop for AtomicFile {
+    fn drop(&mut self) {
+        if self.file.take().is_some() {
+            let _ = std::fs::remove_file(&self.tmp);
+            let tmp = self.tmp.clone();
+            pending().retain(|p| p != &tmp);
+        }
+    }
+}
+
 /// Temporary files of [`write_atomic`] calls in progress.
 fn pending() -> std::sync::MutexGuard<'static, Vec<std::path::PathBuf>> {
     static PENDING: std::sync::Mutex<Vec<std::path::PathBuf>> = std::sync::Mutex::new(Vec::new());
@@ -151,12 +243,131 @@ fn pending() -> std::sync::MutexGuard<'static, Vec<std::path::PathBuf>> {
         .unwrap_or_else(std::sync::PoisonError::into_inner)
 }
 
-/// Remove the temporary files of [`write_atomic`] calls in progress: for an interrupt handler, so that
-/// Ctrl-C leaves neither a partial output (the target is only ever replaced whole) nor a stray
-/// temporary file.
+/// Remove the temporary files of [`write_atomic`] calls in progress, and the temporary directories and
+/// lock files of [`StagedDir`]s: for an interrupt handler, so that Ctrl-C leaves neither a partial
+/// output (the target is only ever replaced whole) nor a stray temporary file.
 pub fn remove_pending_temp_files() {
     for p in pending().drain(..) {
-        let _ = std::fs::remove_file(p);
+        if p.is_dir() {
+            let _ = std::fs::remove_dir_all(p);
+        } else {
+            let _ = std::fs::remove_file(p);
+        }
+    }
+}
+
+/// An output directory written as one unit: files go into a temporary sibling `.NAME.tmpPID`, and
+/// [`StagedDir::commit`] renames it into place, so that an interrupted or failed run leaves the old
+/// output whole and a finished one leaves no file of an older run. An existing `NAME` is kept as
+/// `NAME.previous` (an older `NAME.previous` is removed). `NAME.lock`, created exclusively while the
+/// directory is staged, refuses a second writer of the same `NAME` (remove it if a killed run left it).
+/// Dropped without a commit, the temporary directory and the lock are removed.
+#[derive(Debug)]
+pub struct StagedDir {
+    target: std::path::PathBuf,
+    tmp: std::path::PathBuf,
+    lock: std::path::PathBuf,
+    done: bool,
+}
+
+impl StagedDir {
+    /// Stage `target`: refuse it when it exists and is not a directory, or when another run holds its
+    /// lock; create the lock and the temporary directory. Call it before the work whose output it
+    /// holds, so that a bad path fails at once.
+    pub fn new(target: &Path) -> std::io::Result<Self> {
+        let bad = |m: String| std::io::Error::new(std::io::ErrorKind::InvalidInput, m);
+        let name = target
+            .file_name()
+            .ok_or_else(|| bad("has no directory name".into()))?
+            .to_string_lossy()
+            .into_owned();
+        if let Ok(m) = std::fs::symlink_metadata(target)
+            && !m.is_dir()
+        {
+            return Err(bad(
+                "exists and is not a directory; refusing to replace it".into()
+            ));
+        }
+        let parent = match target.parent() {
+            Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+            _ => std::path::PathBuf::from("."),
+        };
+        std::fs::create_dir_all(&parent)?;
+        let lock = parent.join(fitted(&name, ".lock"));
+        match std::fs::OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(&lock)
+        {
+            Ok(mut f) => {
+                let _ = writeln!(f, "{}", std::process::id());
+            }
+            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
+                return Err(std::io::Error::new(
+                    std::io::ErrorKind::AlreadyExists,
+                    format!(
+                        "another run is writing it ({} exists; remove it if that run was killed)",
+                        lock.display()
+                    ),
+                ));
+            }
+            Err(e) => return Err(e),
+        }
+        pending().push(lock.clone());
+        let tmp = parent.join(temp_name(&name, std::process::id()));
+        let _ = std::fs::remove_dir_all(&tmp);
+        if let Err(e) = std::fs::create_dir(&tmp) {
+            let _ = std::fs::remove_file(&lock);
+            pending().retain(|p| p != &lock);
+            return Err(e);
+        }
+        pending().push(tmp.clone());
+        Ok(Self {
+            target: target.to_path_buf(),
+            tmp,
+            lock,
+            done: false,
+        })
+    }
+
+    /// Where to write the files.
+    pub fn path(&self) -> &Path {
+        &self.tmp
+    }
+
+    /// Put the staged directory in place of the target (the old one becomes `NAME.previous`).
+    pub fn commit(mut self) -> std::io::Result<()> {
+        let name = self
+            .target
+            .file_name()
+            .unwrap_or_default()
+            .to_string_lossy();
+        let previous = self.target.with_file_name(fitted(&name, ".previous"));
+        if self.target.exists() {
+            let _ = std::fs::remove_dir_all(&previous);
+            std::fs::rename(&self.target, &previous)?;
+        }
+        std::fs::rename(&self.tmp, &self.target)?;
+        self.done = true;
+        self.release();
+        Ok(())
+    }
+
+    fn release(&mut self) {
+        let _ = std::fs::remove_file(&self.lock);
+        if !self.done {
+            let _ = std::fs::remove_dir_all(&self.tmp);
+        }
+        let (tmp, lock) = (self.tmp.clone(), self.lock.clone());
+        pending().retain(|p| p != &tmp && p != &lock);
+    }
+}
+
+impl Drop for StagedDir {
+    fn drop(&mut self) {
+        if !self.done {
+            self.release();
+        }
     }
 }
 

@@ -51,6 +51,52 @@ fn small_campaign_runs_and_shards_merge_to_the_same_tables() {
     );
     assert!(campaign::merge(&[parts[0].clone(), parts[1].clone(), other]).is_err());
 
+    // Regressions (issue 34): a shard with one number changed, with a 300-digit mean, or with a run
+    // outside its campaign merged without a word
+    let tampered = |edit: &dyn Fn(&mut serde_json::Value), reseal: bool| {
+        let mut v = serde_json::to_value(&parts[0]).unwrap();
+        edit(&mut v);
+        let mut shard: campaign::ShardResult = serde_json::from_value(v).unwrap();
+        if reseal {
+            shard = shard.sealed();
+        }
+        campaign::merge(&[shard, parts[1].clone(), parts[2].clone()])
+            .unwrap_err()
+            .to_string()
+    };
+    let analysed = |v: &mut serde_json::Value| -> usize {
+        v["runs"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .position(|r| !r["analysis"].is_null())
+            .expect("an analysed run")
+    };
+    let set_first_number = |v: &mut serde_json::Value, x: f64| {
+        fn walk(v: &mut serde_json::Value, x: f64) -> bool {
+            match v {
+                serde_json::Value::Number(_) => {
+                    *v = serde_json::json!(x);
+                    true
+                }
+                serde_json::Value::Array(a) => a.iter_mut().any(|y| walk(y, x)),
+                serde_json::Value::Object(o) => o.values_mut().any(|y| walk(y, x)),
+                _ => false,
+            }
+        }
+        let k = analysed(v);
+        assert!(walk(&mut v["runs"][k]["analysis"], x));
+    };
+    let e = tampered(&|v| set_first_number(v, 0.123), false);
+    assert!(e.contains("checksum does not match"), "{e}");
+    let e = tampered(&|v| set_first_number(v, 1e300), true);
+    assert!(e.contains("is out of range"), "{e}");
+    let e = tampered(&|v| v["runs"][0]["rep"] = serde_json::json!(99), true);
+    assert!(
+        e.contains("repetition 99 is not a run of its campaign"),
+        "{e}"
+    );
+
     let dir = std::env::temp_dir().join(format!("impact_map_campaign_{}", std::process::id()));
     let report = campaign::write_report(&dir, &merged).unwrap();
     for f in [

@@ -556,3 +556,45 @@ fn a_254_byte_file_name_is_written() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Regressions (issue 34): a campaign's `--out` was replaced file by file, so Ctrl-C after one table,
+/// a smaller rerun, or two runs writing it at once left a mix of runs. `StagedDir` writes the whole
+/// directory beside it and renames it into place, keeps the old one as `NAME.previous`, refuses a
+/// second writer, and leaves the target alone when dropped.
+#[test]
+fn an_output_directory_is_replaced_as_one_unit() {
+    use impact_map::util::StagedDir;
+    let root = std::env::temp_dir().join(format!("impact-map-staged-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&root);
+    std::fs::create_dir_all(root.join("out")).unwrap();
+    std::fs::write(root.join("out/old_figure.png"), b"old").unwrap();
+    let names = || {
+        let mut v: Vec<String> = std::fs::read_dir(&root)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        v.sort();
+        v
+    };
+    let staged = StagedDir::new(&root.join("out")).unwrap();
+    std::fs::write(staged.path().join("table.md"), b"new").unwrap();
+    let second = StagedDir::new(&root.join("out")).unwrap_err();
+    assert!(
+        second.to_string().contains("another run is writing it"),
+        "{second}"
+    );
+    staged.commit().unwrap();
+    assert_eq!(names(), ["out", "out.previous"]);
+    assert!(!root.join("out/old_figure.png").exists() && root.join("out/table.md").exists());
+    assert!(root.join("out.previous/old_figure.png").exists());
+    // dropped unfinished (an error, Ctrl-C): the output stays as it was
+    let staged = StagedDir::new(&root.join("out")).unwrap();
+    std::fs::write(staged.path().join("half.md"), b"x").unwrap();
+    drop(staged);
+    assert_eq!(names(), ["out", "out.previous"]);
+    // a regular file is not replaced, before any work
+    std::fs::write(root.join("file"), b"keep").unwrap();
+    let e = StagedDir::new(&root.join("file")).unwrap_err();
+    assert!(e.to_string().contains("not a directory"), "{e}");
+    let _ = std::fs::remove_dir_all(&root);
+}

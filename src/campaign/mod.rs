@@ -92,6 +92,37 @@ pub enum CampaignError {
         /// Repetition.
         rep: usize,
     },
+    /// A run that is not part of the shard's campaign (a type outside its types, a repetition beyond
+    /// its count).
+    #[error("shard {}/{}: type {experiment_type} repetition {rep} is not a run of its campaign", shard.0, shard.1)]
+    RunOutsideCampaign {
+        /// Shard index and count.
+        shard: (usize, usize),
+        /// Experiment type.
+        experiment_type: u32,
+        /// Repetition.
+        rep: usize,
+    },
+    /// A number of a shard that is not finite or beyond [`MAX_SHARD_VALUE`].
+    #[error("shard {}/{}: type {experiment_type} repetition {rep}: {field} = {value:e} is out of range (|x| <= {MAX_SHARD_VALUE:e})", shard.0, shard.1)]
+    ShardValue {
+        /// Shard index and count.
+        shard: (usize, usize),
+        /// Experiment type.
+        experiment_type: u32,
+        /// Repetition.
+        rep: usize,
+        /// The field, as a JSON path.
+        field: String,
+        /// Its value.
+        value: f64,
+    },
+    /// A shard whose contents do not match its checksum (edited, or cut and pasted).
+    #[error("shard {}/{}: its checksum does not match its contents (edited after it was written?)", shard.0, shard.1)]
+    Checksum {
+        /// Shard index and count.
+        shard: (usize, usize),
+    },
     /// Runs that no shard has: `(type, repetition)`.
     #[error("missing runs (type, repetition): {0:?}")]
     MissingRuns(Vec<(u32, usize)>),
@@ -266,9 +297,36 @@ pub struct ShardResult {
     pub shard: (usize, usize),
     /// Runs of this shard.
     pub runs: Vec<RunResult>,
+    /// FNV-1a (64-bit, hex) of the JSON of `settings`, `shard` and `runs`, written with a shard file
+    /// ([`ShardResult::sealed`]) and checked by [`merge`]: it catches an edited or damaged shard, not a
+    /// forged one.
+    #[serde(default)]
+    pub checksum: Option<String>,
 }
 
+/// The largest magnitude of a number in a shard's analyses: far beyond any velocity [rad/s], time
+/// \[s\] or error [°/s] a run can have.
+pub const MAX_SHARD_VALUE: f64 = 1e6;
+
 impl ShardResult {
+    /// The checksum of the contents (see [`ShardResult::checksum`]).
+    pub fn contents_checksum(&self) -> String {
+        let json = serde_json::to_string(&(&self.settings, self.shard, &self.runs))
+            .expect("a shard serialises");
+        let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+        for b in json.bytes() {
+            h ^= u64::from(b);
+            h = h.wrapping_mul(0x0100_0000_01b3);
+        }
+        format!("{h:016x}")
+    }
+
+    /// This shard with its checksum set, as a shard file holds it.
+    pub fn sealed(mut self) -> Self {
+        self.checksum = Some(self.contents_checksum());
+        self
+    }
+
     /// One line per failed run: `type N rep R: why`.
     pub fn failed_runs(&self) -> Vec<String> {
         self.runs

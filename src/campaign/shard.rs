@@ -38,14 +38,45 @@ pub fn run_shard(
         settings: s.clone(),
         shard: (index, count),
         runs: results,
+        checksum: None,
     }
+    .sealed()
 }
 
-/// Combine shard results of one campaign (checks that the settings agree and every run is present once).
+/// Combine shard results of one campaign: checks each shard's checksum, that its runs belong to its
+/// campaign and its numbers are finite and within [`super::MAX_SHARD_VALUE`], that the settings agree
+/// and that every run is present once.
 pub fn merge(shards: &[ShardResult]) -> Result<ShardResult, CampaignError> {
     let first = shards.first().ok_or(CampaignError::NoShards)?;
     let mut runs: Vec<RunResult> = Vec::new();
     for s in shards {
+        if s.checksum.as_deref() != Some(s.contents_checksum().as_str()) {
+            return Err(CampaignError::Checksum { shard: s.shard });
+        }
+        let campaign = run_list(&s.settings);
+        for r in &s.runs {
+            if !campaign.contains(&(r.experiment_type, r.rep)) {
+                return Err(CampaignError::RunOutsideCampaign {
+                    shard: s.shard,
+                    experiment_type: r.experiment_type,
+                    rep: r.rep,
+                });
+            }
+            if let Some(a) = &r.analysis
+                && let Some((field, value)) = out_of_range(
+                    &serde_json::to_value(a).expect("an analysis serialises"),
+                    "analysis",
+                )
+            {
+                return Err(CampaignError::ShardValue {
+                    shard: s.shard,
+                    experiment_type: r.experiment_type,
+                    rep: r.rep,
+                    field,
+                    value,
+                });
+            }
+        }
         if s.settings != first.settings {
             return Err(CampaignError::OtherCampaign {
                 shard: s.shard,
@@ -83,7 +114,27 @@ pub fn merge(shards: &[ShardResult]) -> Result<ShardResult, CampaignError> {
         settings: first.settings.clone(),
         shard: (1, 1),
         runs,
+        checksum: None,
     })
+}
+
+/// The first number of `v` (a JSON value) beyond [`MAX_SHARD_VALUE`], with its path.
+fn out_of_range(v: &serde_json::Value, path: &str) -> Option<(String, f64)> {
+    use serde_json::Value;
+    match v {
+        Value::Number(n) => n
+            .as_f64()
+            .filter(|x| !(x.is_finite() && x.abs() <= super::MAX_SHARD_VALUE))
+            .map(|x| (path.to_string(), x)),
+        Value::Array(a) => a
+            .iter()
+            .enumerate()
+            .find_map(|(i, x)| out_of_range(x, &format!("{path}[{i}]"))),
+        Value::Object(o) => o
+            .iter()
+            .find_map(|(k, x)| out_of_range(x, &format!("{path}.{k}"))),
+        _ => None,
+    }
 }
 
 /// The analysed impacts of a campaign as samples for [`crate::analysis::identify`], labelled

@@ -3,6 +3,7 @@
 use crate::common::load_robot;
 use impact_map::analysis::{self, AnalysisSettings, JointRecording};
 use impact_map::campaign::{self, CampaignSettings, ShardResult, SimulatedModel, WorldVariation};
+use impact_map::util::StagedDir;
 use indicatif::{ProgressBar, ProgressStyle};
 use nalgebra::{Unit, Vector3};
 use serde_json::json;
@@ -177,6 +178,31 @@ pub fn run_analyze(a: &AnalyzeArgs) -> Result<ExitCode, String> {
 }
 
 pub fn run_campaign(a: &CampaignArgs) -> Result<ExitCode, String> {
+    // the outputs' paths are checked before any simulation; --out (tables, figures, summary) and
+    // --recordings are each written whole into a temporary sibling and renamed into place
+    let absolute = |p: &std::path::Path| std::path::absolute(p).unwrap_or_else(|_| p.to_path_buf());
+    if let Some(r) = &a.recordings
+        && absolute(r).starts_with(absolute(&a.out))
+    {
+        return Err(format!(
+            "--recordings {}: give a directory outside --out {} (each is replaced whole)",
+            r.display(),
+            a.out.display()
+        ));
+    }
+    let staged_out = if a.shard.is_none() {
+        Some(StagedDir::new(&a.out).map_err(|e| format!("--out {}: {e}", a.out.display()))?)
+    } else {
+        // shards of one campaign share --out, one file each
+        std::fs::create_dir_all(&a.out).map_err(|e| format!("--out {}: {e}", a.out.display()))?;
+        None
+    };
+    let staged_recordings = match &a.recordings {
+        Some(d) if a.merge.is_empty() => {
+            Some(StagedDir::new(d).map_err(|e| format!("--recordings {}: {e}", d.display()))?)
+        }
+        _ => None,
+    };
     let result: ShardResult = if !a.merge.is_empty() {
         let mut shards = Vec::new();
         for dir in &a.merge {
@@ -248,10 +274,9 @@ pub fn run_campaign(a: &CampaignArgs) -> Result<ExitCode, String> {
         let tick = || bar.inc(1);
         let r = campaign::run_shard(&settings, index, count, &tick);
         bar.finish_and_clear();
-        if let Some(dir) = &a.recordings {
+        if let Some(staged) = staged_recordings {
             // the same simulations again (deterministic), written one at a time: memory stays flat
-            std::fs::create_dir_all(dir)
-                .map_err(|e| format!("--recordings {}: {e}", dir.display()))?;
+            let dir = staged.path().to_path_buf();
             for (k, (ty, rep)) in campaign::run_list(&settings).into_iter().enumerate() {
                 if k % count != index - 1 {
                     continue;
@@ -264,6 +289,10 @@ pub fn run_campaign(a: &CampaignArgs) -> Result<ExitCode, String> {
                 impact_map::util::write_atomic(&p, rec.to_csv().as_bytes())
                     .map_err(|e| format!("{}: {e}", p.display()))?;
             }
+            let d = a.recordings.as_deref().unwrap_or(&dir);
+            staged
+                .commit()
+                .map_err(|e| format!("--recordings {}: {e}", d.display()))?;
         }
         if a.shard.is_some() {
             std::fs::create_dir_all(&a.out)
@@ -283,7 +312,11 @@ pub fn run_campaign(a: &CampaignArgs) -> Result<ExitCode, String> {
         }
         r
     };
-    let report = campaign::write_report(&a.out, &result).map_err(|e| e.to_string())?;
+    let staged_out = staged_out.expect("staged unless --shard");
+    let report = campaign::write_report(staged_out.path(), &result).map_err(|e| e.to_string())?;
+    staged_out
+        .commit()
+        .map_err(|e| format!("--out {}: {e}", a.out.display()))?;
     let f = &report.findings;
     out!(
         "{} runs analysed, {} failed",
