@@ -777,3 +777,34 @@ fn lost_output_and_duplicate_inputs_are_refused() {
     assert!(err.contains("type 1 is given twice"), "{err}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Regression (issue 34): `simulate --out` built the whole CSV in memory (3.0 GB, then an abort, for a
+/// legal 2500 s Panda run). It now streams the rows and drops them: the file is the same bytes as the
+/// whole recording's CSV, and the summary is the same.
+#[test]
+fn a_streamed_recording_equals_the_whole_one() {
+    let dir = std::env::temp_dir().join(format!("impact-map-stream-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let out = dir.join("rec.csv");
+    let (code, streamed_json, err) = cli(
+        &[
+            "simulate",
+            "planar_rrr_30deg",
+            "--json",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        None,
+    );
+    assert_eq!(code, 0, "{err}");
+    let sc = impact_map::assets::embedded_scenario("planar_rrr_30deg").unwrap();
+    let mut sim = sc.simulator().unwrap();
+    sim.run(sc.duration).unwrap();
+    assert_eq!(
+        std::fs::read_to_string(&out).unwrap(),
+        sim.recording().to_csv()
+    );
+    let (_, whole_json, _) = cli(&["simulate", "planar_rrr_30deg", "--json"], None);
+    assert_eq!(streamed_json, whole_json);
+    let _ = std::fs::remove_dir_all(&dir);
+}

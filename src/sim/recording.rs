@@ -125,15 +125,35 @@ impl Recording {
 
     /// CSV text: header `t,q1..qn,dq1..dqn,theta1..,dtheta1..,tau1..,tau_act1..,u1..,fn,delta`.
     pub fn to_csv(&self) -> String {
-        let n = self.n;
+        let mut out = Vec::new();
+        self.write_csv_header(&mut out).expect("writing to memory");
+        self.write_csv_rows(&mut out, 0..self.len())
+            .expect("writing to memory");
+        String::from_utf8(out).expect("ASCII")
+    }
+
+    /// The CSV header line of [`Recording::to_csv`].
+    pub fn write_csv_header(&self, w: &mut impl std::io::Write) -> std::io::Result<()> {
         let mut s = String::from("t");
         for prefix in ["q", "dq", "theta", "dtheta", "tau", "tau_act", "u"] {
-            for j in 1..=n {
+            for j in 1..=self.n {
                 let _ = write!(s, ",{prefix}{j}");
             }
         }
         s.push_str(",fn,delta\n");
-        for i in 0..self.len() {
+        w.write_all(s.as_bytes())
+    }
+
+    /// The CSV lines of samples `rows` (as [`Recording::to_csv`] writes them), one line buffered at a
+    /// time: a caller streaming a long run to a file holds no more than one line of text.
+    pub fn write_csv_rows(
+        &self,
+        w: &mut impl std::io::Write,
+        rows: std::ops::Range<usize>,
+    ) -> std::io::Result<()> {
+        let mut s = String::new();
+        for i in rows {
+            s.clear();
             let _ = write!(s, "{}", self.t[i]);
             for ch in [
                 &self.q,
@@ -149,7 +169,8 @@ impl Recording {
                 }
             }
             let _ = writeln!(s, ",{},{}", self.normal_force[i], self.penetration[i]);
+            w.write_all(s.as_bytes())?;
         }
-        s
+        Ok(())
     }
 }

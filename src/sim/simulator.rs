@@ -427,6 +427,11 @@ impl Simulator {
     pub fn recording(&self) -> &Recording {
         &self.recording
     }
+    /// The recording, to drop samples already used ([`Recording::drop_oldest`]): a long run streamed
+    /// to a file keeps its memory bounded that way.
+    pub fn recording_mut(&mut self) -> &mut Recording {
+        &mut self.recording
+    }
     /// Take the recording out.
     pub fn into_recording(self) -> Recording {
         self.recording

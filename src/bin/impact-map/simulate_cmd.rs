@@ -1,7 +1,11 @@
 //! `impact-map simulate` and `impact-map sweep`: the flexible-joint simulator.
 
+use impact_map::analysis::DEFAULT_FIT_WINDOW;
 use impact_map::assets;
-use impact_map::sim::{Scenario, Stop, planar_sweep_with_progress, summarize};
+use impact_map::sim::{
+    ImpactSummary, Scenario, Stop, SummaryError, planar_sweep_with_progress, summarize,
+};
+use impact_map::util::AtomicFile;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use serde_json::json;
 use std::path::{Path, PathBuf};
@@ -140,6 +144,9 @@ fn run_rigid(a: &SimArgs, sc: &Scenario, variant: &str) -> Result<ExitCode, Stri
     Ok(ExitCode::SUCCESS)
 }
 
+/// Samples kept on either side of what the impact summary needs \[s\].
+const MARGIN_S: f64 = 0.05;
+
 pub fn run_simulate(a: &SimArgs) -> Result<ExitCode, String> {
     let sc = load_scenario(&a.scenario)?;
     if let Some(v) = &a.rigid {
@@ -156,6 +163,51 @@ pub fn run_simulate(a: &SimArgs) -> Result<ExitCode, String> {
     bar.set_message(format!("simulating {} s", sc.duration));
     let start = Instant::now();
     let chunk = sc.duration / 1000.0;
+    let mu = sc.environment.friction.mu;
+    // Memory stays flat in the run's duration: after each of the 1000 chunks the new samples are
+    // written (--out, streamed into a temporary file renamed into place at the end) and dropped, but
+    // for those the impact summary still needs (from 50 ms before the contact to 50 ms past its fit
+    // window); once that window has passed the summary is made, and every written sample can go.
+    let mut csv = match &a.out {
+        Some(out) => {
+            let mut f =
+                AtomicFile::create(out).map_err(|e| format!("--out {}: {e}", out.display()))?;
+            sim.recording()
+                .write_csv_header(f.writer())
+                .map_err(|e| format!("--out {}: {e}", out.display()))?;
+            Some(f)
+        }
+        None => None,
+    };
+    let mut written = 0usize;
+    let mut early_summary = None;
+    let mut flush = |sim: &mut impact_map::sim::Simulator,
+                     written: &mut usize,
+                     early: &mut Option<Result<ImpactSummary, SummaryError>>|
+     -> Result<(), String> {
+        let rec = sim.recording();
+        if let (Some(f), Some(out)) = (csv.as_mut(), &a.out) {
+            rec.write_csv_rows(f.writer(), *written..rec.len())
+                .map_err(|e| format!("--out {}: {e}", out.display()))?;
+        }
+        *written = rec.len();
+        let keep_from = match sim.impact_time() {
+            None => sim.time() - MARGIN_S,
+            Some(ti) if early.is_none() && sim.time() < ti + DEFAULT_FIT_WINDOW + MARGIN_S => {
+                ti - MARGIN_S
+            }
+            Some(_) => {
+                if early.is_none() {
+                    *early = Some(summarize(sim, mu));
+                }
+                f64::INFINITY
+            }
+        };
+        let drop = rec.t[..*written].partition_point(|&t| t < keep_from);
+        sim.recording_mut().drop_oldest(drop);
+        *written -= drop;
+        Ok(())
+    };
     for k in 1..=1000 {
         loop {
             match sim
@@ -170,14 +222,26 @@ pub fn run_simulate(a: &SimArgs) -> Result<ExitCode, String> {
             bar.set_draw_target(ProgressDrawTarget::stderr());
         }
         bar.set_position(k);
+        flush(&mut sim, &mut written, &mut early_summary)?;
     }
     sim.run(sc.duration).map_err(|e| e.to_string())?;
+    flush(&mut sim, &mut written, &mut early_summary)?;
     bar.finish_and_clear();
-    if let Some(out) = &a.out {
-        impact_map::util::write_atomic(out, sim.recording().to_csv().as_bytes())
+    if let (Some(f), Some(out)) = (csv, &a.out) {
+        f.commit()
             .map_err(|e| format!("--out {}: {e}", out.display()))?;
     }
-    let summary = summarize(&sim, sc.environment.friction.mu);
+    // a summary made once its window had passed, with the run's final duration and peaks
+    let summary = match early_summary {
+        Some(Ok(mut s)) => {
+            s.duration = sim.time();
+            s.peak_penetration = sim.peak_penetration();
+            s.peak_normal_force = sim.peak_normal_force();
+            Ok(s)
+        }
+        Some(Err(e)) => Err(e),
+        None => summarize(&sim, mu),
+    };
     // a contact without a summary (the fit window cut short, a failed prediction) is an error, not a
     // silent null (regression: "contact_time": null although the contact happened, exit 0)
     if let (Err(e), Some(_)) = (&summary, sim.impact_time()) {
