@@ -540,6 +540,18 @@ fn a_million_column_header_parses_in_one_pass() {
     );
 }
 
+/// A 10⁶-row recording parses in one pass too (linear; timed by `benches/parse.rs`).
+#[test]
+fn a_million_row_recording_parses() {
+    let mut text = String::from("t,q1\n");
+    for i in 0..1_000_000 {
+        text += &format!("{},0\n", i as f64 * 1e-3);
+    }
+    let rec =
+        impact_map::analysis::JointRecording::from_csv_str(&text, Path::new("long.csv")).unwrap();
+    assert_eq!(rec.t.len(), 1_000_000);
+}
+
 /// Regression (issue 34): a legal 254-byte file name failed ("File name too long"): its temporary
 /// name added 5 bytes and more.
 #[test]
@@ -597,4 +609,34 @@ fn an_output_directory_is_replaced_as_one_unit() {
     let e = StagedDir::new(&root.join("file")).unwrap_err();
     assert!(e.to_string().contains("not a directory"), "{e}");
     let _ = std::fs::remove_dir_all(&root);
+}
+
+/// Regression (issue 34): with a robot file's end-effector sphere smaller than the URDF's collision
+/// sphere, `rapier` reported "0 contact starts" (the URDF sphere touched the plate first and the
+/// monitor watches the robot file's) while `simulate` hit the plate. The robot file's sphere now
+/// replaces the URDF's sphere around it.
+#[cfg(feature = "rapier")]
+#[test]
+fn a_smaller_end_effector_sphere_replaces_the_urdf_one_in_rapier() {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/assets/scenarios/panda_type01.toml"
+    ))
+    .unwrap();
+    let sc = impact_map::sim::Scenario::from_toml_str(&text, Path::new("small.toml"), |_| {
+        let mut robot = assets::panda()?;
+        robot.contact.radius = 0.02;
+        Ok(robot)
+    })
+    .unwrap();
+    let mut w = RapierWorld::from_scenario(&sc, RapierSettings::default()).unwrap();
+    while w.time() < sc.duration {
+        if w.step().is_err() {
+            break;
+        }
+    }
+    assert!(
+        w.contact_starts() >= 1,
+        "no contact start with a 2 cm sphere"
+    );
 }

@@ -171,11 +171,13 @@ pub(super) fn build_arm(
         let pose = f.placement * s.origin;
         let builder = match &s.geometry {
             Geometry::Sphere { radius } => {
+                // the end effector as the URDF draws it: a sphere on the contact body around the
+                // contact sphere's centre. The robot file's sphere replaces it (a larger URDF sphere
+                // left in place touched first, and the impact monitor saw no contact start)
                 if f.body == Some(cbody)
-                    && (radius - r).abs() < 1e-12
-                    && (pose.translation.vector - centre_in_body.coords).norm() < 1e-9
+                    && (pose.translation.vector - centre_in_body.coords).norm() < radius.max(r)
                 {
-                    continue; // the contact sphere itself
+                    continue;
                 }
                 ColliderBuilder::ball(*radius)
             }
