@@ -68,22 +68,40 @@ pub fn read_text(path: &Path) -> std::io::Result<String> {
     read_text_from(std::fs::File::open(path)?)
 }
 
+/// FNV-1a (64-bit) of `bytes`: a checksum that catches edited or damaged files (shards, recordings), not
+/// forged ones.
+pub fn fnv1a64(bytes: &[u8]) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for &b in bytes {
+        h ^= u64::from(b);
+        h = h.wrapping_mul(0x0100_0000_01b3);
+    }
+    h
+}
+
+/// Read a UTF-8 text file of at most `limit` bytes (for inputs allowed beyond [`MAX_INPUT_BYTES`],
+/// such as a campaign's shard files).
+pub fn read_text_up_to(path: &Path, limit: u64) -> std::io::Result<String> {
+    read_limited(std::fs::File::open(path)?, limit)
+}
+
 /// Read UTF-8 text of at most [`MAX_INPUT_BYTES`] from `reader` (e.g. stdin). A leading byte-order
 /// mark (U+FEFF, which spreadsheet programs write) is dropped.
 pub fn read_text_from(reader: impl std::io::Read) -> std::io::Result<String> {
+    read_limited(reader, MAX_INPUT_BYTES)
+}
+
+fn read_limited(reader: impl std::io::Read, limit: u64) -> std::io::Result<String> {
     use std::io::Read;
     let mut s = String::new();
-    reader.take(MAX_INPUT_BYTES + 1).read_to_string(&mut s)?;
+    reader.take(limit + 1).read_to_string(&mut s)?;
     if s.starts_with('\u{feff}') {
         s.drain(..'\u{feff}'.len_utf8());
     }
-    if s.len() as u64 > MAX_INPUT_BYTES {
+    if s.len() as u64 > limit {
         return Err(std::io::Error::new(
             std::io::ErrorKind::InvalidData,
-            format!(
-                "larger than the {} MiB input limit",
-                MAX_INPUT_BYTES / (1024 * 1024)
-            ),
+            format!("larger than the {} MiB input limit", limit / (1024 * 1024)),
         ));
     }
     Ok(s)

@@ -497,9 +497,11 @@ fn identify_reads_a_campaigns_recordings() {
     let mut files: Vec<String> = std::fs::read_dir(&rec)
         .unwrap()
         .map(|e| e.unwrap().path().display().to_string())
+        .filter(|p| p.ends_with(".csv"))
         .collect();
     files.sort();
     assert_eq!(files.len(), 6);
+    assert!(rec.join("manifest.json").is_file());
     assert!(files[0].ends_with("type01_rep0.csv"), "{}", files[0]);
     let mut args = vec!["identify", "--json", "--bootstrap", "20"];
     args.extend(files.iter().map(String::as_str));
@@ -806,5 +808,60 @@ fn a_streamed_recording_equals_the_whole_one() {
     );
     let (_, whole_json, _) = cli(&["simulate", "planar_rrr_30deg", "--json"], None);
     assert_eq!(streamed_json, whole_json);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Regressions (issue 34): `--recordings` into a folder of another run kept its repetitions, and
+/// `identify DIR/*.csv` mixed them without a word; `--merge` ignored `--types`. The recordings now
+/// come with a manifest of checksums that `identify` checks, and `--merge` refuses the options that
+/// the shards already fix.
+#[test]
+fn recordings_carry_a_manifest_that_identify_checks() {
+    let dir = std::env::temp_dir().join(format!("impact-map-manifest-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let (out, recs) = (dir.join("out"), dir.join("recs"));
+    let (code, _, err) = cli(
+        &[
+            "campaign",
+            "--types",
+            "1",
+            "--reps",
+            "2",
+            "--out",
+            out.to_str().unwrap(),
+            "--recordings",
+            recs.to_str().unwrap(),
+        ],
+        None,
+    );
+    assert_eq!(code, 0, "{err}");
+    let manifest: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(recs.join("manifest.json")).unwrap())
+            .unwrap();
+    assert_eq!(manifest["files"].as_object().unwrap().len(), 2);
+    let files = [recs.join("type01_rep0.csv"), recs.join("type01_rep1.csv")];
+    let args = |f: &[std::path::PathBuf]| {
+        let mut v = vec!["identify".to_string(), "--bootstrap".into(), "0".into()];
+        v.extend(f.iter().map(|p| p.display().to_string()));
+        v
+    };
+    let run = |v: Vec<String>| {
+        let refs: Vec<&str> = v.iter().map(String::as_str).collect();
+        cli(&refs, None)
+    };
+    let (code, _, err) = run(args(&files));
+    assert_eq!(code, 0, "{err}");
+    let text = std::fs::read_to_string(&files[1]).unwrap();
+    std::fs::write(&files[1], text.replacen("0.", "1.", 1)).unwrap();
+    let (code, _, err) = run(args(&files));
+    assert_eq!(code, 2);
+    assert!(err.contains("does not match its checksum"), "{err}");
+    let (code, _, err) = cli(
+        &["campaign", "--merge", out.to_str().unwrap(), "--types", "1"],
+        None,
+    );
+    assert_eq!(code, 2);
+    assert!(err.contains("cannot be used with"), "{err}");
     let _ = std::fs::remove_dir_all(&dir);
 }

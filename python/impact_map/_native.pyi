@@ -230,7 +230,9 @@ def simulate(
     **settings: Any,
 ) -> dict[str, Any]:
     """Simulate with Model A (eqs 1-6) or, with `rigid`, the rigid model (8). Keys: t (N,), q, qdot,
-    theta, theta_dot, tau, tau_act, u (N, nv), fn, penetration (N,), contact_time, summary."""
+    theta, theta_dot, tau, tau_act, u (N, nv), fn, penetration (N,), contact_time, summary. The whole
+    recording is returned (about 0.42 MB per simulated second for the Panda); the CLI's simulate --out
+    streams long runs with flat memory."""
 
 def rapier(
     scenario: Union[Scenario, PathLike],

@@ -217,6 +217,9 @@ fn recording_dict<'py>(py: Python<'py>, r: &Recording, d: &Bound<'py, PyDict>) -
 /// `fn` (N,) [N]; `penetration` (N,) [m]; `contact_time` [s] or None; `summary` (the impact summary:
 /// qdot_minus, the predictions of every variant, the fitted gross qdot_plus and the eq (17) errors)
 /// or None without contact. `settings` override the scenario's simulator settings by name.
+/// Memory: the whole recording is returned, so it grows with the duration (about 420 bytes per 1 kHz
+/// sample for the Panda, 0.42 MB per simulated second, plus numpy's copy); for long runs use the CLI's
+/// `simulate --out`, which streams its CSV with flat memory.
 #[pyfunction]
 #[pyo3(signature = (scenario, duration = None, rigid = None, **settings))]
 pub fn simulate<'py>(

@@ -313,12 +313,7 @@ impl ShardResult {
     pub fn contents_checksum(&self) -> String {
         let json = serde_json::to_string(&(&self.settings, self.shard, &self.runs))
             .expect("a shard serialises");
-        let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-        for b in json.bytes() {
-            h ^= u64::from(b);
-            h = h.wrapping_mul(0x0100_0000_01b3);
-        }
-        format!("{h:016x}")
+        format!("{:016x}", crate::util::fnv1a64(json.as_bytes()))
     }
 
     /// This shard with its checksum set, as a shard file holds it.

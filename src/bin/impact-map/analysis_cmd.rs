@@ -38,39 +38,40 @@ pub struct AnalyzeArgs {
 #[command(allow_negative_numbers = true)]
 pub struct CampaignArgs {
     /// Experiment types of Table II, e.g. 1-10 or 1,4,9.
-    #[arg(long, default_value = "1-10")]
+    #[arg(long, default_value = "1-10", conflicts_with = "merge")]
     types: String,
     /// Repetitions per type.
-    #[arg(long, default_value_t = 5)]
+    #[arg(long, default_value_t = 5, conflicts_with = "merge")]
     reps: usize,
     /// Output directory (tables, figures, JSON; or the shard's partial result).
     #[arg(long, default_value = "out")]
     out: PathBuf,
     /// Seed of the per-repetition variations and sensor noise.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, conflicts_with = "merge")]
     seed: u64,
     /// Run only slice I of N (e.g. 2/8, for a cluster job array) and write its partial result.
-    #[arg(long)]
+    #[arg(long, conflicts_with = "merge")]
     shard: Option<String>,
-    /// Combine the partial results found in these directories into the tables (no simulation).
+    /// Combine the partial results found in these directories into the tables (no simulation; the
+    /// shards carry the campaign's settings, so the options that set them cannot be given with it).
     #[arg(long, num_args = 1..)]
     merge: Vec<PathBuf>,
     /// Friction coefficient of the simulated plate (the predictions keep mu = 0.3 and 0).
-    #[arg(long)]
+    #[arg(long, conflicts_with = "merge")]
     plate_mu: Option<f64>,
     /// Factor on the simulated robot's torque-loop gains K_T (the predictions keep panda.toml's).
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = 1.0, conflicts_with = "merge")]
     kt_factor: f64,
     /// Factor on the simulated robot's motor inertias b_rho (the predictions keep panda.toml's).
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = 1.0, conflicts_with = "merge")]
     b_rho_factor: f64,
     /// The model that simulates the world: flexible (Model A, eqs 1-6) or rigid (model 8 with M + B_theta
     /// and the impact map: the map's own assumptions, to check an estimator).
-    #[arg(long, default_value = "flexible", value_parser = ["flexible", "rigid"])]
+    #[arg(long, default_value = "flexible", value_parser = ["flexible", "rigid"], conflicts_with = "merge")]
     model: String,
     /// Also write each repetition's noisy recording as CSV (typeNN_repR.csv) into this directory, for
     /// `impact-map analyze` or `impact-map identify`.
-    #[arg(long)]
+    #[arg(long, conflicts_with = "merge")]
     recordings: Option<PathBuf>,
 }
 
@@ -177,6 +178,14 @@ pub fn run_analyze(a: &AnalyzeArgs) -> Result<ExitCode, String> {
     Ok(ExitCode::SUCCESS)
 }
 
+/// The manifest `campaign --recordings DIR` writes beside the recordings (the campaign's settings and
+/// each file's FNV-1a checksum); `identify` checks the recordings it is given against it.
+pub const RECORDINGS_MANIFEST: &str = "manifest.json";
+
+/// The largest shard file `--merge` reads: 1 GiB, above the 64 MiB of other inputs (a 25 000-run shard
+/// is about 70 MB; a whole campaign of 10 types × `campaign::MAX_REPS` about 280 MB).
+const MAX_SHARD_BYTES: u64 = 1 << 30;
+
 pub fn run_campaign(a: &CampaignArgs) -> Result<ExitCode, String> {
     // the outputs' paths are checked before any simulation; --out (tables, figures, summary) and
     // --recordings are each written whole into a temporary sibling and renamed into place
@@ -214,7 +223,7 @@ pub fn run_campaign(a: &CampaignArgs) -> Result<ExitCode, String> {
                     .and_then(|n| n.to_str())
                     .is_some_and(|n| n.starts_with("shard_") && n.ends_with(".json"))
                 {
-                    let text = impact_map::util::read_text(&p)
+                    let text = impact_map::util::read_text_up_to(&p, MAX_SHARD_BYTES)
                         .map_err(|e| format!("{}: {e}", p.display()))?;
                     shards.push(
                         serde_json::from_str::<ShardResult>(&text)
@@ -277,6 +286,7 @@ pub fn run_campaign(a: &CampaignArgs) -> Result<ExitCode, String> {
         if let Some(staged) = staged_recordings {
             // the same simulations again (deterministic), written one at a time: memory stays flat
             let dir = staged.path().to_path_buf();
+            let mut files = std::collections::BTreeMap::new();
             for (k, (ty, rep)) in campaign::run_list(&settings).into_iter().enumerate() {
                 if k % count != index - 1 {
                     continue;
@@ -285,10 +295,26 @@ pub fn run_campaign(a: &CampaignArgs) -> Result<ExitCode, String> {
                 else {
                     continue; // the run's failure is reported with the tables
                 };
-                let p = dir.join(format!("type{ty:02}_rep{rep}.csv"));
-                impact_map::util::write_atomic(&p, rec.to_csv().as_bytes())
+                let name = format!("type{ty:02}_rep{rep}.csv");
+                let p = dir.join(&name);
+                let csv = rec.to_csv();
+                impact_map::util::write_atomic(&p, csv.as_bytes())
                     .map_err(|e| format!("{}: {e}", p.display()))?;
+                files.insert(
+                    name,
+                    format!("{:016x}", impact_map::util::fnv1a64(csv.as_bytes())),
+                );
             }
+            // what `identify` checks: the campaign, and each file's checksum
+            let manifest = serde_json::json!({ "settings": settings, "files": files });
+            let p = dir.join(RECORDINGS_MANIFEST);
+            impact_map::util::write_atomic(
+                &p,
+                serde_json::to_string_pretty(&manifest)
+                    .expect("finite")
+                    .as_bytes(),
+            )
+            .map_err(|e| format!("{}: {e}", p.display()))?;
             let d = a.recordings.as_deref().unwrap_or(&dir);
             staged
                 .commit()

@@ -129,6 +129,59 @@ fn refuse_duplicates(paths: &[PathBuf]) -> Result<(), String> {
     Ok(())
 }
 
+/// Check recordings that `campaign --recordings` wrote against the manifest beside them: each file is
+/// listed with its checksum (not edited, not from another run), and all come from one campaign.
+/// Recordings without a manifest (from elsewhere) are taken as they are.
+fn check_manifests(paths: &[PathBuf]) -> Result<(), String> {
+    use std::collections::HashMap;
+    let mut manifests: HashMap<PathBuf, Option<serde_json::Value>> = HashMap::new();
+    let mut campaign: Option<(PathBuf, serde_json::Value)> = None;
+    for p in paths {
+        let dir = p
+            .parent()
+            .filter(|d| !d.as_os_str().is_empty())
+            .unwrap_or(std::path::Path::new("."))
+            .to_path_buf();
+        let manifest = manifests.entry(dir.clone()).or_insert_with(|| {
+            let m = dir.join(crate::analysis_cmd::RECORDINGS_MANIFEST);
+            impact_map::util::read_text(&m)
+                .ok()
+                .and_then(|t| serde_json::from_str(&t).ok())
+        });
+        let Some(m) = manifest else { continue };
+        let shown = dir.join(crate::analysis_cmd::RECORDINGS_MANIFEST);
+        let name = p.file_name().and_then(|n| n.to_str()).unwrap_or("");
+        let Some(expected) = m["files"][name].as_str() else {
+            return Err(format!(
+                "{} is not listed in {} (a file of another run?)",
+                p.display(),
+                shown.display()
+            ));
+        };
+        let text = impact_map::util::read_text(p)
+            .map_err(|e| format!("{}: cannot read: {e}", p.display()))?;
+        if format!("{:016x}", impact_map::util::fnv1a64(text.as_bytes())) != expected {
+            return Err(format!(
+                "{} does not match its checksum in {} (edited after the campaign wrote it?)",
+                p.display(),
+                shown.display()
+            ));
+        }
+        match &campaign {
+            None => campaign = Some((shown, m["settings"].clone())),
+            Some((first, settings)) if *settings != m["settings"] => {
+                return Err(format!(
+                    "recordings of two campaigns ({} and {}): identify one campaign's at a time",
+                    first.display(),
+                    shown.display()
+                ));
+            }
+            _ => {}
+        }
+    }
+    Ok(())
+}
+
 /// Most recordings one call reads (each is analysed in memory, one at a time).
 const MAX_RECORDINGS: usize = 100_000;
 
@@ -170,6 +223,7 @@ pub fn run(a: &IdentifyArgs) -> Result<ExitCode, String> {
         ));
     }
     refuse_duplicates(&a.recordings)?;
+    check_manifests(&a.recordings)?;
     let bar = ProgressBar::new(a.recordings.len() as u64);
     bar.set_style(
         ProgressStyle::with_template("analysing [{bar:40}] {pos}/{len} recordings ({elapsed})")
