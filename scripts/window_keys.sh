@@ -152,8 +152,11 @@ drag 1 0 -20 "mouse: left-drag on the plate raises it" \
     "0.003 < float(s['plate_z']) - float(s0['plate_z']) < 0.2 and 'plate centre' in s['hud']"
 drag 3 50 0 "mouse: right-drag on the plate tilts it" \
     "5.0 < abs(float(s['plate_tilt_deg']) - float(s0['plate_tilt_deg'])) < 15.0"
+step "s: slow motion x0.1" s 60 "abs(float(s['speed']) - 0.1) < 1e-12 and 'slow motion x0.1' in s['hud']"
+step "s: slow motion x0.01" s 60 "abs(float(s['speed']) - 0.01) < 1e-12 and 'slow motion x0.01' in s['hud']"
+step "s: real time again" s 60 "float(s['speed']) == 1.0 and 'slow motion' not in s['hud']"
 step "r: restart" r 60 "int(s['restarts']) > int(s0['restarts']) and float(s['time']) < float(s0['time'])"
-step "space: pause" space 60 "s['paused'] == 'true' and 'PAUSED' in s['hud']"
+step "space: pause" space 60 "s['paused'] == 'true' and 'PAUSED' in s['hud'] and 'paused (Space resumes)' in s['hud']"
 sleep 1
 cp "$LOG" "$LOG.before"
 sleep 3

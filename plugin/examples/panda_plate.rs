@@ -48,7 +48,10 @@ fn main() -> AppExit {
     app.add_plugins(scene_window("impact-map: a Panda hits a steel plate"))
         .add_plugins(physics) // the f64 Rapier world, stepped in FixedUpdate
         .add_plugins(ImpactMapRenderPlugins) // meshes, contact gizmos, HUD, orbit camera
-        .add_plugins(TeachingControlsPlugin { types })
+        .add_plugins(TeachingControlsPlugin {
+            types,
+            cap_frame_time: true,
+        })
         .add_systems(Startup, setup)
         .add_systems(Update, log_reports_and_rates);
     args.add_to(&mut app); // --screenshot, --measure

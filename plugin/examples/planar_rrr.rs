@@ -67,7 +67,10 @@ fn main() -> AppExit {
         .add_plugins(physics)
         .insert_resource(hud)
         .add_plugins(ImpactMapRenderPlugins)
-        .add_plugins(TeachingControlsPlugin { types: Vec::new() })
+        .add_plugins(TeachingControlsPlugin {
+            types: Vec::new(),
+            cap_frame_time: true,
+        })
         .add_systems(Startup, setup);
     args.add_to(&mut app); // --screenshot, --measure
     app.run()

@@ -14,6 +14,10 @@ pub const KT_FACTORS: [f64; 4] = [1.0, 0.5, 0.0, 2.0];
 /// The μ values the `M` key cycles the plate through.
 pub const MU_STEPS: [f64; 5] = [0.0, 0.15, 0.3, 0.45, 0.6];
 
+/// The physics clock speeds the `S` key cycles through ([`ImpactMapClock`](crate::ImpactMapClock)):
+/// real time, then ×0.1 and ×0.01 slow motion to watch the milliseconds of an impact.
+pub const SPEED_STEPS: [f64; 3] = [1.0, 0.1, 0.01];
+
 /// Plate height step of `PageUp`/`PageDown` \[m\].
 pub const PLATE_HEIGHT_STEP_M: f32 = 0.002;
 
@@ -23,16 +27,21 @@ pub const PLATE_TILT_STEP_RAD: f32 = 2.0 * std::f32::consts::PI / 180.0;
 /// Keys: `R` restart, `1`–`9`, `0` the embedded scenarios in [`TeachingState::types`] (1–10), `I` cycle
 /// the inertia variant shown, `F` plate friction off / as in the scenario, `M` next μ of [`MU_STEPS`],
 /// `PageUp`/`PageDown` raise/lower the plate, `[`/`]` tilt it, `K` next factor of [`KT_FACTORS`],
-/// `Space` pause, `.` single fixed step (pauses). The mouse: left-drag on a plate moves it up and down,
+/// `S` next clock speed of [`SPEED_STEPS`] (slow motion), `Space` pause, `.` single fixed step (pauses). The mouse: left-drag on a plate moves it up and down,
 /// right-drag (or Shift + left-drag) tilts it ([`PlateDrag`](super::PlateDrag)). Plate and μ changes
 /// edit the focused robot's
 /// [`ImpactPlate`](crate::ImpactPlate): the next contact and the HUD's live prediction use them at
-/// once, and the experiment loop keeps them. Also caps the virtual time per frame at
-/// [`MAX_FRAME_TIME_S`], so on a slow machine (software rendering) the scene runs in slow motion
-/// instead of dropping frames.
+/// once, and the experiment loop keeps them. It changes nothing app-wide unless asked:
+/// [`TeachingControlsPlugin::cap_frame_time`] caps the host's `Time<Virtual>` per frame at
+/// [`MAX_FRAME_TIME_S`], so that on a slow machine (software rendering) the scene runs in slow motion
+/// instead of skipping physics.
+#[derive(Default)]
 pub struct TeachingControlsPlugin {
     /// Embedded scenario names for the digit keys (`1` → first, …, `0` → tenth); may be empty.
     pub types: Vec<String>,
+    /// Set the app's `Time<Virtual>` maximum delta to [`MAX_FRAME_TIME_S`] (default false: the host's
+    /// virtual clock is left alone).
+    pub cap_frame_time: bool,
 }
 
 /// State of the teaching controls.
@@ -82,10 +91,12 @@ pub const MAX_FRAME_TIME_S: f64 = 0.1;
 
 impl Plugin for TeachingControlsPlugin {
     fn build(&self, app: &mut App) {
-        app.insert_resource(Time::<Virtual>::from_max_delta(
-            std::time::Duration::from_secs_f64(MAX_FRAME_TIME_S),
-        ))
-        .insert_resource(TeachingState {
+        if self.cap_frame_time {
+            app.insert_resource(Time::<Virtual>::from_max_delta(
+                std::time::Duration::from_secs_f64(MAX_FRAME_TIME_S),
+            ));
+        }
+        app.insert_resource(TeachingState {
             types: self.types.clone(),
             base: None,
             kt_index: 0,
@@ -138,8 +149,18 @@ fn keys(
     mut restart: MessageWriter<RestartWorld>,
     robots: Query<RobotView>,
     mut plates: Query<(&mut ImpactPlate, &mut Transform)>,
+    mut clock: ResMut<crate::ImpactMapClock>,
 ) {
     let mut rebuild = keys.just_pressed(KeyCode::KeyR);
+    if keys.just_pressed(KeyCode::KeyS) {
+        let next = SPEED_STEPS
+            .iter()
+            .position(|v| *v < clock.speed() - 1e-12)
+            .unwrap_or(0);
+        if let Err(e) = clock.set_speed(SPEED_STEPS[next]) {
+            warn!("slow motion: {e}");
+        }
+    }
     for (i, k) in DIGITS.iter().enumerate() {
         if keys.just_pressed(*k)
             && let Some(name) = state.types.get(i).cloned()

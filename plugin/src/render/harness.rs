@@ -246,6 +246,7 @@ fn write_state_log(
     hud: Option<Res<HudStatus>>,
     stats: Option<Res<FrameStats>>,
     time: Res<Time<Real>>,
+    clock: Res<crate::ImpactMapClock>,
     mut last: Local<f64>,
 ) {
     let now = time.elapsed_secs_f64();
@@ -269,11 +270,12 @@ fn write_state_log(
         })
         .map_or("none".to_string(), |v| format!("{:.1},{:.1}", v.x, v.y));
     let text = format!(
-        "frame={}\nscenario={}\ntime={:.6}\npaused={}\nrestarts={}\nkt={:.6}\nmu={:.6}\nplate_z={:.6}\nplate_tilt_deg={:.4}\nplate_screen={}\nhud:\n{}\n",
+        "frame={}\nscenario={}\ntime={:.6}\npaused={}\nspeed={}\nrestarts={}\nkt={:.6}\nmu={:.6}\nplate_z={:.6}\nplate_tilt_deg={:.4}\nplate_screen={}\nhud:\n{}\n",
         stats.map_or(0, |s| s.frames),
         robot.world.scenario().name,
         w.time(),
         control.paused,
+        clock.speed(),
         robot.status.restarts,
         w.robot().actuators.torque_gain()[0],
         env.friction.mu,

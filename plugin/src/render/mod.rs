@@ -19,7 +19,7 @@ mod visuals;
 
 pub use camera::{OrbitCamera, OrbitCameraPlugin};
 pub use controls::{
-    KT_FACTORS, MAX_FRAME_TIME_S, MU_STEPS, PLATE_HEIGHT_STEP_M, PLATE_TILT_STEP_RAD,
+    KT_FACTORS, MAX_FRAME_TIME_S, MU_STEPS, PLATE_HEIGHT_STEP_M, PLATE_TILT_STEP_RAD, SPEED_STEPS,
     TeachingControlsPlugin, TeachingError, TeachingState,
 };
 pub use debug::{DebugRenderSettings, ImpactMapDebugRenderPlugin, ImpactMapGizmos};

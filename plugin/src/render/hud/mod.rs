@@ -90,6 +90,7 @@ impl Default for HudSettings {
             ("F / M", "plate friction off-on / next mu"),
             ("PgUp/PgDn [ ]", "plate height / tilt"),
             ("K", "change K_T (torque-loop gain)"),
+            ("S", "slow motion: x1 / x0.1 / x0.01"),
             ("Space", "pause"),
             (".", "single step (paused)"),
             ("drag / wheel / arrows", "orbit / zoom the camera"),

@@ -109,6 +109,7 @@ pub(super) fn update_status(
     mut texts: Query<(&HudText, &mut Text)>,
     mut predictor: Local<Option<PredictorData>>,
     mut shown: ResMut<HudStatus>,
+    clock: Res<crate::ImpactMapClock>,
 ) {
     let Some(robot) = focused(&robots) else {
         return;
@@ -162,12 +163,22 @@ pub(super) fn update_status(
     if let Some(e) = &status.error {
         s += &format!("error: {e}\n");
     }
-    s += &format!(
-        "{:.1} frames/s   {:.0} physics steps/s ({:.2}x real time)",
-        stats.fps,
-        stats.physics_steps_per_s,
-        stats.physics_steps_per_s / world.settings().physics_hz
-    );
+    // paused, the physics rate is 0 by choice: say so rather than "0.00x real time"
+    s += &if control.paused {
+        format!("{:.1} frames/s   paused (Space resumes)", stats.fps)
+    } else {
+        format!(
+            "{:.1} frames/s   {:.0} physics steps/s ({:.2}x real time){}",
+            stats.fps,
+            stats.physics_steps_per_s,
+            stats.physics_steps_per_s / world.settings().physics_hz,
+            if clock.speed() < 1.0 {
+                format!("   slow motion x{} (S)", clock.speed())
+            } else {
+                String::new()
+            }
+        )
+    };
     let l = settings
         .legend
         .iter()
