@@ -247,6 +247,35 @@ proptest! {
         }
     }
 
+    /// Recording CSV of any shape (issue 34): a byte-order mark, thousands of columns (duplicated or
+    /// not) and rows of any width parse or fail with one short line.
+    #[test]
+    fn recording_csv_shapes(
+        bom in any::<bool>(),
+        width in 0usize..5_000,
+        dup in any::<bool>(),
+        rows in 0usize..50,
+        row_width in 0usize..5_002,
+    ) {
+        let mut text = String::from(if bom { "\u{feff}t,q1" } else { "t,q1" });
+        for j in 0..width {
+            text += &format!(",c{}", if dup { j % 7 } else { j });
+        }
+        text.push('\n');
+        for i in 0..rows {
+            text += &format!("{}", i as f64 * 1e-3);
+            for _ in 0..row_width.min(width + 1) {
+                text += ",0";
+            }
+            text.push('\n');
+        }
+        if let Err(e) = JointRecording::from_csv_str(&text, Path::new("shape.csv")) {
+            prop_assert!(!e.to_string().contains("missing column 't'"), "{e}");
+            one_line(&e)?;
+            prop_assert!(e.to_string().len() < 1_000, "long message: {} bytes", e.to_string().len());
+        }
+    }
+
     /// CLI number lists (`--q`, `--mu`, `--angles` ...): finite numbers or a one-line error.
     #[test]
     fn cli_number_lists(s in prop_oneof![".{0,60}", proptest::collection::vec(hostile_number(), 0..8).prop_map(|v| v.join(","))]) {

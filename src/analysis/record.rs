@@ -231,8 +231,10 @@ impl JointRecording {
         Self::from_csv_str(&text, path)
     }
 
-    /// Parse CSV text; `file` labels errors.
+    /// Parse CSV text (a leading byte-order mark is dropped); `file` labels errors.
     pub fn from_csv_str(text: &str, file: &Path) -> Result<Self, RecordingError> {
+        // a spreadsheet's byte-order mark (as `util::read_text` drops it for files)
+        let text = text.strip_prefix('\u{feff}').unwrap_or(text);
         let f = || file.to_path_buf();
         let mut lines = text.lines().filter(|l| !l.trim().is_empty());
         let header: Vec<String> = lines
