@@ -142,29 +142,18 @@ pub fn write_atomic(path: &Path, contents: &[u8]) -> std::io::Result<()> {
     result
 }
 
-/// The temporary file name beside `name` for process `pid`: `.NAME.tmpPID`; a name over 200 bytes is
-/// cut there (at a character boundary) and followed by a hash of the whole, so that the result fits
+/// The temporary file name beside `name` for process `pid`: `.NAME.tmpPID`; a name too long for that is
+/// cut at 200 bytes (at a character boundary) and followed by a hash of the whole ([`fitted`]), so that the result fits
 /// the 255-byte limit of common file systems for any legal name (a 254-byte name once failed with
 /// "File name too long").
 fn temp_name(name: &str, pid: u32) -> String {
-    if name.len() <= 200 {
-        return format!(".{name}.tmp{pid}");
-    }
-    let mut cut = 200;
-    while !name.is_char_boundary(cut) {
-        cut -= 1;
-    }
-    // two long names with one prefix stay apart
-    use std::hash::{Hash, Hasher};
-    let mut h = std::collections::hash_map::DefaultHasher::new();
-    name.hash(&mut h);
-    format!(".{}.{:016x}.tmp{pid}", &name[..cut], h.finish())
+    format!(".{}", fitted(name, &format!(".tmp{pid}")))
 }
 
-/// `name` followed by `suffix`, within the 255-byte limit of a file name: a name too long for both is
-/// cut at 200 bytes and followed by a hash of the whole.
+/// `name` followed by `suffix`, within the 255-byte limit of a file name with a byte to spare (for
+/// [`temp_name`]'s dot): a name too long for both is cut at 200 bytes and followed by a hash of the whole.
 fn fitted(name: &str, suffix: &str) -> String {
-    if name.len() + suffix.len() <= 255 {
+    if name.len() + suffix.len() <= 254 {
         return format!("{name}{suffix}");
     }
     let mut cut = 200;
