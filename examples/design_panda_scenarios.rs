@@ -25,7 +25,7 @@
 //! 3. **Plate**: its top is placed at the sphere's lowest point at `q_c`, so the contact starts at `t_c`.
 //!
 //! Run: `cargo run --release --example design_panda_scenarios -- assets/scenarios [DESCENT_DEG]` (the
-//! second argument, default 15, is for README's sensitivity study only).
+//! second argument, default 15, is for the book's sensitivity study only).
 
 use impact_map::Robot;
 use impact_map::assets;
@@ -80,7 +80,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let dir = std::env::args()
         .nth(1)
         .unwrap_or_else(|| "assets/scenarios".into());
-    // a second argument overrides DESCENT_DEG, for the sensitivity study in README only
+    // a second argument overrides DESCENT_DEG, for the sensitivity study in the book only
     let descent_deg: f64 = match std::env::args().nth(2) {
         Some(a) => a.parse()?,
         None => DESCENT_DEG,

@@ -2,7 +2,7 @@
 """Issue 13's speed targets, measured against the machine state they were set in.
 
 This project's 2-core virtual machine runs the same binary up to 2x slower or faster from one hour, or
-one minute, to the next (README, section Performance). The targets of issue 13 were set against one
+one minute, to the next (benches/results/performance.md). The targets of issue 13 were set against one
 state: README's first performance table, measured at commit acc5176 (2026-12-15), in which for instance
 `predict_panda` took 0.80 us. A median measured today is therefore not comparable with a target by
 itself. This script builds the bench binaries of that commit (a git worktree under

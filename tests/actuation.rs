@@ -113,7 +113,7 @@ fn motor_responds_with_apparent_inertia_b_theta() {
     let e_theta = rms_error(&ideal, 0.15, 10.0, 0.04);
     let e_rho = rms_error(&ideal, 0.6, 10.0, 0.04);
     assert!(
-        e_theta < 0.006, // measured 0.0019 (README: 0.2 %)
+        e_theta < 0.006, // measured 0.0019 (the book: 0.2 %)
         "ideal loop: rms error against the b_theta response {e_theta}"
     );
     assert!(e_rho > 0.5, "and far from the b_rho response ({e_rho})");

@@ -298,7 +298,7 @@ fn simulated_planar_impact_analysed_end_to_end() {
             a.ante_method, a.nls_qdot_plus, a.nls_note
         );
         assert!(t < l && t < r);
-        assert!(t < 0.2, "{t}"); // measured 0.044-0.064 deg/s (README)
+        assert!(t < 0.2, "{t}"); // measured 0.044-0.064 deg/s (the book)
         if let Some(nls) = &a.nls_qdot_plus {
             let d: f64 = nls
                 .iter()

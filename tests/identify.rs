@@ -144,7 +144,7 @@ fn campaign_samples(
 /// through the Sec. IV pipeline: detector, q̇⁻, 100 ms cubic fit, sensor noise): K_T within 10 %
 /// (measured -0.9 ... -3.9 %, the pipeline's bias: on exact impacts the estimator is exact, test above),
 /// mu within 0.03 (measured 0.002) and inside its interval. The K_T interval does not cover that bias
-/// (README: "Identifying K_T and mu").
+/// (the book, "Identifying K_T and μ").
 #[test]
 fn recovers_known_torque_gain_and_friction_from_rigid_model_recordings() {
     let robot = assets::panda().unwrap();
@@ -434,7 +434,7 @@ fn calibration_inverts_a_known_binding_function() {
 /// Model A data (the flexible-joint physics), K_T = 6 and plate μ = 0.45: the map's own fit (K_T, μ
 /// and e) puts μ at ≈ 0.38 (the compliant impact does not slide throughout); calibrated by simulating
 /// the same experiments in Model A (seeds independent of the data's, started from the map's fit),
-/// K_T comes back within 10 % and μ within 0.03, each inside its interval. Measured: README,
+/// K_T comes back within 10 % and μ within 0.03, each inside its interval. Measured: the book,
 /// "Calibrated by simulation".
 #[test]
 fn calibration_recovers_model_a_friction_and_torque_gain() {

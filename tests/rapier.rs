@@ -30,7 +30,7 @@ fn multibody_mass_matrix_equals_crba() {
         worst = worst.max((world.mass_matrix_from_jacobians() - m).abs().max());
     }
     println!("max |M_rapier - M_crba| = {worst:.3e} kg m^2");
-    // measured 1.2e-14 kg m^2 (README)
+    // measured 1.2e-14 kg m^2 (the book)
     assert!(worst < 4e-14, "{worst}");
 }
 

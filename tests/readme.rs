@@ -1,23 +1,23 @@
-//! README's Rapier embedding snippet is `examples/rapier_embed.rs`, which `cargo test` compiles, and
-//! README's module table lists every top-level module of `src/`, and README's Python example is
+//! The book's Rapier embedding snippet is `examples/rapier_embed.rs`, which `cargo test` compiles, the
+//! book's module table lists every top-level module of `src/`, and README's Python example is
 //! `python/examples/quickstart.py`, which CI runs.
 
 #[test]
 fn readme_rapier_snippet_is_the_compiled_example() {
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
-    let readme = std::fs::read_to_string(root.join("README.md")).unwrap();
+    let book = std::fs::read_to_string(root.join("docs/book/src/rapier.md")).unwrap();
     let example = std::fs::read_to_string(root.join("examples/rapier_embed.rs")).unwrap();
     let block = format!("```rust\n{}\n```", example.trim_end());
     assert!(
-        readme.contains(&block),
-        "README.md must contain examples/rapier_embed.rs verbatim in a ```rust block"
+        book.contains(&block),
+        "docs/book/src/rapier.md must contain examples/rapier_embed.rs verbatim in a ```rust block"
     );
 }
 
 #[test]
 fn readme_module_table_lists_every_module() {
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
-    let readme = std::fs::read_to_string(root.join("README.md")).unwrap();
+    let readme = std::fs::read_to_string(root.join("docs/book/src/architecture.md")).unwrap();
     let lib = std::fs::read_to_string(root.join("src/lib.rs")).unwrap();
     let modules: Vec<&str> = lib
         .lines()
@@ -36,7 +36,7 @@ fn readme_module_table_lists_every_module() {
                 .split('|')
                 .nth(1)
                 .is_some_and(|c| c.contains(&format!("`{m}`")))),
-            "README's module table has no row for `{m}`"
+            "the book's module table (architecture.md) has no row for `{m}`"
         );
     }
 }
@@ -55,4 +55,15 @@ fn readme_python_snippet_is_the_quickstart_ci_runs() {
         readme.contains("python3 -m venv .venv && .venv/bin/pip install ./python"),
         "README.md must show the install command CI uses"
     );
+}
+
+/// README stays the user's page: at most 200 lines, the long explanations in the book.
+#[test]
+fn readme_is_at_most_200_lines() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let n = std::fs::read_to_string(root.join("README.md"))
+        .unwrap()
+        .lines()
+        .count();
+    assert!(n <= 200, "README.md has {n} lines");
 }

@@ -46,7 +46,7 @@ fn planar_rrr_30deg_reproduces_section_three() {
         s.abs_error_deg_s.link, s.abs_error_deg_s.rho, s.abs_error_deg_s.theta
     );
     assert!(e_theta < e_link && e_theta < e_rho);
-    // README quotes 0.42 %; the bound is about 3x
+    // the book quotes 0.42 %; the bound is about 3x
     assert!(e_theta < 0.013, "M + B_theta error {e_theta} of the jump");
     assert!(
         e_link > 0.3 && e_rho > 0.2,
@@ -103,7 +103,7 @@ fn halving_the_step_changes_the_gross_velocity_by_a_few_millionths_of_the_jump()
     // measured on planar_rrr_30deg: 8.1e-8 (classic), 1.4e-5 (torque loop with exact stages, adaptive
     // in contact; halving dt also halves the contact-start resolution), 2.74e-5 (the multirate
     // default, the slow terms once per 4 base steps) and 6.2e-6 (multirate, once per base step) of the
-    // jump (README); before the contact start was located to the sub-step it was 4.1e-5 (classic)
+    // jump (the book); before the contact start was located to the sub-step it was 4.1e-5 (classic)
     for (base, bound) in [
         (SimSettings::classic(), 3e-7),
         (SimSettings::exact_stages(), 4.5e-5),
@@ -151,7 +151,7 @@ fn gross_with(name: &str, settings: SimSettings) -> (DVector<f64>, DVector<f64>,
 /// the midpoint of each window of 4 base steps, Bogacki–Shampine in contact), for the same with one
 /// base step per window (the default until 2026-12-21) and for the exact-stage scheme (ABA at every
 /// stage, Dormand–Prince in contact); and all agree with the classic scheme (50 µs, RK4 sub-steps of
-/// 12.5 µs) as closely. Measured (README): multirate 0.0028 %, 0.0481 %, 0.0047 % of the jump (one
+/// 12.5 µs) as closely. Measured (the book): multirate 0.0028 %, 0.0481 %, 0.0047 % of the jump (one
 /// step per window 0.0003 %, 0.0028 %, 0.0008 %); exact stages 0.113 %, 0.008 %, 0.002 %
 /// (panda_type01, panda_type05, planar_rrr_30deg); the contact start within 2.1 µs.
 #[test]
@@ -350,7 +350,7 @@ fn stiff_spring_limit_approaches_the_rigid_model() {
     println!(
         "|q_flex - q_rigid| / |q travel| at t = {t_end} s: K x1 {e1:.3e}, K x1000 {e1000:.3e}"
     );
-    // measured 3.2e-6 (README)
+    // measured 3.2e-6 (the book)
     assert!(e1000 < 1e-5, "K x1000: {e1000}");
     assert!(
         e1000 < e1,
@@ -366,7 +366,7 @@ fn stiff_spring_limit_approaches_the_rigid_model() {
 fn undamped_passive_sea_arm_conserves_energy() {
     // measured 6.0e-12 J (classic), 1.5e-8 J (exact stages), 1.92e-4 J (multirate, the default: the
     // slow terms once per 4 base steps; 3.5e-5 of |E0|) and 1.26e-5 J (multirate, once per base step)
-    // over 1 s (README)
+    // over 1 s (the book)
     for (settings, bound) in [
         (SimSettings::classic(), 2e-11),
         (SimSettings::exact_stages(), 4.5e-8),

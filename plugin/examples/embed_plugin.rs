@@ -1,4 +1,4 @@
-//! Embedding `bevy_impact_map` in your own Bevy app: the README's snippet, compiled by `cargo test`.
+//! Embedding `bevy_impact_map` in your own Bevy app: the book's snippet, compiled by `cargo test`.
 //! Run: `cargo run --release --example embed_plugin`
 use bevy::prelude::*;
 use bevy_impact_map::render::{ImpactMapRenderPlugins, OrbitCamera, spawn_camera_and_lights};

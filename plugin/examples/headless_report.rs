@@ -16,8 +16,8 @@
 //! The single-threaded executor is the configuration for an app that only simulates: on this project's
 //! 2-core virtual machine the multi-threaded executor's hand-offs to worker threads (`futex` wake-ups)
 //! cost more than all of the app's systems but the physics step, mostly as hand-offs between the two
-//! CPUs (`taskset -c 0 <this example>` brings the two executors within 0.83–1.03 of each other; README,
-//! section Performance).
+//! CPUs (`taskset -c 0 <this example>` brings the two executors within 0.83–1.03 of each other;
+//! benches/results/performance.md).
 
 use bevy::ecs::schedule::{Schedules, SingleThreadedExecutor};
 use bevy::prelude::*;

@@ -54,7 +54,7 @@
 //! `SingleThreadedExecutor` (`Schedules::iter_mut`, `Schedule::set_executor`; the example
 //! `headless_report` does it): on a 2-core virtual machine the multi-threaded executor's hand-offs to
 //! worker threads cost time, mostly as work handed between the two CPUs (`headless_report` times both
-//! executors side by side; README, section Performance). The plugin hands over as few systems as it can: the systems it adds to
+//! executors side by side; benches/results/performance.md). The plugin hands over as few systems as it can: the systems it adds to
 //! its schedule need no sync point (`ApplyDeferred`; building and restarting worlds are exclusive systems,
 //! which apply their own commands; the `render` module's HUD chain in `Update` has one), and run
 //! conditions, evaluated without a hand-off, skip building, restarts, the control and the plate sync in the

@@ -28,7 +28,7 @@
 //! * **Assumption**: the simulator is the physics of the data. The calibration removes the
 //!   difference between the map and *that simulator*, nothing else; on a real robot it is only as good
 //!   as the simulator is faithful to it (our Model A and the paper's Table III differ by 3.6 °/s on
-//!   average, README). The truth of a validation run is never given to the calibration: it starts
+//!   average, the book). The truth of a validation run is never given to the calibration: it starts
 //!   from the data's own fit and simulates with seeds independent of the data's.
 
 use super::identify::{
