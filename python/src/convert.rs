@@ -195,6 +195,23 @@ pub fn py_to_json(obj: &Bound<'_, PyAny>, key: &str) -> PyResult<serde_json::Val
         }
         return Ok(Value::Array(out));
     }
+    if let Ok(d) = obj.cast::<PyDict>() {
+        let mut out = serde_json::Map::new();
+        for (k, x) in d.iter() {
+            let k: String = k
+                .extract()
+                .map_err(|_| value_error(format!("{key}: keys must be strings")))?;
+            let v = py_to_json(&x, &format!("{key}[{k:?}]"))?;
+            out.insert(k, v);
+        }
+        return Ok(Value::Object(out));
+    }
+    // a numpy array (or scalar): through its nested lists
+    if let Ok(list) = obj.call_method0("tolist")
+        && !list.is(obj)
+    {
+        return py_to_json(&list, key);
+    }
     Err(PyTypeError::new_err(format!(
         "{key}: unsupported value of type {}",
         obj.get_type().name()?

@@ -9,7 +9,7 @@ use impact_map::predictor::{
     self, Contact, ContactObject, FrictionLaw, ImpactPrediction, InertiaVariant, Outcome,
     PredictorData, PredictorSettings,
 };
-use nalgebra::{DMatrix, DVector, Matrix3, Unit, Vector3};
+use nalgebra::{DMatrix, DVector, Unit, Vector3};
 use numpy::PyArray1;
 use numpy::PyArray2;
 use numpy::ndarray::Array2;
@@ -116,61 +116,14 @@ fn contact_of(robot: &Robot, n: Vector3<f64>) -> PyResult<Contact> {
 /// mass, world axes, kg m^2), "com" [m], and optional "linear_velocity" [m/s] and
 /// "angular_velocity" [rad/s]; or "kinematic": True with "com" and the velocities. World frame.
 fn object_of(object: &Bound<'_, PyAny>) -> PyResult<ContactObject> {
-    let d = object.cast::<PyDict>().map_err(|_| {
-        value_error("object must be a dict (mass, inertia, com, linear_velocity, angular_velocity)")
-    })?;
-    const KEYS: [&str; 6] = [
-        "mass",
-        "inertia",
-        "com",
-        "linear_velocity",
-        "angular_velocity",
-        "kinematic",
-    ];
-    for k in d.keys() {
-        let k: String = k.extract()?;
-        if !KEYS.contains(&k.as_str()) {
-            return Err(value_error(format!(
-                "object: unknown key {k:?} (expected one of {KEYS:?})"
-            )));
-        }
+    if !object.is_instance_of::<PyDict>() {
+        return Err(value_error(
+            "object must be a dict (mass, inertia, com, linear_velocity, angular_velocity)",
+        ));
     }
-    let vec3 = |key: &str| -> PyResult<Option<Vector3<f64>>> {
-        d.get_item(key)?
-            .map(|v| vector3(&v, key).map(Vector3::from))
-            .transpose()
-    };
-    let com = vec3("com")?.ok_or_else(|| value_error("object: missing 'com'"))?;
-    let lin = vec3("linear_velocity")?.unwrap_or_else(Vector3::zeros);
-    let ang = vec3("angular_velocity")?.unwrap_or_else(Vector3::zeros);
-    let kinematic = match d.get_item("kinematic")? {
-        Some(k) => k.extract::<bool>()?,
-        None => false,
-    };
-    if kinematic {
-        if d.contains("mass")? || d.contains("inertia")? {
-            return Err(value_error(
-                "object: a kinematic body has no 'mass' or 'inertia' (its motion is imposed)",
-            ));
-        }
-        return Ok(ContactObject::kinematic(com, lin, ang));
-    }
-    let mass: f64 = d
-        .get_item("mass")?
-        .ok_or_else(|| value_error("object: missing 'mass' (or 'kinematic': True)"))?
-        .extract()?;
-    let inertia = d
-        .get_item("inertia")?
-        .ok_or_else(|| value_error("object: missing 'inertia'"))?;
-    let i = Floats::extract(&inertia, "inertia")?;
-    if i.shape != [3, 3] {
-        return Err(value_error(format!(
-            "object: inertia has shape {:?}, expected (3, 3)",
-            i.shape
-        )));
-    }
-    let inertia = Matrix3::from_row_slice(&i.data);
-    Ok(ContactObject::at_rest(mass, inertia, com).moving(lin, ang))
+    // the CLI's parser of the same form, on the dict as JSON (numpy arrays as lists)
+    let v = crate::convert::py_to_json(object, "object")?;
+    impact_map::predictor::contact_object_from_json(&v).map_err(value_error)
 }
 
 #[pymethods]

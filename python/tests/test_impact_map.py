@@ -113,6 +113,9 @@ def test_two_body_predict_equals_the_rust_library(cli, panda, tmp_path):
     batch = panda.predict(np.array([q, q]), np.array([qd, qd]), object=BALL)
     np.testing.assert_array_equal(batch.object_linear_velocity_plus[1], p.object_linear_velocity_plus)
     assert panda.predict(np.array([q]), np.array([qd])).object_linear_velocity_plus is None
+    # numpy arrays in the dict are read as the CLI reads JSON lists
+    as_numpy = {k: np.asarray(v) if isinstance(v, list) else v for k, v in BALL.items()}
+    np.testing.assert_array_equal(panda.predict(q, qd, object=as_numpy).qdot_plus, p.qdot_plus)
     still = panda.predict(q, qd, object={"kinematic": True, "com": [0.5, 0.0, 0.3]})
     np.testing.assert_array_equal(still.qdot_plus, panda.predict(q, qd).qdot_plus)
     for bad, needle in [

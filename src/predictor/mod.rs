@@ -39,7 +39,8 @@ pub use impact_map::predict;
 pub use multi_contact::{MultiContactPrediction, predict_multi, predict_multi_with_objects};
 pub use sensitivity::{MapSensitivity, predict_with_sensitivity};
 pub use two_body::{
-    ContactObject, ObjectImpact, PointPartner, predict_against_point, predict_two_body,
+    ContactObject, ObjectImpact, PointPartner, contact_object_from_json, predict_against_point,
+    predict_two_body,
 };
 
 pub use crate::actuation::{InertiaVariant, PerVariant};

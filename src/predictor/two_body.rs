@@ -366,3 +366,89 @@ impl Partner {
         }
     }
 }
+
+/// A [`ContactObject`] from its JSON form, the CLI's `"object"` of a `predict` case and the Python
+/// `object=` dict: `{"mass": kg, "inertia": [[3 × 3] kg·m² about the centre of mass, world axes],
+/// "com": [m], "linear_velocity"?: [m/s], "angular_velocity"?: [rad/s]}` (velocities default to 0), or
+/// `{"kinematic": true, "com": ..., "linear_velocity"?, "angular_velocity"?}` for a body whose motion
+/// is imposed. World frame. The values' ranges are checked by the prediction ([`check_object`]).
+pub fn contact_object_from_json(v: &serde_json::Value) -> Result<ContactObject, String> {
+    let obj = v.as_object().ok_or("\"object\" must be an object")?;
+    const KEYS: [&str; 6] = [
+        "mass",
+        "inertia",
+        "com",
+        "linear_velocity",
+        "angular_velocity",
+        "kinematic",
+    ];
+    if let Some(k) = obj.keys().find(|k| !KEYS.contains(&k.as_str())) {
+        return Err(format!(
+            "\"object\": unknown key \"{k}\" (it has \"mass\", \"inertia\", \"com\", \"linear_velocity\", \"angular_velocity\", \"kinematic\")"
+        ));
+    }
+    let number = |x: &serde_json::Value, what: &dyn Fn() -> String| {
+        x.as_f64()
+            .filter(|x| x.is_finite())
+            .ok_or_else(|| format!("\"object\": {} is not a finite number", what()))
+    };
+    let vec3 = |key: &str| -> Result<Option<Vector3<f64>>, String> {
+        let Some(x) = obj.get(key) else {
+            return Ok(None);
+        };
+        let a = x
+            .as_array()
+            .ok_or_else(|| format!("\"object\": \"{key}\" must be an array of numbers"))?;
+        if a.len() != 3 {
+            return Err(format!(
+                "\"object\": \"{key}\" has {} entries, expected 3",
+                a.len()
+            ));
+        }
+        let mut out = Vector3::zeros();
+        for (k, x) in a.iter().enumerate() {
+            out[k] = number(x, &|| format!("\"{key}\"[{k}]"))?;
+        }
+        Ok(Some(out))
+    };
+    let com = vec3("com")?.ok_or("\"object\": missing \"com\"")?;
+    let lin = vec3("linear_velocity")?.unwrap_or_else(Vector3::zeros);
+    let ang = vec3("angular_velocity")?.unwrap_or_else(Vector3::zeros);
+    let kinematic = match obj.get("kinematic") {
+        None => false,
+        Some(k) => k
+            .as_bool()
+            .ok_or("\"object\": \"kinematic\" must be true or false")?,
+    };
+    if kinematic {
+        if obj.contains_key("mass") || obj.contains_key("inertia") {
+            return Err(
+                "\"object\": a kinematic body has no \"mass\" or \"inertia\" (its motion is imposed)"
+                    .into(),
+            );
+        }
+        return Ok(ContactObject::kinematic(com, lin, ang));
+    }
+    let mass = obj
+        .get("mass")
+        .ok_or("\"object\": missing \"mass\" (or \"kinematic\": true)")?
+        .as_f64()
+        .ok_or("\"object\": \"mass\" must be a number (kg)")?;
+    let rows = obj
+        .get("inertia")
+        .ok_or("\"object\": missing \"inertia\"")?
+        .as_array()
+        .filter(|r| r.len() == 3)
+        .ok_or("\"object\": \"inertia\" must be 3 rows of 3 numbers (kg m^2)")?;
+    let mut inertia = Matrix3::zeros();
+    for (i, row) in rows.iter().enumerate() {
+        let row = row
+            .as_array()
+            .filter(|r| r.len() == 3)
+            .ok_or_else(|| format!("\"object\": \"inertia\" row {i} must be 3 numbers"))?;
+        for (j, x) in row.iter().enumerate() {
+            inertia[(i, j)] = number(x, &|| format!("\"inertia\"[{i}][{j}]"))?;
+        }
+    }
+    Ok(ContactObject::at_rest(mass, inertia, com).moving(lin, ang))
+}

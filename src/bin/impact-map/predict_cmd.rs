@@ -3,10 +3,9 @@
 use crate::common::{load_robot, rows, vec_of};
 use impact_map::Robot;
 use impact_map::predictor::{
-    self, Contact, ContactObject, FrictionLaw, InertiaVariant, Outcome, PredictorData,
-    PredictorSettings,
+    self, Contact, FrictionLaw, InertiaVariant, Outcome, PredictorData, PredictorSettings,
 };
-use nalgebra::{DVector, Matrix3, Unit, Vector3};
+use nalgebra::{DVector, Unit, Vector3};
 use serde_json::{Value, json};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -299,7 +298,10 @@ fn one_case(
     };
     let contact = Contact::end_effector(robot, normal);
     let (q, qd) = (DVector::from_vec(q), DVector::from_vec(qd));
-    let object = case.get("object").map(contact_object).transpose()?;
+    let object = case
+        .get("object")
+        .map(predictor::contact_object_from_json)
+        .transpose()?;
     let p = match &object {
         None => predictor::predict(&robot.model, data, &q, &qd, &contact, &settings),
         Some(o) => predictor::predict_two_body(&robot.model, data, &q, &qd, &contact, o, &settings),
@@ -330,69 +332,4 @@ fn one_case(
         out["object_angular_velocity_plus"] = json!(v3(&o.angular_velocity_plus));
     }
     Ok(out)
-}
-
-/// A case's "object": the body the two-body map sees (the library checks the values' ranges).
-fn contact_object(v: &Value) -> Result<ContactObject, String> {
-    let obj = v.as_object().ok_or("\"object\" must be an object")?;
-    const KEYS: [&str; 6] = [
-        "mass",
-        "inertia",
-        "com",
-        "linear_velocity",
-        "angular_velocity",
-        "kinematic",
-    ];
-    if let Some(k) = obj.keys().find(|k| !KEYS.contains(&k.as_str())) {
-        return Err(format!(
-            "\"object\": unknown key \"{k}\" (it has \"mass\", \"inertia\", \"com\", \"linear_velocity\", \"angular_velocity\", \"kinematic\")"
-        ));
-    }
-    let vec3 = |key: &str| -> Result<Option<Vector3<f64>>, String> {
-        Ok(numbers(v, key, 3)
-            .map_err(|e| format!("\"object\": {e}"))?
-            .map(|x| Vector3::new(x[0], x[1], x[2])))
-    };
-    let com = vec3("com")?.ok_or("\"object\": missing \"com\"")?;
-    let lin = vec3("linear_velocity")?.unwrap_or_else(Vector3::zeros);
-    let ang = vec3("angular_velocity")?.unwrap_or_else(Vector3::zeros);
-    let kinematic = match v.get("kinematic") {
-        None => false,
-        Some(k) => k
-            .as_bool()
-            .ok_or("\"object\": \"kinematic\" must be true or false")?,
-    };
-    if kinematic {
-        if obj.contains_key("mass") || obj.contains_key("inertia") {
-            return Err(
-                "\"object\": a kinematic body has no \"mass\" or \"inertia\" (its motion is imposed)"
-                    .into(),
-            );
-        }
-        return Ok(ContactObject::kinematic(com, lin, ang));
-    }
-    let mass = v
-        .get("mass")
-        .ok_or("\"object\": missing \"mass\" (or \"kinematic\": true)")?
-        .as_f64()
-        .ok_or("\"object\": \"mass\" must be a number (kg)")?;
-    let rows = v
-        .get("inertia")
-        .ok_or("\"object\": missing \"inertia\"")?
-        .as_array()
-        .filter(|r| r.len() == 3)
-        .ok_or("\"object\": \"inertia\" must be 3 rows of 3 numbers (kg m^2)")?;
-    let mut inertia = Matrix3::zeros();
-    for (i, row) in rows.iter().enumerate() {
-        let row = row
-            .as_array()
-            .filter(|r| r.len() == 3)
-            .ok_or_else(|| format!("\"object\": \"inertia\" row {i} must be 3 numbers"))?;
-        for (j, x) in row.iter().enumerate() {
-            inertia[(i, j)] = x.as_f64().filter(|x| x.is_finite()).ok_or_else(|| {
-                format!("\"object\": \"inertia\"[{i}][{j}] is not a finite number")
-            })?;
-        }
-    }
-    Ok(ContactObject::at_rest(mass, inertia, com).moving(lin, ang))
 }
